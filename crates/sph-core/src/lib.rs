@@ -1,0 +1,29 @@
+//! # sph-core
+//!
+//! Everything of the SPH simulator that needs no GPU: [`params`] (every setting with its unit
+//! and default, derived values, validation), [`kernels`] (poly6, spiky, viscosity, Wendland C2
+//! and their wall integrals), [`grid`] (the original's cell hash, counting sort and 27-cell
+//! ranges), [`scene`] (fluid blocks and spheres, TOML scene files, the built-in scenes),
+//! [`reference`] (the CPU reference solver, the oracle of the GPU tests and the fallback where no
+//! GPU exists), [`diagnostics`] (energy, momentum, density, the guards) and [`io`] (particle
+//! files, written atomically).
+//!
+//! ```
+//! use sph_core::{scene::Scene, reference::CpuSolver};
+//! let scene = Scene::builtin("dam_break").unwrap().with_particles(1500);
+//! let mut solver = CpuSolver::new(&scene).unwrap();
+//! solver.run(20);
+//! let d = solver.diagnostics();
+//! assert_eq!(d.outside_box, 0);
+//! assert!(d.non_finite == 0 && d.density_min > 0.0);
+//! ```
+
+pub mod diagnostics;
+pub mod grid;
+pub mod io;
+pub mod kernels;
+pub mod params;
+pub mod reference;
+pub mod scene;
+
+pub use params::{Derived, Formulation, ParamError, SimParams};

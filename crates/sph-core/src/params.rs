@@ -1,0 +1,520 @@
+//! Simulation parameters, their derived values and their validation.
+
+use crate::kernels::{lattice_sum, KernelKind};
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Which SPH equations the solver integrates.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Formulation {
+    /// The default. Density and pressure gradient from one kernel (Wendland C2) and the
+    /// symmetric pressure term −Σ m (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij, which is the gradient of an
+    /// energy: it conserves energy and holds a column of water at rest.
+    #[default]
+    Consistent,
+    /// The original program's documented equations (Müller et al. 2003): poly6 density, the
+    /// spiky gradient with the averaged pressure (p_i + p_j)/(2 ρ_i ρ_j). The kernel mix does
+    /// not derive from an energy and heats the fluid; kept because it is what the original does.
+    Classic,
+}
+
+impl Formulation {
+    /// Kernel used for density (and for the boundary density correction).
+    pub fn density_kernel(self) -> KernelKind {
+        match self {
+            Formulation::Consistent => KernelKind::Wendland,
+            Formulation::Classic => KernelKind::Poly6,
+        }
+    }
+    /// Kernel whose gradient drives the pressure force.
+    pub fn gradient_kernel(self) -> KernelKind {
+        match self {
+            Formulation::Consistent => KernelKind::Wendland,
+            Formulation::Classic => KernelKind::Spiky,
+        }
+    }
+    /// Lower-case name, as in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Formulation::Consistent => "consistent",
+            Formulation::Classic => "classic",
+        }
+    }
+}
+
+impl std::str::FromStr for Formulation {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "consistent" => Ok(Self::Consistent),
+            "classic" => Ok(Self::Classic),
+            _ => Err(format!(
+                "unknown formulation '{s}' (expected consistent or classic)"
+            )),
+        }
+    }
+}
+
+/// Every physical and numerical setting of a run, in SI units.
+///
+/// The defaults are the dam break of `../shared/VALIDATION.md` at a = 0.1 m, Δx = a/20:
+/// a water-like fluid (sound speed 19.8 m/s, density varies by under 1%).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimParams {
+    /// Spacing Δx of the initial particle lattice [m]. Default 0.005.
+    /// It fixes the particle mass (see [`Derived::mass`]).
+    pub spacing: f32,
+    /// Kernel support radius h [m]: particles interact when closer than h. Default 0.01.
+    /// Keep h ≥ 2Δx (about 30 neighbours); below 1.5Δx the fluid turns into a gas.
+    pub h: f32,
+    /// Rest density ρ0 [kg/m³]. Default 1000 (water).
+    pub rest_density: f32,
+    /// Stiffness k of the equation of state p = k (ρ − ρ0) [m²/s², i.e. Pa per kg/m³];
+    /// the sound speed is √k. Rule of thumb: √k ≥ 10 √(2 g H) for a fluid of height H.
+    /// Default 392 (c = 19.8 m/s, for H = 0.2 m).
+    pub stiffness: f32,
+    /// Dynamic viscosity μ of Müller's viscosity term [Pa·s]. Default 0.05.
+    /// The consistent formulation needs 0–0.05; classic needs 0.1–1 to stay together.
+    pub viscosity: f32,
+    /// Gravity [m/s²]. Default (0, −9.81, 0).
+    pub gravity: Vec3,
+    /// Time step [s]. Default `None`: chosen from the stability limits with `cfl`.
+    /// A given value past those limits is refused.
+    pub dt: Option<f32>,
+    /// CFL number λ used when `dt` is chosen: Δt = λ (h/2)/(c + v_max). Default 0.3
+    /// (0.25–0.4 is stable).
+    pub cfl: f32,
+    /// Coefficient of restitution e at the walls [0, 1]: the normal velocity of a particle that
+    /// hits a wall is reversed and scaled by e. Default 0.5.
+    pub restitution: f32,
+    /// Lower corner of the box that holds the fluid [m]. Default (0, 0, 0).
+    pub box_min: Vec3,
+    /// Upper corner of the box [m]. Default (0.8, 0.3, 0.03).
+    pub box_max: Vec3,
+    /// SPH equations. Default [`Formulation::Consistent`].
+    pub formulation: Formulation,
+    /// Clamp pressure at 0 (p ≥ 0). Default true: at water-like stiffness negative pressure at
+    /// the free surface is tensile-unstable (particles clump, then explode).
+    pub clamp_pressure: bool,
+    /// Boundary density correction. Default true: a particle within h of a wall gets the
+    /// density and pressure force that a mirrored fluid beyond the wall would give, so wall
+    /// particles see a full neighbourhood instead of being pressed onto the wall.
+    pub wall_correction: bool,
+    /// Largest particle count accepted [particles]. Default 2²⁶ (67 108 864).
+    pub max_particles: u32,
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        Self {
+            spacing: 0.005,
+            h: 0.01,
+            rest_density: 1000.0,
+            stiffness: 392.4,
+            viscosity: 0.05,
+            gravity: Vec3::new(0.0, -9.81, 0.0),
+            dt: None,
+            cfl: 0.3,
+            restitution: 0.5,
+            box_min: Vec3::ZERO,
+            box_max: Vec3::new(0.8, 0.3, 0.03),
+            formulation: Formulation::Consistent,
+            clamp_pressure: true,
+            wall_correction: true,
+            max_particles: 1 << 26,
+        }
+    }
+}
+
+/// The time step limits of `../shared/VALIDATION.md` [s].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct StabilityLimits {
+    /// Δt ≤ 0.4 (h/2)/(c + v_max).
+    pub cfl: f32,
+    /// Δt ≤ 0.125 (h/2)²/ν with ν = μ/ρ0 (infinite without viscosity).
+    pub viscous: f32,
+    /// Δt ≤ 0.25 √((h/2)/|a|max) with |a|max estimated by |g| (infinite without gravity).
+    pub force: f32,
+}
+
+impl StabilityLimits {
+    /// The tightest of the three limits, with its name.
+    pub fn tightest(&self) -> (f32, &'static str) {
+        [
+            (self.cfl, "CFL"),
+            (self.viscous, "viscous"),
+            (self.force, "force"),
+        ]
+        .into_iter()
+        .fold(
+            (f32::INFINITY, "none"),
+            |a, b| if b.0 < a.0 { b } else { a },
+        )
+    }
+}
+
+/// Values computed from [`SimParams`], never typed in.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Derived {
+    /// Particle mass m = ρ0 Δx³ / S(h/Δx) [kg], S the lattice sum of the density kernel.
+    pub mass: f32,
+    /// Lattice sum S(h/Δx) of the density kernel.
+    pub lattice_sum: f32,
+    /// Sound speed c = √k [m/s].
+    pub sound_speed: f32,
+    /// Speed the stability limits are computed for [m/s]: the larger of √(2 |g| H), H the
+    /// box's extent along gravity, and the fastest initial particle.
+    pub v_max_estimate: f32,
+    /// The stability limits for `v_max_estimate`.
+    pub limits: StabilityLimits,
+    /// The time step used [s]: `dt` if given, else the CFL step at λ = `cfl` capped by the others.
+    pub dt: f32,
+}
+
+/// A parameter that cannot give a sound simulation.
+#[derive(Debug, Error, PartialEq)]
+pub enum ParamError {
+    /// A value that is NaN or infinite.
+    #[error("parameter `{field}` is not finite ({value})")]
+    NonFinite { field: &'static str, value: f32 },
+    /// A value that must be positive and is not.
+    #[error("parameter `{field}` must be > 0, got {value}")]
+    NotPositive { field: &'static str, value: f32 },
+    /// A value outside its allowed range.
+    #[error("parameter `{field}` = {value} is outside {range}")]
+    OutOfRange {
+        field: &'static str,
+        value: f32,
+        range: &'static str,
+    },
+    /// h too small for the spacing: too few neighbours.
+    #[error("h/spacing = {ratio:.3} is below 1.5: each particle would see almost only itself (use h ≈ 2·spacing)")]
+    TooFewNeighbours { ratio: f32 },
+    /// The box has no volume.
+    #[error("box is empty: box_min {min:?} must be below box_max {max:?} on every axis")]
+    EmptyBox { min: Vec3, max: Vec3 },
+    /// A given time step past a stability limit.
+    #[error("dt = {dt:e} s is past the {which} stability limit {limit:e} s (sound speed {c:.2} m/s, h = {h} m); lower dt or leave it out to have it chosen")]
+    DtTooLarge {
+        dt: f32,
+        limit: f32,
+        which: &'static str,
+        c: f32,
+        h: f32,
+    },
+    /// More particles than allowed.
+    #[error("{count} particles is more than the maximum of {max} (parameter `max_particles`)")]
+    TooManyParticles { count: u64, max: u64 },
+    /// The scene has no particle at all.
+    #[error(
+        "the scene holds no particle: every fluid block and sphere is empty or outside the box"
+    )]
+    NoParticles,
+    /// A particle placed outside the box.
+    #[error("particle {index} at {pos:?} is outside the box {min:?}..{max:?}")]
+    ParticleOutsideBox {
+        index: usize,
+        pos: Vec3,
+        min: Vec3,
+        max: Vec3,
+    },
+}
+
+fn finite(field: &'static str, value: f32) -> Result<f32, ParamError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(ParamError::NonFinite { field, value })
+    }
+}
+
+fn positive(field: &'static str, value: f32) -> Result<f32, ParamError> {
+    if finite(field, value)? > 0.0 {
+        Ok(value)
+    } else {
+        Err(ParamError::NotPositive { field, value })
+    }
+}
+
+impl SimParams {
+    /// Sound speed c = √k [m/s].
+    pub fn sound_speed(&self) -> f32 {
+        self.stiffness.max(0.0).sqrt()
+    }
+
+    /// Particle mass from the lattice sum of the density kernel [kg].
+    pub fn mass(&self) -> f32 {
+        let s = lattice_sum(
+            self.formulation.density_kernel(),
+            (self.h / self.spacing) as f64,
+        );
+        (self.rest_density as f64 * (self.spacing as f64).powi(3) / s) as f32
+    }
+
+    /// Stiffness for a sound speed of 10 √(2 |g| H), the rule of thumb for a fluid of height
+    /// H [m] (density then varies by under 1%).
+    pub fn stiffness_for_height(gravity: Vec3, height: f32) -> f32 {
+        let c = 10.0 * (2.0 * gravity.length() * height).sqrt();
+        c * c
+    }
+
+    /// The stability limits for particles up to `v_max` [m/s].
+    pub fn limits(&self, v_max: f32) -> StabilityLimits {
+        let half_h = 0.5 * self.h;
+        let nu = self.viscosity / self.rest_density;
+        let g = self.gravity.length();
+        StabilityLimits {
+            cfl: 0.4 * half_h / (self.sound_speed() + v_max),
+            viscous: if nu > 0.0 {
+                0.125 * half_h * half_h / nu
+            } else {
+                f32::INFINITY
+            },
+            force: if g > 0.0 {
+                0.25 * (half_h / g).sqrt()
+            } else {
+                f32::INFINITY
+            },
+        }
+    }
+
+    /// The speed estimate used by [`SimParams::derive`]: free fall over the box's extent along
+    /// gravity, or the fastest initial particle, whichever is larger.
+    pub fn v_max_estimate(&self, initial_v_max: f32) -> f32 {
+        let g = self.gravity.length();
+        let fall = if g > 0.0 {
+            let dir = self.gravity / g;
+            ((self.box_max - self.box_min) * dir).abs().element_sum()
+        } else {
+            0.0
+        };
+        (2.0 * g * fall).sqrt().max(initial_v_max)
+    }
+
+    /// Checks every field and computes the derived values for particles whose fastest initial
+    /// speed is `initial_v_max` [m/s].
+    pub fn derive(&self, initial_v_max: f32) -> Result<Derived, ParamError> {
+        positive("spacing", self.spacing)?;
+        positive("h", self.h)?;
+        positive("rest_density", self.rest_density)?;
+        positive("stiffness", self.stiffness)?;
+        positive("cfl", self.cfl)?;
+        finite("viscosity", self.viscosity)?;
+        if self.viscosity < 0.0 {
+            return Err(ParamError::OutOfRange {
+                field: "viscosity",
+                value: self.viscosity,
+                range: "[0, ∞)",
+            });
+        }
+        if self.cfl > 0.4 {
+            return Err(ParamError::OutOfRange {
+                field: "cfl",
+                value: self.cfl,
+                range: "(0, 0.4]",
+            });
+        }
+        finite("restitution", self.restitution)?;
+        if !(0.0..=1.0).contains(&self.restitution) {
+            return Err(ParamError::OutOfRange {
+                field: "restitution",
+                value: self.restitution,
+                range: "[0, 1]",
+            });
+        }
+        for (f, v) in [
+            ("gravity", self.gravity),
+            ("box_min", self.box_min),
+            ("box_max", self.box_max),
+        ] {
+            for c in v.to_array() {
+                finite(f, c)?;
+            }
+        }
+        if !(self.box_min.cmplt(self.box_max).all()) {
+            return Err(ParamError::EmptyBox {
+                min: self.box_min,
+                max: self.box_max,
+            });
+        }
+        let ratio = self.h / self.spacing;
+        if ratio < 1.5 {
+            return Err(ParamError::TooFewNeighbours { ratio });
+        }
+        finite("initial speed", initial_v_max)?;
+        let v_max_estimate = self.v_max_estimate(initial_v_max);
+        let limits = self.limits(v_max_estimate);
+        let (tight, which) = limits.tightest();
+        let dt = match self.dt {
+            Some(dt) => {
+                positive("dt", dt)?;
+                if dt > tight {
+                    return Err(ParamError::DtTooLarge {
+                        dt,
+                        limit: tight,
+                        which,
+                        c: self.sound_speed(),
+                        h: self.h,
+                    });
+                }
+                dt
+            }
+            None => (limits.cfl * self.cfl / 0.4)
+                .min(limits.viscous)
+                .min(limits.force),
+        };
+        let lattice_sum = lattice_sum(self.formulation.density_kernel(), ratio as f64) as f32;
+        Ok(Derived {
+            mass: self.mass(),
+            lattice_sum,
+            sound_speed: self.sound_speed(),
+            v_max_estimate,
+            limits,
+            dt,
+        })
+    }
+
+    /// Checks a particle count against u32 and `max_particles`.
+    pub fn check_count(&self, count: usize) -> Result<u32, ParamError> {
+        let max = (self.max_particles as u64).min(u32::MAX as u64);
+        if count as u64 > max {
+            return Err(ParamError::TooManyParticles {
+                count: count as u64,
+                max,
+            });
+        }
+        if count == 0 {
+            return Err(ParamError::NoParticles);
+        }
+        Ok(count as u32)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_water_like() {
+        let p = SimParams::default();
+        let d = p.derive(0.0).unwrap();
+        assert!((d.sound_speed - 19.81).abs() < 0.01);
+        // Δt = 0.3 (h/2)/(c + v_max) ≈ 7e-5 s for h = 1 cm.
+        assert!(d.dt > 5e-5 && d.dt < 8e-5, "dt {}", d.dt);
+        // m = ρ0 Δx³ / S with S(2) = 1.03384 for Wendland C2.
+        assert!((d.mass - 1000.0 * 0.005f32.powi(3) / 1.03384).abs() < 1e-9);
+    }
+
+    #[test]
+    fn bad_values_are_refused_with_their_field() {
+        let base = SimParams::default();
+        let cases: Vec<(SimParams, &str)> = vec![
+            (SimParams { h: 0.0, ..base }, "`h`"),
+            (SimParams { h: -1.0, ..base }, "`h`"),
+            (
+                SimParams {
+                    spacing: f32::NAN,
+                    ..base
+                },
+                "`spacing`",
+            ),
+            (
+                SimParams {
+                    stiffness: f32::INFINITY,
+                    ..base
+                },
+                "`stiffness`",
+            ),
+            (
+                SimParams {
+                    restitution: 1.5,
+                    ..base
+                },
+                "`restitution`",
+            ),
+            (
+                SimParams {
+                    viscosity: -0.1,
+                    ..base
+                },
+                "`viscosity`",
+            ),
+            (
+                SimParams {
+                    gravity: Vec3::new(0.0, f32::NAN, 0.0),
+                    ..base
+                },
+                "`gravity`",
+            ),
+            (
+                SimParams {
+                    dt: Some(1e-3),
+                    ..base
+                },
+                "CFL stability limit",
+            ),
+            (
+                SimParams {
+                    dt: Some(-1e-5),
+                    ..base
+                },
+                "`dt`",
+            ),
+            (SimParams { h: 0.006, ..base }, "h/spacing"),
+            (
+                SimParams {
+                    box_max: Vec3::new(0.8, -1.0, 0.03),
+                    ..base
+                },
+                "box is empty",
+            ),
+        ];
+        for (p, expect) in cases {
+            let e = p.derive(0.0).unwrap_err().to_string();
+            assert!(e.contains(expect), "{e:?} should mention {expect}");
+        }
+        let mut visc = base;
+        visc.viscosity = 100.0;
+        visc.dt = Some(5e-5);
+        assert!(visc
+            .derive(0.0)
+            .unwrap_err()
+            .to_string()
+            .contains("viscous"));
+    }
+
+    #[test]
+    fn chosen_dt_respects_every_limit() {
+        let p = SimParams {
+            viscosity: 50.0,
+            ..SimParams::default()
+        };
+        let d = p.derive(3.0).unwrap();
+        let (tight, which) = d.limits.tightest();
+        assert_eq!(which, "viscous");
+        assert!(d.dt <= tight);
+        assert!(p.derive(f32::NAN).is_err());
+    }
+
+    #[test]
+    fn particle_counts_are_bounded() {
+        let p = SimParams {
+            max_particles: 1000,
+            ..SimParams::default()
+        };
+        assert_eq!(p.check_count(1000), Ok(1000));
+        assert!(matches!(
+            p.check_count(1001),
+            Err(ParamError::TooManyParticles { .. })
+        ));
+        assert!(matches!(p.check_count(0), Err(ParamError::NoParticles)));
+        let big = SimParams {
+            max_particles: u32::MAX,
+            ..SimParams::default()
+        };
+        assert!(big.check_count(u32::MAX as usize + 1).is_err());
+    }
+}

@@ -1,0 +1,322 @@
+use super::passes::{self, Constants};
+use crate::diagnostics::Diagnostics;
+use crate::grid::{counting_sort, CellIndex, Grid};
+use crate::params::{Derived, SimParams};
+use crate::scene::{InitialParticle, Scene, SceneError};
+use glam::{Vec3, Vec3A};
+use std::time::{Duration, Instant};
+
+/// Wall-clock time spent in each pass since the solver was made.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PassTimes {
+    pub integrate: Duration,
+    pub hash: Duration,
+    pub sort: Duration,
+    pub reorder: Duration,
+    pub density: Duration,
+    pub forces: Duration,
+}
+
+impl PassTimes {
+    /// (name, time) of every pass, in step order.
+    pub fn named(&self) -> [(&'static str, Duration); 6] {
+        [
+            ("integrate", self.integrate),
+            ("hash", self.hash),
+            ("sort", self.sort),
+            ("reorder", self.reorder),
+            ("density", self.density),
+            ("forces", self.forces),
+        ]
+    }
+}
+
+/// The solver's arrays in storage (cell-sorted) order.
+#[derive(Clone, Copy, Debug)]
+pub struct RawState<'a> {
+    /// Positions x^n [m].
+    pub pos: &'a [Vec3A],
+    /// Half-step velocities v^{n−½} [m/s].
+    pub vel_half: &'a [Vec3A],
+    /// Accelerations a^n [m/s²].
+    pub acc: &'a [Vec3A],
+    /// Densities ρ^n [kg/m³].
+    pub density: &'a [f32],
+    /// Pressures p^n [Pa].
+    pub pressure: &'a [f32],
+    /// Neighbour counts.
+    pub neighbours: &'a [u32],
+    /// Scene index of the particle in each slot.
+    pub id: &'a [u32],
+    /// First slot of each cell.
+    pub cell_start: &'a [u32],
+    /// One past the last slot of each cell.
+    pub cell_end: &'a [u32],
+}
+
+/// Particle state ordered by particle id, at the solver's current time.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ParticleSnapshot {
+    /// Positions x^n [m].
+    pub pos: Vec<Vec3>,
+    /// Velocities v^n = v^{n−½} + ½ a^n Δt [m/s].
+    pub vel: Vec<Vec3>,
+    /// Densities [kg/m³].
+    pub density: Vec<f32>,
+    /// Pressures [Pa].
+    pub pressure: Vec<f32>,
+    /// Neighbour counts (particles closer than h, self excluded).
+    pub neighbours: Vec<u32>,
+}
+
+/// The CPU reference solver. Particles are stored in cell-sorted order; `id` maps a storage
+/// slot to the particle's index in the scene.
+pub struct CpuSolver {
+    params: SimParams,
+    derived: Derived,
+    constants: Constants,
+    grid: Grid,
+    index: CellIndex,
+    hashes: Vec<u32>,
+    /// Positions x^n, sorted order.
+    pub(crate) pos: Vec<Vec3A>,
+    /// Half-step velocities v^{n−½}.
+    pub(crate) vel: Vec<Vec3A>,
+    /// Accelerations a^n.
+    pub(crate) acc: Vec<Vec3A>,
+    pub(crate) density: Vec<f32>,
+    pub(crate) pressure: Vec<f32>,
+    pub(crate) neighbours: Vec<u32>,
+    pub(crate) id: Vec<u32>,
+    scratch_v3: Vec<Vec3A>,
+    scratch_u32: Vec<u32>,
+    steps: u64,
+    times: PassTimes,
+}
+
+impl CpuSolver {
+    /// A solver for a scene.
+    pub fn new(scene: &Scene) -> Result<Self, SceneError> {
+        let particles = scene.particles()?;
+        let derived = scene.derive(&particles)?;
+        Ok(Self::with_derived(scene.params, derived, &particles))
+    }
+
+    /// A solver for given particles.
+    pub fn from_particles(
+        params: SimParams,
+        particles: &[InitialParticle],
+    ) -> Result<Self, crate::ParamError> {
+        params.check_count(particles.len())?;
+        let v0 = particles.iter().map(|q| q.vel.length()).fold(0.0, f32::max);
+        let derived = params.derive(v0)?;
+        for (index, q) in particles.iter().enumerate() {
+            if !(q.pos.cmpge(params.box_min).all() && q.pos.cmple(params.box_max).all()) {
+                return Err(crate::ParamError::ParticleOutsideBox {
+                    index,
+                    pos: q.pos,
+                    min: params.box_min,
+                    max: params.box_max,
+                });
+            }
+        }
+        Ok(Self::with_derived(params, derived, particles))
+    }
+
+    fn with_derived(params: SimParams, derived: Derived, particles: &[InitialParticle]) -> Self {
+        let n = particles.len();
+        let mut s = Self {
+            params,
+            derived,
+            constants: Constants::new(&params, derived.mass),
+            grid: Grid::new(params.box_min, params.box_max, params.h),
+            index: CellIndex::default(),
+            hashes: Vec::with_capacity(n),
+            pos: particles.iter().map(|q| q.pos.into()).collect(),
+            vel: particles.iter().map(|q| q.vel.into()).collect(),
+            acc: vec![Vec3A::ZERO; n],
+            density: vec![0.0; n],
+            pressure: vec![0.0; n],
+            neighbours: vec![0; n],
+            id: (0..n as u32).collect(),
+            scratch_v3: Vec::with_capacity(n),
+            scratch_u32: Vec::with_capacity(n),
+            steps: 0,
+            times: PassTimes::default(),
+        };
+        s.sort_and_evaluate();
+        // Leapfrog start: v^{−½} = v⁰ − ½ a⁰ Δt, so that positions are second-order exact.
+        let half = 0.5 * s.derived.dt;
+        for (v, a) in s.vel.iter_mut().zip(&s.acc) {
+            *v -= *a * half;
+        }
+        s
+    }
+
+    /// Hash, sort, reorder, then density and forces at the current positions.
+    fn sort_and_evaluate(&mut self) {
+        let t = Instant::now();
+        passes::hash(&self.grid, &self.pos, &mut self.hashes);
+        let t = self.lap(t, |p| &mut p.hash);
+        counting_sort(&self.hashes, self.grid.num_cells(), &mut self.index);
+        let t = self.lap(t, |p| &mut p.sort);
+        let order = &self.index.order;
+        for arr in [&mut self.pos, &mut self.vel] {
+            passes::reorder(order, arr, &mut self.scratch_v3);
+            std::mem::swap(arr, &mut self.scratch_v3);
+        }
+        passes::reorder(order, &self.id, &mut self.scratch_u32);
+        std::mem::swap(&mut self.id, &mut self.scratch_u32);
+        // The index now describes storage order: identity within each cell range.
+        let t = self.lap(t, |p| &mut p.reorder);
+        passes::density(
+            &self.constants,
+            &self.grid,
+            &self.index,
+            &self.pos,
+            &mut self.density,
+            &mut self.pressure,
+            &mut self.neighbours,
+        );
+        let t = self.lap(t, |p| &mut p.density);
+        passes::forces(
+            &self.constants,
+            &self.grid,
+            &self.index,
+            &self.pos,
+            &self.vel,
+            &self.density,
+            &self.pressure,
+            &mut self.acc,
+        );
+        self.lap(t, |p| &mut p.forces);
+    }
+
+    fn lap(
+        &mut self,
+        since: Instant,
+        pass: impl FnOnce(&mut PassTimes) -> &mut Duration,
+    ) -> Instant {
+        let now = Instant::now();
+        *pass(&mut self.times) += now - since;
+        now
+    }
+
+    /// Advances one time step Δt.
+    pub fn step(&mut self) {
+        let t = Instant::now();
+        passes::integrate(
+            &self.constants,
+            self.derived.dt,
+            &mut self.pos,
+            &mut self.vel,
+            &self.acc,
+        );
+        self.lap(t, |p| &mut p.integrate);
+        self.sort_and_evaluate();
+        self.steps += 1;
+    }
+
+    /// Advances `steps` time steps.
+    pub fn run(&mut self, steps: u64) {
+        for _ in 0..steps {
+            self.step();
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &SimParams {
+        &self.params
+    }
+    /// The derived values (mass, sound speed, Δt, …).
+    pub fn derived(&self) -> &Derived {
+        &self.derived
+    }
+    /// The neighbour grid.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+    /// Always false: a solver holds at least one particle.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    /// Simulated time [s].
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.derived.dt as f64
+    }
+    /// Time spent per pass.
+    pub fn pass_times(&self) -> &PassTimes {
+        &self.times
+    }
+    /// Mean neighbour count.
+    pub fn mean_neighbours(&self) -> f64 {
+        self.neighbours.iter().map(|&n| n as f64).sum::<f64>() / self.len() as f64
+    }
+
+    /// v^n = v^{n−½} + ½ a^n Δt for every slot (storage order).
+    fn velocity_now(&self) -> Vec<Vec3A> {
+        let half = 0.5 * self.derived.dt;
+        self.vel
+            .iter()
+            .zip(&self.acc)
+            .map(|(v, a)| *v + *a * half)
+            .collect()
+    }
+
+    /// The particles, ordered by id.
+    pub fn snapshot(&self) -> ParticleSnapshot {
+        let n = self.len();
+        let vnow = self.velocity_now();
+        let mut s = ParticleSnapshot {
+            pos: vec![Vec3::ZERO; n],
+            vel: vec![Vec3::ZERO; n],
+            density: vec![0.0; n],
+            pressure: vec![0.0; n],
+            neighbours: vec![0; n],
+        };
+        for (k, &id) in self.id.iter().enumerate() {
+            let i = id as usize;
+            s.pos[i] = self.pos[k].into();
+            s.vel[i] = vnow[k].into();
+            s.density[i] = self.density[k];
+            s.pressure[i] = self.pressure[k];
+            s.neighbours[i] = self.neighbours[k];
+        }
+        s
+    }
+
+    /// Raw state in storage (cell-sorted) order, what a GPU pass is compared with.
+    pub fn raw(&self) -> RawState<'_> {
+        RawState {
+            pos: &self.pos,
+            vel_half: &self.vel,
+            acc: &self.acc,
+            density: &self.density,
+            pressure: &self.pressure,
+            neighbours: &self.neighbours,
+            id: &self.id,
+            cell_start: &self.index.cell_start,
+            cell_end: &self.index.cell_end,
+        }
+    }
+
+    /// Energy, momentum, density range and the guards at the current time.
+    pub fn diagnostics(&self) -> Diagnostics {
+        let vnow = self.velocity_now();
+        Diagnostics::compute(
+            &self.params,
+            self.derived.mass,
+            &self.pos,
+            &vnow,
+            &self.density,
+        )
+    }
+}

@@ -1,0 +1,217 @@
+//! Reference data and measures from `../shared/VALIDATION.md`.
+
+use glam::Vec3;
+
+/// Martin & Moyce (1952), n² = 2: surge front Z = x/a against T = n t √(g/a).
+pub const MARTIN_MOYCE_FRONT: [(f64, f64); 15] = [
+    (0.41, 1.11),
+    (0.84, 1.22),
+    (1.19, 1.44),
+    (1.43, 1.67),
+    (1.63, 1.89),
+    (1.83, 2.11),
+    (1.98, 2.33),
+    (2.20, 2.56),
+    (2.32, 2.78),
+    (2.51, 3.00),
+    (2.65, 3.22),
+    (2.83, 3.44),
+    (2.98, 3.67),
+    (3.11, 3.89),
+    (3.33, 4.11),
+];
+
+/// Martin & Moyce (1952): residual column height η = y/(n² a) against τ = t √(g/a).
+pub const MARTIN_MOYCE_HEIGHT: [(f64, f64); 17] = [
+    (0.56, 0.94),
+    (0.77, 0.89),
+    (0.93, 0.83),
+    (1.08, 0.78),
+    (1.28, 0.72),
+    (1.46, 0.67),
+    (1.66, 0.61),
+    (1.84, 0.56),
+    (2.00, 0.50),
+    (2.21, 0.44),
+    (2.45, 0.39),
+    (2.70, 0.33),
+    (3.06, 0.28),
+    (3.44, 0.22),
+    (4.20, 0.17),
+    (5.25, 0.11),
+    (7.40, 0.06),
+];
+
+/// Koshizuka & Oka (1996), same shape: Z against t √(2g/a).
+pub const KOSHIZUKA_OKA_FRONT: [(f64, f64); 9] = [
+    (0.0, 1.000),
+    (0.381, 1.111),
+    (0.769, 1.252),
+    (1.153, 1.505),
+    (1.537, 1.892),
+    (1.935, 2.241),
+    (2.323, 2.615),
+    (2.719, 3.003),
+    (3.096, 3.624),
+];
+
+/// The surge front: the 99.5th percentile of x − x_wall among particles with ≥ 5 neighbours
+/// (so a lone droplet ahead of the fluid does not count).
+pub fn surge_front(pos: &[Vec3], neighbours: &[u32], x_wall: f32) -> f32 {
+    let mut xs: Vec<f32> = pos
+        .iter()
+        .zip(neighbours)
+        .filter(|(_, &n)| n >= 5)
+        .map(|(p, _)| p.x - x_wall)
+        .collect();
+    if xs.is_empty() {
+        return 0.0;
+    }
+    xs.sort_by(f32::total_cmp);
+    let k = ((xs.len() as f64 * 0.995).ceil() as usize).clamp(1, xs.len()) - 1;
+    xs[k]
+}
+
+/// Residual column height at the wall: the highest particle with ≥ 5 neighbours within
+/// `width` of the wall.
+pub fn column_height(
+    pos: &[Vec3],
+    neighbours: &[u32],
+    x_wall: f32,
+    y_floor: f32,
+    width: f32,
+) -> f32 {
+    pos.iter()
+        .zip(neighbours)
+        .filter(|(p, &n)| n >= 5 && p.x - x_wall < width)
+        .map(|(p, _)| p.y - y_floor)
+        .fold(0.0, f32::max)
+}
+
+/// Linear interpolation in a table sorted by its first column (clamped at the ends).
+pub fn interpolate(table: &[(f64, f64)], x: f64) -> f64 {
+    if x <= table[0].0 {
+        return table[0].1;
+    }
+    for w in table.windows(2) {
+        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+        if x <= x1 {
+            return y0 + (y1 - y0) * (x - x0) / (x1 - x0);
+        }
+    }
+    table[table.len() - 1].1
+}
+
+/// How a simulated front Z(T) compares with a reference.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrontReport {
+    /// Time shift ΔT applied to the simulation (the gate release), in [0, 0.3].
+    pub shift: f64,
+    /// Largest |Z − Z_ref| / Z_ref over the window.
+    pub max_error: f64,
+    /// Mean |Z − Z_ref| / Z_ref over the window.
+    pub mean_error: f64,
+    /// Mean dZ/dT of the simulation over T ∈ [1, 3] (Ritter's ideal front gives 2).
+    pub slope: f64,
+    /// Reference points compared.
+    pub points: usize,
+}
+
+/// Compares samples (T, Z) with `reference` over T ∈ [t_lo, t_hi]: the simulated curve is
+/// interpolated at the reference times shifted by ΔT ∈ [0, 0.3] (the best shift by mean error).
+pub fn compare_front(
+    samples: &[(f64, f64)],
+    reference: &[(f64, f64)],
+    t_lo: f64,
+    t_hi: f64,
+) -> FrontReport {
+    let mut best: Option<FrontReport> = None;
+    for k in 0..=30 {
+        let shift = 0.01 * k as f64;
+        let errs: Vec<f64> = reference
+            .iter()
+            .filter(|(t, _)| *t >= t_lo && *t <= t_hi)
+            .filter(|(t, _)| t + shift <= samples.last().map_or(0.0, |s| s.0))
+            .map(|&(t, z)| (interpolate(samples, t + shift) - z).abs() / z)
+            .collect();
+        if errs.is_empty() {
+            continue;
+        }
+        let mean = errs.iter().sum::<f64>() / errs.len() as f64;
+        if best.as_ref().is_none_or(|b| mean < b.mean_error) {
+            best = Some(FrontReport {
+                shift,
+                max_error: errs.iter().cloned().fold(0.0, f64::max),
+                mean_error: mean,
+                slope: 0.0,
+                points: errs.len(),
+            });
+        }
+    }
+    let mut r = best.unwrap_or(FrontReport {
+        shift: 0.0,
+        max_error: f64::INFINITY,
+        mean_error: f64::INFINITY,
+        slope: 0.0,
+        points: 0,
+    });
+    r.slope = (interpolate(samples, 3.0 + r.shift) - interpolate(samples, 1.0 + r.shift)) / 2.0;
+    r
+}
+
+/// Least-squares slope and intercept of y against x.
+pub fn linear_fit(x: &[f64], y: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
+    let slope = sxy / sxx;
+    (slope, my - slope * mx)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn front_comparison_recovers_a_known_shift_and_error() {
+        let curve = |scale: f64, delay: f64| -> Vec<(f64, f64)> {
+            (0..400)
+                .map(|i| {
+                    (
+                        i as f64 * 0.01,
+                        scale * interpolate(&MARTIN_MOYCE_FRONT, i as f64 * 0.01 - delay),
+                    )
+                })
+                .collect()
+        };
+        // The reference delayed by 0.12: the gate shift absorbs it.
+        let r = compare_front(&curve(1.0, 0.12), &MARTIN_MOYCE_FRONT, 0.8, 3.0);
+        assert!(
+            (r.shift - 0.12).abs() < 0.011 && r.mean_error < 1e-3,
+            "{r:?}"
+        );
+        // 3% too far: no shift helps (a shift only moves the front further).
+        let r = compare_front(&curve(1.03, 0.0), &MARTIN_MOYCE_FRONT, 0.8, 3.0);
+        assert!(
+            r.shift == 0.0
+                && (r.mean_error - 0.03).abs() < 1e-3
+                && (r.max_error - 0.03).abs() < 1e-3,
+            "{r:?}"
+        );
+        assert!(r.slope > 1.0 && r.slope < 1.5, "{r:?}");
+    }
+
+    #[test]
+    fn surge_front_ignores_isolated_particles() {
+        let mut pos: Vec<Vec3> = (0..1000)
+            .map(|i| Vec3::new(i as f32 * 1e-3, 0.0, 0.0))
+            .collect();
+        let mut nb = vec![10u32; 1000];
+        pos.push(Vec3::new(5.0, 0.0, 0.0));
+        nb.push(0);
+        let f = surge_front(&pos, &nb, 0.0);
+        assert!((f - 0.995).abs() < 2e-3, "{f}");
+        assert_eq!(linear_fit(&[0.0, 1.0, 2.0], &[1.0, 3.0, 5.0]), (2.0, 1.0));
+    }
+}
