@@ -1,0 +1,177 @@
+//! Writing a file so that readers see either the old file or the complete new one.
+
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, BufWriter};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use thiserror::Error;
+
+/// A file that could not be written; any earlier file at `path` is left as it was.
+#[derive(Debug, Error)]
+#[error("cannot write {path}: {stage}: {error}", path = path.display())]
+pub struct WriteError {
+    /// The file that was to be written.
+    pub path: PathBuf,
+    /// What failed: "create temporary file", "write", "sync", "rename".
+    pub stage: &'static str,
+    /// The cause (already part of the message, so not repeated as `source()`).
+    pub error: io::Error,
+}
+
+/// Removes the temporary file unless the write completed (also on a panic in the writer).
+struct TempFile {
+    path: PathBuf,
+    armed: bool,
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        if self.armed {
+            let _ = fs::remove_file(&self.path);
+        }
+    }
+}
+
+static COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// Writes `path` atomically: `write` fills a temporary file in the same folder, which is then
+/// flushed, synced to disk and renamed onto `path`. On any error (or a panic in `write`) the
+/// temporary file is removed and an earlier file at `path` is left intact.
+///
+/// ```
+/// use std::io::Write;
+/// let path = std::env::temp_dir().join(format!("sph-atomic-doc-{}.txt", std::process::id()));
+/// sph_core::io::atomic_write(&path, |w| w.write_all(b"hello")).unwrap();
+/// assert_eq!(std::fs::read(&path).unwrap(), b"hello");
+/// # std::fs::remove_file(&path).unwrap();
+/// ```
+pub fn atomic_write<F>(path: &Path, write: F) -> Result<(), WriteError>
+where
+    F: FnOnce(&mut BufWriter<File>) -> io::Result<()>,
+{
+    let err = |stage: &'static str| {
+        move |error: io::Error| WriteError {
+            path: path.to_owned(),
+            stage,
+            error,
+        }
+    };
+    let name = path.file_name().ok_or_else(|| {
+        err("file name")(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "the path names no file",
+        ))
+    })?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let tmp_name = format!(
+        ".{}.{}-{}.tmp",
+        name.to_string_lossy(),
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    );
+    let mut tmp = TempFile {
+        path: dir.join(tmp_name),
+        armed: false,
+    };
+    let file = OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&tmp.path)
+        .map_err(err("create temporary file"))?;
+    tmp.armed = true;
+    let mut w = BufWriter::with_capacity(1 << 20, file);
+    write(&mut w).map_err(err("write"))?;
+    let file = w.into_inner().map_err(|e| err("write")(e.into_error()))?;
+    file.sync_all().map_err(err("sync"))?;
+    drop(file);
+    fs::rename(&tmp.path, path).map_err(err("rename"))?;
+    tmp.armed = false;
+    // Make the rename itself durable; not every platform can open a folder, so best effort.
+    #[cfg(unix)]
+    if let Ok(d) = File::open(dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("sph-atomic-{}-{name}", std::process::id()));
+        let _ = fs::remove_dir_all(&d);
+        fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn entries(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn writes_and_replaces() {
+        let d = scratch("replace");
+        let p = d.join("a.txt");
+        atomic_write(&p, |w| w.write_all(b"one")).unwrap();
+        atomic_write(&p, |w| w.write_all(b"two, longer")).unwrap();
+        assert_eq!(fs::read(&p).unwrap(), b"two, longer");
+        assert_eq!(entries(&d), ["a.txt"]);
+        fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_failing_writer_leaves_the_old_file_and_no_temporary() {
+        let d = scratch("fail");
+        let p = d.join("a.txt");
+        fs::write(&p, b"old").unwrap();
+        let e = atomic_write(&p, |w| {
+            w.write_all(b"half of the new")?;
+            Err(io::Error::other("disk on fire"))
+        })
+        .unwrap_err();
+        assert_eq!(e.stage, "write");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("a.txt") && msg.contains("disk on fire"),
+            "{msg}"
+        );
+        assert_eq!(fs::read(&p).unwrap(), b"old");
+        assert_eq!(entries(&d), ["a.txt"]);
+        fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_panicking_writer_leaves_no_temporary() {
+        let d = scratch("panic");
+        let p = d.join("a.txt");
+        let r = std::panic::catch_unwind(|| {
+            let _ = atomic_write(&p, |w| {
+                w.write_all(b"x")?;
+                panic!("writer panics");
+            });
+        });
+        assert!(r.is_err());
+        assert!(entries(&d).is_empty());
+        fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_missing_folder_is_an_error_naming_the_file() {
+        let d = scratch("missing");
+        let p = d.join("no/such/folder/a.txt");
+        let e = atomic_write(&p, |w| w.write_all(b"x")).unwrap_err();
+        assert_eq!(e.stage, "create temporary file");
+        assert!(e.to_string().contains("no/such/folder/a.txt"), "{e}");
+        fs::remove_dir_all(&d).unwrap();
+    }
+}
