@@ -25,5 +25,6 @@ pub mod kernels;
 pub mod params;
 pub mod reference;
 pub mod scene;
+pub mod surface;
 
 pub use params::{Derived, Formulation, ParamError, SimParams};

@@ -1,0 +1,295 @@
+//! The metaball scalar field and the grid it is sampled on.
+//!
+//! Each particle contributes f(s) = 1 − 6s⁵ + 15s⁴ − 10s³, s = r/R, for s < 1 (a quintic
+//! that falls smoothly from 1 to 0 with zero first and second derivatives at both ends; f(½) =
+//! ½, so one particle alone at iso ½ is a sphere of radius R/2). Contributions are summed.
+
+use glam::{UVec3, Vec3};
+use rayon::prelude::*;
+
+/// The metaball falloff f(s) = 1 − 6s⁵ + 15s⁴ − 10s³ for 0 ≤ s < 1, else 0.
+#[inline]
+pub fn metaball(s: f32) -> f32 {
+    if s >= 1.0 {
+        return 0.0;
+    }
+    let s3 = s * s * s;
+    1.0 + s3 * (-10.0 + s * (15.0 - 6.0 * s))
+}
+
+/// Field value inside a large block of fluid: Σ f(|x_j|/R) over an infinite cubic lattice of
+/// spacing Δx, evaluated at a lattice site, for `ratio` = R/Δx. Dividing the field by it makes
+/// the interior of a fluid read 1 and a flat free surface read ½. For large ratios it tends
+/// to the continuum value 4π·(5/84)·ratio³ ≈ 0.748·ratio³.
+pub fn lattice_plateau(ratio: f64) -> f64 {
+    let n = ratio.ceil() as i64;
+    let mut sum = 0.0f64;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let s = ((i * i + j * j + k * k) as f64).sqrt() / ratio;
+                if s < 1.0 {
+                    sum += 1.0 - s * s * s * (10.0 - s * (15.0 - 6.0 * s));
+                }
+            }
+        }
+    }
+    sum
+}
+
+/// A regular grid of sample points: point (i, j, k) lies at `origin + (i, j, k)·cell`.
+/// Points are stored x fastest, then y, then z ([`Grid::index`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grid {
+    /// Position of point (0, 0, 0) [m]; always a whole multiple of `cell` on every axis, so
+    /// meshes of different frames share one lattice of sample points.
+    pub origin: Vec3,
+    /// Distance between neighbouring points [m].
+    pub cell: f32,
+    /// Number of points along each axis (cells are one fewer).
+    pub dims: UVec3,
+}
+
+impl Grid {
+    /// The grid over the bounding box of `positions`, padded by `radius` (where the field of
+    /// the outermost particles ends) and one more cell: the two outermost layers of points on
+    /// every side lie at least `radius` from every particle, so their field is exactly 0 and
+    /// the iso-surface is closed everywhere, walls included. `None` when there is no position.
+    /// Positions must be finite.
+    pub fn around(positions: &[Vec3], radius: f32, cell: f32) -> Option<Grid> {
+        let first = *positions.first()?;
+        let (lo, hi) = positions
+            .iter()
+            .fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+        let i0 = ((lo - radius) / cell).floor() - 1.0;
+        let i1 = ((hi + radius) / cell).ceil() + 1.0;
+        let dims = (i1 - i0 + 1.0).as_uvec3();
+        Some(Grid {
+            origin: i0 * cell,
+            cell,
+            dims,
+        })
+    }
+
+    /// Number of grid points.
+    pub fn len(&self) -> usize {
+        self.dims.x as usize * self.dims.y as usize * self.dims.z as usize
+    }
+
+    /// True when the grid has no point.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Linear index of point (x, y, z).
+    #[inline]
+    pub fn index(&self, x: u32, y: u32, z: u32) -> usize {
+        x as usize + self.dims.x as usize * (y as usize + self.dims.y as usize * z as usize)
+    }
+
+    /// Position of point (x, y, z) [m].
+    #[inline]
+    pub fn point(&self, x: u32, y: u32, z: u32) -> Vec3 {
+        self.origin + UVec3::new(x, y, z).as_vec3() * self.cell
+    }
+}
+
+/// Values sampled at the points of a [`Grid`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScalarField {
+    /// Where the values are.
+    pub grid: Grid,
+    /// One value per grid point, in [`Grid::index`] order.
+    pub values: Vec<f32>,
+}
+
+impl ScalarField {
+    /// Value at point (x, y, z).
+    #[inline]
+    pub fn at(&self, x: u32, y: u32, z: u32) -> f32 {
+        self.values[self.grid.index(x, y, z)]
+    }
+
+    /// ∇f at point (x, y, z) by central differences (one-sided on the grid's faces) [1/m].
+    pub fn gradient(&self, x: u32, y: u32, z: u32) -> Vec3 {
+        let d = self.grid.dims;
+        let diff = |lo: f32, hi: f32, steps: u32| {
+            if steps == 0 {
+                0.0
+            } else {
+                (hi - lo) / (steps as f32 * self.grid.cell)
+            }
+        };
+        let (xm, xp) = (x.saturating_sub(1), (x + 1).min(d.x - 1));
+        let (ym, yp) = (y.saturating_sub(1), (y + 1).min(d.y - 1));
+        let (zm, zp) = (z.saturating_sub(1), (z + 1).min(d.z - 1));
+        Vec3::new(
+            diff(self.at(xm, y, z), self.at(xp, y, z), xp - xm),
+            diff(self.at(x, ym, z), self.at(x, yp, z), yp - ym),
+            diff(self.at(x, y, zm), self.at(x, y, zp), zp - zm),
+        )
+    }
+}
+
+/// Number of z-planes of points that one parallel task fills.
+const SLAB: u32 = 4;
+
+/// The summed metaball field Σ_j f(|x − x_j|/R) of `positions` at every point of `grid`,
+/// unnormalised (`radius` = R [m]).
+///
+/// Each particle is splatted into the points within R of it. The grid is cut into slabs of
+/// z-planes filled in parallel; each slab adds the particles that reach it in their input
+/// order, so the result is bitwise the same for any number of threads.
+pub fn metaball_field(positions: &[Vec3], grid: &Grid, radius: f32) -> ScalarField {
+    let mut values = vec![0.0f32; grid.len()];
+    if grid.is_empty() {
+        return ScalarField {
+            grid: *grid,
+            values,
+        };
+    }
+    let d = grid.dims;
+    let inv_cell = 1.0 / grid.cell;
+    // The range of points within `radius` of a coordinate along one axis (clamped).
+    let range = |c: f32, o: f32, n: u32| -> Option<(u32, u32)> {
+        let lo = ((c - radius - o) * inv_cell).ceil().max(0.0);
+        let hi = ((c + radius - o) * inv_cell).floor().min(n as f32 - 1.0);
+        (lo <= hi).then_some((lo as u32, hi as u32))
+    };
+    let slabs = d.z.div_ceil(SLAB) as usize;
+    let mut lists: Vec<Vec<u32>> = vec![Vec::new(); slabs];
+    for (i, p) in positions.iter().enumerate() {
+        if let Some((z0, z1)) = range(p.z, grid.origin.z, d.z) {
+            for list in &mut lists[(z0 / SLAB) as usize..=(z1 / SLAB) as usize] {
+                list.push(i as u32);
+            }
+        }
+    }
+    let plane = d.x as usize * d.y as usize;
+    let r2 = radius * radius;
+    let inv_r = 1.0 / radius;
+    values
+        .par_chunks_mut(plane * SLAB as usize)
+        .zip(lists.par_iter())
+        .enumerate()
+        .for_each(|(s, (slab, list))| {
+            let zs = s as u32 * SLAB;
+            let ze = (zs + SLAB).min(d.z) - 1;
+            for &i in list {
+                let p = positions[i as usize];
+                let (Some((x0, x1)), Some((y0, y1)), Some((z0, z1))) = (
+                    range(p.x, grid.origin.x, d.x),
+                    range(p.y, grid.origin.y, d.y),
+                    range(p.z, grid.origin.z, d.z),
+                ) else {
+                    continue;
+                };
+                for z in z0.max(zs)..=z1.min(ze) {
+                    let dz = grid.origin.z + z as f32 * grid.cell - p.z;
+                    let dz2 = dz * dz;
+                    for y in y0..=y1 {
+                        let dy = grid.origin.y + y as f32 * grid.cell - p.y;
+                        let dyz2 = dy * dy + dz2;
+                        if dyz2 >= r2 {
+                            continue;
+                        }
+                        let row = (z - zs) as usize * plane + y as usize * d.x as usize;
+                        for x in x0..=x1 {
+                            let dx = grid.origin.x + x as f32 * grid.cell - p.x;
+                            let q2 = dx * dx + dyz2;
+                            if q2 < r2 {
+                                slab[row + x as usize] += metaball(q2.sqrt() * inv_r);
+                            }
+                        }
+                    }
+                }
+            }
+        });
+    ScalarField {
+        grid: *grid,
+        values,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn falloff_is_smooth_and_half_at_half() {
+        assert_eq!(metaball(0.0), 1.0);
+        assert_eq!(metaball(0.5), 0.5);
+        assert_eq!(metaball(1.0), 0.0);
+        assert!(metaball(0.999).abs() < 1e-6);
+        // f(s) + f(1 − s) = 1 (odd symmetry about s = ½).
+        for i in 0..=100 {
+            let s = i as f32 / 100.0;
+            assert!(
+                (metaball(s) + metaball(1.0 - s) - 1.0).abs() < 1e-6,
+                "s={s}"
+            );
+        }
+    }
+
+    #[test]
+    fn plateau_tends_to_the_continuum_value() {
+        let cont = |r: f64| 4.0 * std::f64::consts::PI * 5.0 / 84.0 * r * r * r;
+        for (ratio, tol) in [(2.0, 0.02), (3.0, 0.005), (6.0, 0.001)] {
+            let p = lattice_plateau(ratio);
+            assert!((p / cont(ratio) - 1.0).abs() < tol, "ratio {ratio}: {p}");
+        }
+        // One lattice site inside the support: only the particle itself counts.
+        assert_eq!(lattice_plateau(0.9), 1.0);
+    }
+
+    #[test]
+    fn grid_is_aligned_and_padded() {
+        let pos = [Vec3::new(0.013, -0.2, 1.0), Vec3::new(0.05, -0.1, 1.02)];
+        let (r, c) = (0.02, 0.005);
+        let g = Grid::around(&pos, r, c).unwrap();
+        let o = g.origin / c;
+        assert!((o - o.round()).abs().max_element() < 1e-3, "origin {o}");
+        let last = g.point(g.dims.x - 1, g.dims.y - 1, g.dims.z - 1);
+        for p in pos {
+            assert!((p - g.origin).min_element() >= r + c - 1e-5);
+            assert!((last - p).min_element() >= r + c - 1e-5);
+        }
+        assert!(Grid::around(&[], r, c).is_none());
+    }
+
+    #[test]
+    fn splat_matches_direct_sum_and_is_deterministic() {
+        let mut seed = 11u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let pos: Vec<Vec3> = (0..300)
+            .map(|_| Vec3::new(rnd(), rnd() * 0.5, rnd() * 0.7))
+            .collect();
+        let r = 0.12;
+        let g = Grid::around(&pos, r, 0.03).unwrap();
+        let f = metaball_field(&pos, &g, r);
+        for z in (0..g.dims.z).step_by(3) {
+            for y in (0..g.dims.y).step_by(2) {
+                for x in 0..g.dims.x {
+                    let q = g.point(x, y, z);
+                    let direct: f32 = pos.iter().map(|p| metaball(q.distance(*p) / r)).sum();
+                    let v = f.at(x, y, z);
+                    assert!(
+                        (v - direct).abs() < 1e-4 * direct.max(1.0),
+                        "{v} vs {direct}"
+                    );
+                }
+            }
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let serial = pool.install(|| metaball_field(&pos, &g, r));
+        assert_eq!(serial, f);
+    }
+}

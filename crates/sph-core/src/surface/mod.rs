@@ -1,0 +1,217 @@
+//! Surface reconstruction: the CPU reference of the fluid's surface mesh.
+//!
+//! The original program's method, made exact and closed:
+//!
+//! 1. **Field** ([`field`]). Every particle contributes the metaball falloff
+//!    f(s) = 1 − 6s⁵ + 15s⁴ − 10s³, s = r/R, within its influence radius R (larger than the
+//!    SPH support h, so the surface is smooth rather than a heap of balls). The sum is sampled
+//!    on a grid of cell size c over the particles' bounding box, padded by R and one cell so
+//!    that at least one layer of empty points surrounds the fluid: the mesh is closed, also
+//!    where the fluid touches a wall. Each particle is splatted only into the points within R.
+//! 2. **Normalisation.** The field is read relative to its plateau P = Σ f(|x_j|/R) over an
+//!    infinite lattice of the particle spacing Δx ([`field::lattice_plateau`]): the interior of
+//!    the fluid reads 1 and a flat free surface, half a spacing beyond the outermost particles
+//!    (where each particle's Δx³ of volume ends), reads ½. So [`SurfaceParams::iso`] = ½
+//!    gives a mesh whose volume is that of the fluid, N·m/ρ0, up to the rounding of edges and
+//!    corners (a loss of order R²/L² for a block of side L). In practice the raw field is
+//!    contoured at iso·P.
+//! 3. **Marching cubes** ([`marching`]) with the full 256-case table ([`tables`]), one vertex
+//!    per crossed grid edge shared by the cells around it (welded), normals −∇f from central
+//!    differences, triangles counter-clockwise seen from outside.
+//!
+//! A consequence of the normalisation: a particle with few neighbours does not reach iso·P
+//! (an isolated particle peaks at 1/P ≈ 0.1 of the plateau at R = 2.5Δx), so single flying
+//! droplets leave no surface; clusters of a few particles do.
+//!
+//! ```
+//! use glam::Vec3;
+//! use sph_core::surface::{reconstruct, SurfaceParams};
+//! let dx = 0.01;
+//! let cube: Vec<Vec3> = (0..1000)
+//!     .map(|i| Vec3::new((i % 10) as f32, (i / 10 % 10) as f32, (i / 100) as f32) * dx)
+//!     .collect();
+//! let mesh = reconstruct(&cube, dx, &SurfaceParams::default()).unwrap();
+//! assert!(mesh.is_closed_manifold());
+//! assert_eq!(mesh.euler_characteristic(), 2);
+//! let fluid = 1000.0 * (dx as f64).powi(3);
+//! assert!((mesh.volume() / fluid - 1.0).abs() < 0.1);
+//! ```
+
+pub mod field;
+pub mod marching;
+pub mod mesh;
+pub mod tables;
+
+#[cfg(test)]
+mod tests;
+
+pub use field::{lattice_plateau, metaball, metaball_field, Grid, ScalarField};
+pub use marching::marching_cubes;
+pub use mesh::{Mesh, MeshDefect};
+
+use glam::{UVec3, Vec3};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Most grid points [`reconstruct`] samples (2³⁰, 4 GiB of field values).
+pub const MAX_GRID_POINTS: u64 = 1 << 30;
+
+/// Settings of the surface reconstruction. Lengths are in units of the particle spacing Δx
+/// (the spacing of the initial lattice, `SimParams::spacing`), so one setting suits every
+/// resolution of a scene.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SurfaceParams {
+    /// Influence radius R of each particle [Δx]. Default 2.5 (larger than the usual
+    /// h = 2Δx). Allowed 1–16. Larger is smoother but rounds edges and corners more (the
+    /// volume of a block 20Δx across falls by about 1% per 0.5 added) and costs ∝ R³ per
+    /// particle; below 2 the surface shows the particles as bumps.
+    pub radius: f32,
+    /// Edge length c of the sampling grid's cells [Δx]. Default 0.5. At most radius/2 and at
+    /// least radius/64. Time and memory grow as 1/c³; the volume error of marching cubes
+    /// falls about as c² (see `../shared/VALIDATION.md`).
+    pub cell: f32,
+    /// Iso value of the normalised field (1 in the bulk of the fluid) [dimensionless].
+    /// Default 0.5: a flat surface lies half a spacing beyond its outermost particles and the
+    /// mesh encloses the fluid's volume. Allowed (0, 1); higher values shrink the mesh.
+    pub iso: f32,
+}
+
+impl Default for SurfaceParams {
+    fn default() -> Self {
+        Self {
+            radius: 2.5,
+            cell: 0.5,
+            iso: 0.5,
+        }
+    }
+}
+
+/// A reconstruction that cannot be done.
+#[derive(Debug, Error, PartialEq)]
+pub enum SurfaceError {
+    /// A parameter that is NaN or infinite.
+    #[error("surface parameter `{field}` is not finite ({value})")]
+    NonFinite { field: &'static str, value: f32 },
+    /// A parameter outside its range.
+    #[error("surface parameter `{field}` = {value} is outside {range}")]
+    OutOfRange {
+        field: &'static str,
+        value: f32,
+        range: &'static str,
+    },
+    /// The cell too large or too small for the radius.
+    #[error("surface cell = {cell} spacings must lie within radius/64 ..= radius/2 = {min} ..= {max} for radius = {radius}")]
+    CellForRadius {
+        cell: f32,
+        radius: f32,
+        min: f32,
+        max: f32,
+    },
+    /// The particle spacing is not a positive finite length.
+    #[error("particle spacing must be a finite length > 0 m, got {0}")]
+    Spacing(f32),
+    /// A particle position that is NaN or infinite.
+    #[error("particle {index} has a non-finite position {pos:?}")]
+    NonFiniteParticle { index: usize, pos: Vec3 },
+    /// The sampling grid would be too large.
+    #[error("the surface grid would have {dims} = {points} points, more than {max}: raise `cell` or mesh a smaller region")]
+    GridTooLarge { dims: UVec3, points: u64, max: u64 },
+}
+
+impl SurfaceParams {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), SurfaceError> {
+        for (field, value) in [
+            ("radius", self.radius),
+            ("cell", self.cell),
+            ("iso", self.iso),
+        ] {
+            if !value.is_finite() {
+                return Err(SurfaceError::NonFinite { field, value });
+            }
+        }
+        if !(1.0..=16.0).contains(&self.radius) {
+            return Err(SurfaceError::OutOfRange {
+                field: "radius",
+                value: self.radius,
+                range: "[1, 16] particle spacings",
+            });
+        }
+        let (min, max) = (self.radius / 64.0, self.radius / 2.0);
+        if !(min..=max).contains(&self.cell) {
+            return Err(SurfaceError::CellForRadius {
+                cell: self.cell,
+                radius: self.radius,
+                min,
+                max,
+            });
+        }
+        if !(self.iso > 0.0 && self.iso < 1.0) {
+            return Err(SurfaceError::OutOfRange {
+                field: "iso",
+                value: self.iso,
+                range: "(0, 1)",
+            });
+        }
+        Ok(())
+    }
+
+    /// Plateau of the raw field, P = Σ f(|x_j|/R) over the lattice of spacing Δx.
+    pub fn plateau(&self) -> f32 {
+        lattice_plateau(self.radius as f64) as f32
+    }
+
+    /// The value at which the raw (unnormalised) field is contoured: iso·P.
+    pub fn raw_iso(&self) -> f32 {
+        self.iso * self.plateau()
+    }
+}
+
+/// The sampling grid [`reconstruct`] uses for these particles (`None` when there is none),
+/// with every check it makes.
+pub fn surface_grid(
+    positions: &[Vec3],
+    spacing: f32,
+    params: &SurfaceParams,
+) -> Result<Option<Grid>, SurfaceError> {
+    params.validate()?;
+    if !(spacing.is_finite() && spacing > 0.0) {
+        return Err(SurfaceError::Spacing(spacing));
+    }
+    if let Some(index) = positions.iter().position(|p| !p.is_finite()) {
+        return Err(SurfaceError::NonFiniteParticle {
+            index,
+            pos: positions[index],
+        });
+    }
+    let Some(grid) = Grid::around(positions, params.radius * spacing, params.cell * spacing) else {
+        return Ok(None);
+    };
+    let points = grid.dims.as_u64vec3().element_product();
+    if points > MAX_GRID_POINTS {
+        return Err(SurfaceError::GridTooLarge {
+            dims: grid.dims,
+            points,
+            max: MAX_GRID_POINTS,
+        });
+    }
+    Ok(Some(grid))
+}
+
+/// The surface mesh of the fluid whose particles are at `positions` [m], for particles of
+/// lattice spacing `spacing` [m]. No particle gives an empty mesh.
+///
+/// The mesh is closed, welded and oriented outward wherever the fluid is (it does not
+/// depend on the box walls); it is the same for any number of threads.
+pub fn reconstruct(
+    positions: &[Vec3],
+    spacing: f32,
+    params: &SurfaceParams,
+) -> Result<Mesh, SurfaceError> {
+    let Some(grid) = surface_grid(positions, spacing, params)? else {
+        return Ok(Mesh::default());
+    };
+    let field = metaball_field(positions, &grid, params.radius * spacing);
+    Ok(marching_cubes(&field, params.raw_iso()))
+}

@@ -1,0 +1,324 @@
+//! The checks of `../shared/VALIDATION.md`, "Surface meshes".
+
+use super::*;
+use crate::params::SimParams;
+use crate::scene::{Block, Scene};
+use glam::Vec3;
+
+/// A small seeded generator (PCG-style LCG), uniform in [0, 1).
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f32 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 40) as f32 / (1u64 << 24) as f32
+    }
+    fn vec3(&mut self) -> Vec3 {
+        Vec3::new(self.next(), self.next(), self.next())
+    }
+}
+
+/// One metaball of radius `r` at `center`, contoured at ½ on a grid of cell `c`.
+fn one_ball(center: Vec3, r: f32, c: f32) -> Mesh {
+    let grid = Grid::around(&[center], r, c).unwrap();
+    marching_cubes(&metaball_field(&[center], &grid, r), 0.5)
+}
+
+fn assert_closed_sphere_like(m: &Mesh, what: &str) {
+    if let Err(e) = m.check_closed_manifold() {
+        panic!("{what}: {e}");
+    }
+    assert_eq!(m.euler_characteristic(), 2, "{what}");
+    assert!(m.volume() > 0.0, "{what}: signed volume {}", m.volume());
+}
+
+#[test]
+fn one_metaball_is_a_sphere_of_half_its_radius() {
+    let c = 0.01f32;
+    // Off the grid's symmetry so that every case of the table around a sphere occurs.
+    let center = Vec3::new(0.3137, -0.2718, 0.1414);
+    let mut table = Vec::new();
+    for cells_per_radius in [2u32, 4, 8, 16] {
+        let r = 2.0 * cells_per_radius as f32 * c;
+        let m = one_ball(center, r, c);
+        let what = format!("{cells_per_radius} cells per radius");
+        assert_closed_sphere_like(&m, &what);
+        let exact = 4.0 / 3.0 * std::f64::consts::PI * (0.5 * r as f64).powi(3);
+        let err = m.volume() / exact - 1.0;
+        let mut worst = 1.0f32;
+        for (p, n) in m.positions.iter().zip(&m.normals) {
+            worst = worst.min(n.dot((*p - center).normalize()));
+            assert!((n.length() - 1.0).abs() < 1e-5);
+        }
+        println!(
+            "{cells_per_radius:>2} cells per radius: {} triangles, volume error {:+.2}%, worst n·r̂ {worst:.5}",
+            m.triangle_count(),
+            100.0 * err
+        );
+        table.push((cells_per_radius, err, worst));
+    }
+    // VALIDATION.md: −15.3% at 2, −3.7% at 4, −0.9% at 8, −0.2% at 16 cells per radius.
+    let expect = [
+        (-0.20, -0.10),
+        (-0.050, -0.025),
+        (-0.012, -0.006),
+        (-0.004, -0.001),
+    ];
+    for ((k, err, worst), (lo, hi)) in table.iter().zip(expect) {
+        assert!(
+            (lo..hi).contains(err),
+            "{k} cells per radius: volume error {err:+.4} outside [{lo}, {hi})"
+        );
+        if *k >= 4 {
+            assert!(*worst > 0.99, "{k} cells per radius: n·r̂ = {worst}");
+        }
+    }
+    assert!(table[2].1.abs() < 0.01 && table[3].1.abs() < 0.01);
+}
+
+#[test]
+fn spheres_anywhere_on_the_grid_are_closed_and_outward() {
+    let mut rng = Rng(5);
+    for i in 0..20 {
+        let center = rng.vec3() - 0.5;
+        let r = 0.02 + 0.06 * rng.next();
+        let m = one_ball(center, r, 0.01);
+        assert_closed_sphere_like(&m, &format!("ball {i} at {center} radius {r}"));
+    }
+}
+
+/// Counts cell faces whose corners alternate in and out (the saddles of the table).
+fn ambiguous_faces(f: &ScalarField, iso: f32) -> usize {
+    let d = f.grid.dims;
+    let mut n = 0;
+    let ins = |x, y, z| f.at(x, y, z) >= iso;
+    for z in 0..d.z - 1 {
+        for y in 0..d.y - 1 {
+            for x in 0..d.x - 1 {
+                let c = [
+                    ins(x, y, z),
+                    ins(x + 1, y, z),
+                    ins(x + 1, y + 1, z),
+                    ins(x, y + 1, z),
+                ];
+                if c[0] == c[2] && c[1] == c[3] && c[0] != c[1] {
+                    n += 1;
+                }
+            }
+        }
+    }
+    n
+}
+
+#[test]
+fn random_noise_fields_stay_closed_and_manifold() {
+    // White noise in [0, 1) at iso ½ gives a saddle on about one face in eight: every case
+    // of the table, ambiguous ones included, many times. Zero on the grid's faces closes it.
+    for seed in 1..=4u64 {
+        let mut rng = Rng(seed);
+        let grid = Grid {
+            origin: Vec3::new(-0.1, 0.2, 0.05),
+            cell: 0.01,
+            dims: glam::UVec3::new(24, 19, 21),
+        };
+        let d = grid.dims;
+        let mut values = vec![0.0; grid.len()];
+        for z in 1..d.z - 1 {
+            for y in 1..d.y - 1 {
+                for x in 1..d.x - 1 {
+                    values[grid.index(x, y, z)] = rng.next();
+                }
+            }
+        }
+        let f = ScalarField { grid, values };
+        let saddles = ambiguous_faces(&f, 0.5);
+        assert!(saddles > 500, "seed {seed}: only {saddles} ambiguous faces");
+        let m = marching_cubes(&f, 0.5);
+        if let Err(e) = m.check_closed_manifold() {
+            panic!("seed {seed}: {e}");
+        }
+        assert!(m.volume() > 0.0, "seed {seed}");
+        assert!(m.triangle_count() > 5000);
+    }
+}
+
+#[test]
+fn random_particle_clouds_stay_closed_and_manifold() {
+    // Sparse, irregular clouds: many thin necks and saddles of the metaball field itself.
+    for seed in 1..=3u64 {
+        let mut rng = Rng(100 + seed);
+        let dx = 0.01;
+        let pos: Vec<Vec3> = (0..2500)
+            .map(|_| rng.vec3() * Vec3::new(0.25, 0.18, 0.2))
+            .collect();
+        // Mean normalised field ≈ 0.3; coarse cells put many necks inside single cells.
+        for iso in [0.15, 0.25, 0.35] {
+            let params = SurfaceParams {
+                radius: 2.0,
+                cell: 1.0,
+                iso,
+            };
+            let grid = surface_grid(&pos, dx, &params).unwrap().unwrap();
+            let field = metaball_field(&pos, &grid, params.radius * dx);
+            let saddles = ambiguous_faces(&field, params.raw_iso());
+            let m = reconstruct(&pos, dx, &params).unwrap();
+            if let Err(e) = m.check_closed_manifold() {
+                panic!("seed {seed} iso {iso}: {e}");
+            }
+            assert!(m.volume() > 0.0);
+            assert!(
+                saddles > 30,
+                "seed {seed} iso {iso}: {saddles} ambiguous faces"
+            );
+            println!(
+                "seed {seed} iso {iso}: {} triangles, {saddles} ambiguous faces, χ = {}",
+                m.triangle_count(),
+                m.euler_characteristic()
+            );
+        }
+    }
+}
+
+/// A jittered lattice block of `n`³ particles from a scene whose box it fills from its lower
+/// corner (so it touches three walls), with the scene's parameters.
+fn block_scene(n: u32, box_factor: f32) -> (Vec<Vec3>, SimParams) {
+    let dx = 0.005;
+    let side = n as f32 * dx;
+    let params = SimParams {
+        spacing: dx,
+        h: 2.0 * dx,
+        box_max: Vec3::splat(side * box_factor),
+        ..SimParams::default()
+    };
+    let scene = Scene {
+        name: "block".into(),
+        description: String::new(),
+        params,
+        blocks: vec![Block {
+            min: Vec3::ZERO,
+            max: Vec3::splat(side),
+            velocity: Vec3::ZERO,
+        }],
+        spheres: vec![],
+        jitter: 0.1,
+        seed: 3,
+    };
+    let pos: Vec<Vec3> = scene.particles().unwrap().iter().map(|p| p.pos).collect();
+    assert_eq!(pos.len(), (n * n * n) as usize);
+    (pos, params)
+}
+
+#[test]
+fn block_volume_matches_the_fluid() {
+    let (pos, sim) = block_scene(24, 2.0);
+    let fluid = pos.len() as f64 * sim.mass() as f64 / sim.rest_density as f64;
+    let params = SurfaceParams::default();
+    let m = reconstruct(&pos, sim.spacing, &params).unwrap();
+    assert_closed_sphere_like(&m, "block");
+    let err = m.volume() / fluid - 1.0;
+    println!(
+        "block of {} particles: mesh {:.4e} m³, N·m/ρ0 {fluid:.4e} m³, error {:+.2}%",
+        pos.len(),
+        m.volume(),
+        100.0 * err
+    );
+    assert!(err.abs() <= 0.05, "block volume error {err:+.4}");
+}
+
+#[test]
+fn block_against_the_walls_is_closed() {
+    // The box is exactly the block: the fluid touches all six walls.
+    let (pos, sim) = block_scene(20, 1.0);
+    let m = reconstruct(&pos, sim.spacing, &SurfaceParams::default()).unwrap();
+    assert_closed_sphere_like(&m, "block filling its box");
+    // The surface lies about half a spacing beyond the outermost particles, past the walls.
+    let lo = m.positions.iter().fold(Vec3::MAX, |a, p| a.min(*p));
+    let hi = m.positions.iter().fold(Vec3::MIN, |a, p| a.max(*p));
+    assert!(lo.max_element() < sim.box_min.min_element(), "{lo}");
+    assert!(hi.min_element() > sim.box_max.max_element(), "{hi}");
+}
+
+#[test]
+fn reconstruction_is_deterministic_and_validated() {
+    let (pos, sim) = block_scene(10, 3.0);
+    let params = SurfaceParams::default();
+    let m = reconstruct(&pos, sim.spacing, &params).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let serial = pool.install(|| reconstruct(&pos, sim.spacing, &params).unwrap());
+    assert_eq!(m, serial);
+
+    assert_eq!(reconstruct(&[], 0.01, &params), Ok(Mesh::default()));
+    assert_eq!(
+        reconstruct(&pos, 0.0, &params),
+        Err(SurfaceError::Spacing(0.0))
+    );
+    let mut bad = pos.clone();
+    bad[7].y = f32::NAN;
+    assert!(matches!(
+        reconstruct(&bad, sim.spacing, &params),
+        Err(SurfaceError::NonFiniteParticle { index: 7, .. })
+    ));
+    let far = [Vec3::ZERO, Vec3::splat(1000.0)];
+    assert!(matches!(
+        reconstruct(&far, 0.005, &params),
+        Err(SurfaceError::GridTooLarge { .. })
+    ));
+}
+
+#[test]
+fn parameters_are_checked_and_serialised() {
+    let base = SurfaceParams::default();
+    assert_eq!(base.validate(), Ok(()));
+    let cases = [
+        (
+            SurfaceParams {
+                radius: f32::NAN,
+                ..base
+            },
+            "`radius` is not finite",
+        ),
+        (
+            SurfaceParams {
+                radius: 0.02,
+                ..base
+            },
+            "`radius` = 0.02",
+        ),
+        (
+            SurfaceParams {
+                radius: 20.0,
+                ..base
+            },
+            "`radius` = 20",
+        ),
+        (SurfaceParams { cell: 0.0, ..base }, "cell = 0"),
+        (SurfaceParams { cell: 2.0, ..base }, "cell = 2"),
+        (SurfaceParams { iso: 1.0, ..base }, "`iso` = 1"),
+        (SurfaceParams { iso: -0.1, ..base }, "`iso` = -0.1"),
+        (
+            SurfaceParams {
+                iso: f32::INFINITY,
+                ..base
+            },
+            "`iso` is not finite",
+        ),
+    ];
+    for (p, expect) in cases {
+        let e = p.validate().unwrap_err().to_string();
+        assert!(e.contains(expect), "{e:?} should mention {expect:?}");
+        assert!(reconstruct(&[Vec3::ZERO], 0.01, &p).is_err());
+    }
+    let text = toml::to_string(&base).unwrap();
+    assert_eq!(toml::from_str::<SurfaceParams>(&text).unwrap(), base);
+    let partial: SurfaceParams = toml::from_str("iso = 0.6").unwrap();
+    assert_eq!(partial, SurfaceParams { iso: 0.6, ..base });
+    assert!(toml::from_str::<SurfaceParams>("radus = 3.0").is_err());
+    // The plateau makes the raw iso value scale with R³.
+    assert!((base.plateau() - lattice_plateau(2.5) as f32).abs() < 1e-6);
+    assert!(base.raw_iso() > 5.0);
+}
