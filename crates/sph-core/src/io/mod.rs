@@ -4,12 +4,18 @@
 //!   an error leaves any earlier file intact.
 //! - [`ply`]: particle files (binary little-endian PLY: `x y z vx vy vz density pressure id`)
 //!   and a PLY reader (ascii and binary little-endian).
+//! - [`obj`]: surface meshes as Wavefront OBJ (`v`, `vn`, `f a//a`) and an OBJ reader.
+//! - [`ply_mesh`]: surface meshes as binary little-endian PLY (`x y z nx ny nz`, face lists).
 
 pub mod atomic;
+pub mod obj;
 pub mod ply;
+pub mod ply_mesh;
 
 pub use atomic::{atomic_write, WriteError};
+pub use obj::{read_obj, read_obj_file, write_obj, write_obj_file, ObjError};
 pub use ply::{
     read_particles, read_particles_file, write_particles, write_particles_file, ParticleFields,
     PlyError, PlyParticles,
 };
+pub use ply_mesh::{write_mesh_ply, write_mesh_ply_file};

@@ -1,0 +1,238 @@
+//! Wavefront OBJ surface meshes.
+//!
+//! Written as `v x y z` lines, then `vn nx ny nz` lines (one normal per vertex, same order),
+//! then `f a//a b//b c//c` lines (1-based, counter-clockwise seen from outside), with each
+//! number printed in the shortest form that reads back to the same f32. Blender, ParaView and
+//! MeshLab read these files as they are.
+//!
+//! [`read_obj`] reads such files back and also the common variants of other tools: `f a`,
+//! `f a/t`, `f a/t/n`, negative (relative) indices, polygons (split into a fan), other lines
+//! (`vt`, `o`, `g`, `s`, `usemtl`, …) ignored. Normals are taken per vertex, from the `vn` a
+//! face names for it, else zero.
+
+use super::atomic::{atomic_write, WriteError};
+use crate::surface::Mesh;
+use glam::Vec3;
+use std::fs::File;
+use std::io::{self, BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Writes `mesh` as OBJ text. Each of `comments` becomes one `#` line (line breaks in it are
+/// replaced by spaces).
+pub fn write_obj<W: Write>(w: &mut W, mesh: &Mesh, comments: &[&str]) -> io::Result<()> {
+    writeln!(
+        w,
+        "# sph surface mesh: {} vertices, {} triangles, positions [m], outward normals",
+        mesh.positions.len(),
+        mesh.indices.len()
+    )?;
+    for c in comments {
+        writeln!(w, "# {}", c.replace(['\r', '\n'], " "))?;
+    }
+    for p in &mesh.positions {
+        writeln!(w, "v {} {} {}", p.x, p.y, p.z)?;
+    }
+    for n in &mesh.normals {
+        writeln!(w, "vn {} {} {}", n.x, n.y, n.z)?;
+    }
+    for t in &mesh.indices {
+        let [a, b, c] = t.map(|i| i as u64 + 1);
+        writeln!(w, "f {a}//{a} {b}//{b} {c}//{c}")?;
+    }
+    Ok(())
+}
+
+/// Writes an OBJ file atomically (see [`atomic_write`]).
+pub fn write_obj_file(path: &Path, mesh: &Mesh, comments: &[&str]) -> Result<(), WriteError> {
+    atomic_write(path, |w| write_obj(w, mesh, comments))
+}
+
+/// An OBJ file that cannot be read.
+#[derive(Debug, Error)]
+pub enum ObjError {
+    /// An error in a named file.
+    #[error("{path}: {error}", path = path.display())]
+    InFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        error: Box<ObjError>,
+    },
+    /// Reading failed.
+    #[error("read error: {0}")]
+    Io(#[from] io::Error),
+    /// A malformed line.
+    #[error("line {line}: {message}")]
+    Line {
+        /// Line number, from 1.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Resolves a 1-based (or negative, relative) OBJ index against `count` items.
+fn resolve(token: &str, count: usize, line: usize, what: &str) -> Result<usize, ObjError> {
+    let bad = |message: String| ObjError::Line { line, message };
+    let i: i64 = token
+        .parse()
+        .map_err(|_| bad(format!("{what} index `{token}` is not an integer")))?;
+    let r = match i {
+        i if i > 0 => i - 1,
+        i if i < 0 => count as i64 + i,
+        _ => return Err(bad(format!("{what} index 0 (OBJ indices start at 1)"))),
+    };
+    if r < 0 || r as usize >= count {
+        return Err(bad(format!(
+            "{what} index {i} is outside the {count} defined so far"
+        )));
+    }
+    Ok(r as usize)
+}
+
+/// Reads an OBJ mesh (see the module documentation for what is understood).
+pub fn read_obj<R: BufRead>(r: R) -> Result<Mesh, ObjError> {
+    let mut mesh = Mesh::default();
+    let mut vn: Vec<Vec3> = Vec::new();
+    let mut normal_of: Vec<Option<usize>> = Vec::new();
+    for (no, text) in r.lines().enumerate() {
+        let text = text?;
+        let line = no + 1;
+        let bad = |message: String| ObjError::Line { line, message };
+        let mut words = text.split_whitespace();
+        let Some(tag) = words.next() else { continue };
+        let mut floats = |n: usize| -> Result<Vec3, ObjError> {
+            let v: Vec<f32> = words
+                .by_ref()
+                .take(n)
+                .map(|w| {
+                    w.parse::<f32>()
+                        .map_err(|_| bad(format!("`{w}` is not a number")))
+                })
+                .collect::<Result<_, _>>()?;
+            if v.len() < n {
+                return Err(bad(format!("`{tag}` needs {n} numbers")));
+            }
+            Ok(Vec3::from_slice(&v))
+        };
+        match tag {
+            "v" => {
+                mesh.positions.push(floats(3)?);
+                normal_of.push(None);
+            }
+            "vn" => vn.push(floats(3)?),
+            "f" => {
+                let mut corners = Vec::with_capacity(4);
+                for w in words {
+                    let mut parts = w.split('/');
+                    let v = resolve(
+                        parts.next().unwrap_or(""),
+                        mesh.positions.len(),
+                        line,
+                        "vertex",
+                    )?;
+                    if let Some(n) = parts.nth(1).filter(|s| !s.is_empty()) {
+                        let n = resolve(n, vn.len(), line, "normal")?;
+                        normal_of[v] = Some(n);
+                    }
+                    corners.push(v as u32);
+                }
+                if corners.len() < 3 {
+                    return Err(bad(format!(
+                        "a face needs 3 vertices, got {}",
+                        corners.len()
+                    )));
+                }
+                for k in 1..corners.len() - 1 {
+                    mesh.indices.push([corners[0], corners[k], corners[k + 1]]);
+                }
+            }
+            _ => {}
+        }
+    }
+    mesh.normals = normal_of
+        .iter()
+        .map(|n| n.map_or(Vec3::ZERO, |i| vn[i]))
+        .collect();
+    Ok(mesh)
+}
+
+/// Reads an OBJ file.
+pub fn read_obj_file(path: &Path) -> Result<Mesh, ObjError> {
+    let in_file = |error: ObjError| ObjError::InFile {
+        path: path.to_owned(),
+        error: Box::new(error),
+    };
+    let file = File::open(path).map_err(|e| in_file(e.into()))?;
+    read_obj(BufReader::new(file)).map_err(in_file)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::{reconstruct, SurfaceParams};
+
+    fn droplet_mesh() -> Mesh {
+        let dx = 0.01;
+        let pos: Vec<Vec3> = (0..343)
+            .map(|i| Vec3::new((i % 7) as f32, (i / 7 % 7) as f32, (i / 49) as f32) * dx)
+            .filter(|p| p.distance(Vec3::splat(0.03)) < 0.032)
+            .collect();
+        reconstruct(&pos, dx, &SurfaceParams::default()).unwrap()
+    }
+
+    #[test]
+    fn obj_reads_back_to_the_same_mesh() {
+        let m = droplet_mesh();
+        assert!(m.triangle_count() > 100 && m.is_closed_manifold());
+        let mut buf = Vec::new();
+        write_obj(&mut buf, &m, &["frame 3\nof 10"]).unwrap();
+        let text = String::from_utf8(buf.clone()).unwrap();
+        assert!(text.lines().any(|l| l == "# frame 3 of 10"));
+        let first_face = text.lines().find(|l| l.starts_with("f ")).unwrap();
+        let [a, b, c] = m.indices[0].map(|i| i + 1);
+        assert_eq!(first_face, format!("f {a}//{a} {b}//{b} {c}//{c}"));
+        let back = read_obj(buf.as_slice()).unwrap();
+        assert_eq!(back, m);
+    }
+
+    #[test]
+    fn obj_file_is_written_atomically_and_read_back() {
+        let m = droplet_mesh();
+        let dir = std::env::temp_dir().join(format!("sph-obj-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("000.obj");
+        write_obj_file(&path, &Mesh::default(), &[]).unwrap();
+        write_obj_file(&path, &m, &[]).unwrap();
+        assert_eq!(read_obj_file(&path).unwrap(), m);
+        let names: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert_eq!(names.len(), 1, "no temporary file is left");
+        let e = read_obj_file(&dir.join("missing.obj")).unwrap_err();
+        assert!(e.to_string().contains("missing.obj"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn other_tools_obj_variants_are_read() {
+        let text = "o quad\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n\
+                    f 1/1/1 2/1/1 3/1/1 4/1/1\nf -4 -2 -1\n";
+        let m = read_obj(text.as_bytes()).unwrap();
+        assert_eq!(m.indices, vec![[0, 1, 2], [0, 2, 3], [0, 2, 3]]);
+        assert_eq!(m.normals, vec![Vec3::Z; 4]);
+        for (bad, expect) in [
+            ("v 0 0\n", "line 1: `v` needs 3 numbers"),
+            ("v 0 0 x\n", "`x` is not a number"),
+            (
+                "v 0 0 0\nv 1 0 0\nf 1 2 3\n",
+                "line 3: vertex index 3 is outside",
+            ),
+            ("v 0 0 0\nf 0 1 1\n", "index 0"),
+            ("v 0 0 0\nv 1 0 0\nf 1 2\n", "a face needs 3 vertices"),
+            ("v 0 0 0\nf 1//2 1 1\n", "normal index 2"),
+        ] {
+            let e = read_obj(bad.as_bytes()).unwrap_err().to_string();
+            assert!(e.contains(expect), "{e:?} should contain {expect:?}");
+        }
+    }
+}
