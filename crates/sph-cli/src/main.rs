@@ -1,1 +1,62 @@
-fn main() {}
+//! `sph`: run SPH scenes headless, benchmark the solvers, list the built-in scenes.
+
+mod backend;
+mod bench;
+mod run;
+mod scenes;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "sph",
+    version,
+    about = "SPH fluid simulator: run scenes headless, benchmark the solvers"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List the built-in scenes, one line each.
+    Scenes,
+    /// Simulate a scene and write one particle file per frame plus summary.json.
+    Run(run::RunArgs),
+    /// Time solver steps: ms per step, per pass, particle·steps/s.
+    Bench(bench::BenchArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Scenes => scenes::scenes(),
+        Command::Run(args) => run::run(args),
+        Command::Bench(args) => bench::bench(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", message(&e));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The error and its causes on one line, each cause once (some errors repeat their source's
+/// text in their own message).
+fn message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if !out.contains(&text) {
+            if !out.is_empty() {
+                out.push_str(": ");
+            }
+            out.push_str(&text);
+        }
+    }
+    out
+}

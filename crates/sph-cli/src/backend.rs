@@ -1,0 +1,132 @@
+//! The solvers `sph` can drive, behind one trait.
+//!
+//! A backend is a [`BackendKind`] (the `--backend` value) and a [`Solver`] that it makes for a
+//! scene with [`create`]. Today there is the CPU reference solver; a GPU backend adds a
+//! variant, a `Solver` implementation and an arm in [`create`], and the subcommands need no
+//! change.
+
+use anyhow::Result;
+use clap::ValueEnum;
+use sph_core::diagnostics::Diagnostics;
+use sph_core::reference::{CpuSolver, ParticleSnapshot};
+use sph_core::scene::Scene;
+use sph_core::{Derived, SimParams};
+use std::time::Duration;
+
+/// The `--backend` choices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BackendKind {
+    /// The CPU reference solver (all cores, through rayon).
+    Cpu,
+}
+
+impl BackendKind {
+    /// The name used on the command line and in output files.
+    pub fn name(self) -> &'static str {
+        match self {
+            BackendKind::Cpu => "cpu",
+        }
+    }
+}
+
+/// A running simulation, whatever computes it.
+pub trait Solver {
+    /// The backend's name, as on the command line.
+    fn backend(&self) -> &'static str;
+    /// What computes it: a CPU model and thread count, or a GPU adapter.
+    fn adapter(&self) -> &str;
+    /// Number of particles.
+    fn len(&self) -> usize;
+    /// The parameters in use.
+    fn params(&self) -> &SimParams;
+    /// Mass, time step, sound speed.
+    fn derived(&self) -> &Derived;
+    /// Advances `n` time steps.
+    fn step(&mut self, n: u64) -> Result<()>;
+    /// Steps taken.
+    fn steps(&self) -> u64;
+    /// The particles, ordered by id, at the current time.
+    fn snapshot(&mut self) -> Result<ParticleSnapshot>;
+    /// Energy, momentum, density range and the guards at the current time.
+    fn diagnostics(&mut self) -> Result<Diagnostics>;
+    /// Mean neighbour count at the current time.
+    fn mean_neighbours(&mut self) -> Result<f64>;
+    /// Time spent in each pass since the solver was made, in step order.
+    fn pass_times(&self) -> Vec<(String, Duration)>;
+}
+
+/// Makes the solver of `kind` for `scene` (the scene is validated here).
+pub fn create(kind: BackendKind, scene: &Scene) -> Result<Box<dyn Solver>> {
+    match kind {
+        BackendKind::Cpu => Ok(Box::new(Cpu {
+            solver: CpuSolver::new(scene)?,
+            adapter: cpu_adapter(),
+        })),
+    }
+}
+
+/// The CPU model (from /proc/cpuinfo where there is one) and rayon's thread count.
+pub fn cpu_adapter() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_owned())
+        })
+        .filter(|m| !m.is_empty())
+        .unwrap_or_else(|| format!("{} CPU", std::env::consts::ARCH));
+    let threads = rayon::current_num_threads();
+    format!(
+        "{model}, {threads} thread{}",
+        if threads == 1 { "" } else { "s" }
+    )
+}
+
+struct Cpu {
+    solver: CpuSolver,
+    adapter: String,
+}
+
+impl Solver for Cpu {
+    fn backend(&self) -> &'static str {
+        BackendKind::Cpu.name()
+    }
+    fn adapter(&self) -> &str {
+        &self.adapter
+    }
+    fn len(&self) -> usize {
+        self.solver.len()
+    }
+    fn params(&self) -> &SimParams {
+        self.solver.params()
+    }
+    fn derived(&self) -> &Derived {
+        self.solver.derived()
+    }
+    fn step(&mut self, n: u64) -> Result<()> {
+        self.solver.run(n);
+        Ok(())
+    }
+    fn steps(&self) -> u64 {
+        self.solver.steps()
+    }
+    fn snapshot(&mut self) -> Result<ParticleSnapshot> {
+        Ok(self.solver.snapshot())
+    }
+    fn diagnostics(&mut self) -> Result<Diagnostics> {
+        Ok(self.solver.diagnostics())
+    }
+    fn mean_neighbours(&mut self) -> Result<f64> {
+        Ok(self.solver.mean_neighbours())
+    }
+    fn pass_times(&self) -> Vec<(String, Duration)> {
+        self.solver
+            .pass_times()
+            .named()
+            .iter()
+            .map(|&(n, d)| (n.to_owned(), d))
+            .collect()
+    }
+}

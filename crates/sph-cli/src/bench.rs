@@ -1,0 +1,129 @@
+//! `sph bench`: time solver steps, in total and per pass.
+
+use crate::backend::{self, BackendKind};
+use crate::run::{load_scene, FormulationArg};
+use anyhow::{ensure, Context, Result};
+use clap::Args;
+use serde::ser::{Serialize, SerializeMap, Serializer};
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// A built-in scene name or a scene TOML file.
+    #[arg(default_value = "dam_break")]
+    pub scene: String,
+    /// Which solver to time.
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: BackendKind,
+    /// Rescale the scene to about this many particles [default: the scene's own count].
+    #[arg(long)]
+    pub particles: Option<usize>,
+    /// Timed steps.
+    #[arg(long, default_value_t = 100)]
+    pub steps: u64,
+    /// Untimed steps first (caches, thread pool, the first sort).
+    #[arg(long, default_value_t = 5)]
+    pub warmup: u64,
+    /// SPH equations, instead of the scene's.
+    #[arg(long, value_enum)]
+    pub formulation: Option<FormulationArg>,
+    /// Print one JSON line instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Pass name → ms per step, serialised as a JSON object in step order.
+struct Passes(Vec<(String, f64)>);
+
+impl Serialize for Passes {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+
+#[derive(serde::Serialize)]
+struct Report<'a> {
+    backend: &'a str,
+    adapter: &'a str,
+    scene: &'a str,
+    formulation: &'static str,
+    particles: usize,
+    warmup: u64,
+    steps: u64,
+    dt: f32,
+    ms_per_step: f64,
+    psps: f64,
+    mean_neighbours: f64,
+    passes: Passes,
+}
+
+pub fn bench(args: BenchArgs) -> Result<()> {
+    ensure!(args.steps > 0, "--steps must be at least 1");
+    let scene = load_scene(&args.scene, args.particles, args.formulation, None)?;
+    let mut solver = backend::create(args.backend, &scene)
+        .with_context(|| format!("cannot start the {} backend", args.backend.name()))?;
+    let n = solver.len();
+    if !args.json {
+        println!(
+            "sph bench: scene {}, {n} particles, formulation {}, dt {:.3e} s",
+            scene.name,
+            solver.params().formulation.name(),
+            solver.derived().dt
+        );
+        println!("  backend {}: {}", solver.backend(), solver.adapter());
+        println!(
+            "  {} warm-up steps, then {} timed steps",
+            args.warmup, args.steps
+        );
+    }
+    solver.step(args.warmup)?;
+    let before = solver.pass_times();
+    let t = Instant::now();
+    solver.step(args.steps)?;
+    let wall = t.elapsed().as_secs_f64();
+    let after = solver.pass_times();
+    let passes: Vec<(String, f64)> = after
+        .into_iter()
+        .zip(before)
+        .map(|((name, a), (_, b))| (name, (a - b).as_secs_f64() * 1e3 / args.steps as f64))
+        .collect();
+    let ms_per_step = wall * 1e3 / args.steps as f64;
+    let mean_neighbours = solver.mean_neighbours()?;
+    let report = Report {
+        backend: solver.backend(),
+        adapter: solver.adapter(),
+        scene: &scene.name,
+        formulation: solver.params().formulation.name(),
+        particles: n,
+        warmup: args.warmup,
+        steps: args.steps,
+        dt: solver.derived().dt,
+        ms_per_step,
+        psps: n as f64 * args.steps as f64 / wall,
+        mean_neighbours,
+        passes: Passes(passes),
+    };
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+        return Ok(());
+    }
+    println!();
+    println!("  {:<14}{:>10}{:>8}", "pass", "ms/step", "share");
+    let sum: f64 = report.passes.0.iter().map(|p| p.1).sum();
+    for (name, ms) in &report.passes.0 {
+        println!(
+            "  {name:<14}{ms:>10.3}{:>7.1}%",
+            100.0 * ms / ms_per_step.max(f64::MIN_POSITIVE)
+        );
+    }
+    println!("  {:<14}{sum:>10.3}", "sum of passes");
+    println!("  {:<14}{ms_per_step:>10.3}", "total (wall)");
+    println!();
+    println!("  particle·steps/s  {:.3e}", report.psps);
+    println!("  mean neighbours   {:.1}", report.mean_neighbours);
+    Ok(())
+}

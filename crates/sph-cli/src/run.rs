@@ -1,0 +1,412 @@
+//! `sph run`: simulate a scene, write one particle file per frame and a summary.
+
+use crate::backend::{self, BackendKind};
+use anyhow::{bail, ensure, Context, Result};
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use sph_core::diagnostics::Diagnostics;
+use sph_core::io::{atomic_write, write_particles_file, ParticleFields};
+use sph_core::scene::Scene;
+use sph_core::Formulation;
+use std::collections::BTreeMap;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// `--formulation` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum FormulationArg {
+    /// One kernel (Wendland C2) for density and pressure gradient, symmetric pressure term.
+    Consistent,
+    /// The original program's equations (poly6 density, spiky gradient).
+    Classic,
+}
+
+impl From<FormulationArg> for Formulation {
+    fn from(f: FormulationArg) -> Self {
+        match f {
+            FormulationArg::Consistent => Formulation::Consistent,
+            FormulationArg::Classic => Formulation::Classic,
+        }
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// A built-in scene name (see `sph scenes`) or a scene TOML file.
+    #[arg(default_value = "dam_break")]
+    pub scene: String,
+    /// Frames to simulate after the initial state; frame 0 (the initial state) is written too.
+    #[arg(long, default_value_t = 60)]
+    pub frames: u32,
+    /// Frames per simulated second: each frame advances round((1/fps)/dt) steps.
+    #[arg(long, default_value_t = 60.0)]
+    pub fps: f64,
+    /// Output folder [default: output/<scene name>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Which solver computes the run.
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: BackendKind,
+    /// Time step [s], instead of the one chosen from the stability limits (a step past those
+    /// limits is refused).
+    #[arg(long)]
+    pub dt: Option<f32>,
+    /// Rescale the scene's spacing (and h) to hold about this many particles.
+    #[arg(long)]
+    pub particles: Option<usize>,
+    /// SPH equations, instead of the scene's.
+    #[arg(long, value_enum)]
+    pub formulation: Option<FormulationArg>,
+}
+
+/// Loads a scene and applies `--particles`, `--formulation` and `--dt` (in that order, so
+/// that a given dt is used as given).
+pub fn load_scene(
+    name: &str,
+    particles: Option<usize>,
+    formulation: Option<FormulationArg>,
+    dt: Option<f32>,
+) -> Result<Scene> {
+    let mut scene = Scene::load(name).with_context(|| format!("cannot load scene '{name}'"))?;
+    if let Some(n) = particles {
+        ensure!(n > 0, "--particles must be at least 1");
+        scene = scene.with_particles(n);
+    }
+    if let Some(f) = formulation {
+        scene.params.formulation = f.into();
+    }
+    if let Some(dt) = dt {
+        scene.params.dt = Some(dt);
+    }
+    let initial = scene
+        .particles()
+        .with_context(|| format!("scene '{name}' cannot be built"))?;
+    scene.derive(&initial).with_context(|| match dt {
+        Some(dt) => format!("scene '{name}' with --dt {dt} is not valid"),
+        None => format!("scene '{name}' is not valid"),
+    })?;
+    Ok(scene)
+}
+
+/// Creates the output folder and checks a file can be written and removed in it.
+fn prepare_output(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create output folder {}", dir.display()))?;
+    let probe = dir.join(format!(".sph-write-probe-{}", std::process::id()));
+    std::fs::write(&probe, b"probe")
+        .with_context(|| format!("output folder {} is not writable", dir.display()))?;
+    std::fs::remove_file(&probe).with_context(|| {
+        format!(
+            "cannot remove the probe file {} in the output folder",
+            probe.display()
+        )
+    })?;
+    Ok(())
+}
+
+fn frame_name(k: u32) -> String {
+    format!("particles_{k:04}.ply")
+}
+
+/// A scene name as a folder name: anything but letters, digits, `-` and `_` becomes `_`.
+fn folder_name(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if s.is_empty() {
+        "scene".into()
+    } else {
+        s
+    }
+}
+
+/// What summary.json holds.
+#[derive(Serialize)]
+struct Summary<'a> {
+    scene: &'a str,
+    scene_source: &'a str,
+    description: &'a str,
+    backend: &'a str,
+    adapter: &'a str,
+    formulation: &'static str,
+    particles: usize,
+    /// [m]
+    h: f32,
+    /// [m]
+    spacing: f32,
+    /// [kg]
+    mass: f32,
+    /// [kg/m³]
+    rest_density: f32,
+    /// [m²/s²]
+    stiffness: f32,
+    /// [m/s]
+    sound_speed: f32,
+    /// [Pa·s]
+    viscosity: f32,
+    /// [s]
+    dt: f32,
+    dt_given: bool,
+    steps: u64,
+    steps_per_frame: u64,
+    /// Frames simulated after the initial state.
+    frames: u32,
+    /// Particle files written (frames + 1).
+    particle_files: u32,
+    fps: f64,
+    /// Simulated time between frames: steps_per_frame · dt [s].
+    frame_interval_s: f64,
+    /// [s]
+    simulated_time_s: f64,
+    /// Wall time spent stepping [s].
+    wall_s: f64,
+    /// Wall time spent reading back and writing particle files [s].
+    io_s: f64,
+    /// particles · steps / wall_s.
+    psps: f64,
+    mean_neighbours: f64,
+    /// Wall time per step of each pass [ms].
+    passes_ms_per_step: BTreeMap<String, f64>,
+    initial: Diagnostics,
+    /// Final diagnostics.
+    diagnostics: Diagnostics,
+}
+
+pub fn run(args: RunArgs) -> Result<()> {
+    ensure!(
+        args.fps.is_finite() && args.fps > 0.0,
+        "--fps must be a positive number, got {}",
+        args.fps
+    );
+    let scene = load_scene(&args.scene, args.particles, args.formulation, args.dt)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("output").join(folder_name(&scene.name)));
+    prepare_output(&out)?;
+
+    let mut solver = backend::create(args.backend, &scene)
+        .with_context(|| format!("cannot start the {} backend", args.backend.name()))?;
+    let dt = solver.derived().dt;
+    let steps_per_frame = ((1.0 / args.fps) / dt as f64).round().max(1.0) as u64;
+    let frame_interval = steps_per_frame as f64 * dt as f64;
+    let total_steps = steps_per_frame * args.frames as u64;
+    let p = *solver.params();
+    let d = *solver.derived();
+    let n = solver.len();
+
+    println!(
+        "sph run: scene {} ({}){}",
+        scene.name,
+        scene.description,
+        if scene.name != args.scene {
+            format!(" from {}", args.scene)
+        } else {
+            String::new()
+        }
+    );
+    println!(
+        "  {n} particles, spacing {} m, h {} m, mass {:.4e} kg, formulation {}",
+        p.spacing,
+        p.h,
+        d.mass,
+        p.formulation.name()
+    );
+    let (limit, which) = d.limits.tightest();
+    println!(
+        "  dt {:.4e} s ({}; {which} limit {limit:.4e} s), sound speed {:.2} m/s",
+        dt,
+        if p.dt.is_some() { "given" } else { "chosen" },
+        d.sound_speed
+    );
+    println!(
+        "  {} frames at {} fps: {steps_per_frame} steps per frame, {total_steps} steps, {:.4} s simulated",
+        args.frames,
+        args.fps,
+        frame_interval * args.frames as f64
+    );
+    println!("  backend {}: {}", solver.backend(), solver.adapter());
+    println!(
+        "  output {}: {} … {}, summary.json",
+        out.display(),
+        frame_name(0),
+        frame_name(args.frames)
+    );
+    std::io::stdout().flush().ok();
+
+    let bar = if std::io::stderr().is_terminal() {
+        let bar = ProgressBar::new(total_steps);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {pos}/{len} steps  {msg}  eta {eta}",
+            )
+            .expect("a valid template")
+            .progress_chars("=> "),
+        );
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+
+    let initial = solver.diagnostics()?;
+    let backend_name = solver.backend();
+    let comments = |k: u32, time: f64| {
+        vec![
+            format!("scene {}", scene.name),
+            format!("frame {k}"),
+            format!("time {time} s"),
+            format!("backend {backend_name}"),
+            format!("formulation {}", p.formulation.name()),
+        ]
+    };
+    let mut io_time = Duration::ZERO;
+    let mut sim_time = Duration::ZERO;
+    let passes_before = solver.pass_times();
+    let chunk = steps_per_frame.div_ceil(20);
+    for k in 0..=args.frames {
+        if k > 0 {
+            let mut left = steps_per_frame;
+            while left > 0 {
+                let m = left.min(chunk);
+                let t = Instant::now();
+                solver.step(m)?;
+                sim_time += t.elapsed();
+                bar.inc(m);
+                left -= m;
+            }
+        }
+        let t = Instant::now();
+        let snap = solver
+            .snapshot()
+            .with_context(|| format!("cannot read back frame {k}"))?;
+        let bad = snap
+            .pos
+            .iter()
+            .zip(&snap.vel)
+            .zip(&snap.density)
+            .filter(|((x, v), r)| !(x.is_finite() && v.is_finite() && r.is_finite()))
+            .count();
+        if bad > 0 {
+            bar.abandon();
+            bail!(
+                "the simulation diverged: {bad} particles have non-finite values at frame {k} (t = {:.4} s); try a smaller --dt",
+                k as f64 * frame_interval
+            );
+        }
+        let path = out.join(frame_name(k));
+        let c = comments(k, k as f64 * frame_interval);
+        let c: Vec<&str> = c.iter().map(String::as_str).collect();
+        write_particles_file(&path, &ParticleFields::from(&snap), &c)?;
+        io_time += t.elapsed();
+        bar.set_message(format!("frame {k}/{}", args.frames));
+    }
+    bar.finish_and_clear();
+
+    let diagnostics = solver.diagnostics()?;
+    let mean_neighbours = solver.mean_neighbours()?;
+    let steps = solver.steps();
+    let wall_s = sim_time.as_secs_f64();
+    let psps = if wall_s > 0.0 {
+        n as f64 * steps as f64 / wall_s
+    } else {
+        0.0
+    };
+    let passes_ms_per_step = solver
+        .pass_times()
+        .into_iter()
+        .zip(passes_before)
+        .map(|((name, after), (_, before))| {
+            let ms = (after - before).as_secs_f64() * 1e3 / steps.max(1) as f64;
+            (name, ms)
+        })
+        .collect();
+    let summary = Summary {
+        scene: &scene.name,
+        scene_source: &args.scene,
+        description: &scene.description,
+        backend: solver.backend(),
+        adapter: solver.adapter(),
+        formulation: p.formulation.name(),
+        particles: n,
+        h: p.h,
+        spacing: p.spacing,
+        mass: d.mass,
+        rest_density: p.rest_density,
+        stiffness: p.stiffness,
+        sound_speed: d.sound_speed,
+        viscosity: p.viscosity,
+        dt,
+        dt_given: p.dt.is_some(),
+        steps,
+        steps_per_frame,
+        frames: args.frames,
+        particle_files: args.frames + 1,
+        fps: args.fps,
+        frame_interval_s: frame_interval,
+        simulated_time_s: steps as f64 * dt as f64,
+        wall_s,
+        io_s: io_time.as_secs_f64(),
+        psps,
+        mean_neighbours,
+        passes_ms_per_step,
+        initial,
+        diagnostics,
+    };
+    let summary_path = out.join("summary.json");
+    atomic_write(&summary_path, |w| {
+        serde_json::to_writer_pretty(&mut *w, &summary)?;
+        w.write_all(b"\n")
+    })?;
+
+    println!(
+        "done: {steps} steps in {wall_s:.2} s ({psps:.3e} particle·steps/s), writing {:.2} s; {} particle files and {}",
+        io_time.as_secs_f64(),
+        args.frames + 1,
+        summary_path.display()
+    );
+    println!(
+        "  final: v_max {:.3} m/s, density {:.1}/{:.1}/{:.1} kg/m³ (min/mean/max), {} outside the box, {:.1} neighbours",
+        diagnostics.v_max,
+        diagnostics.density_min,
+        diagnostics.density_mean,
+        diagnostics.density_max,
+        diagnostics.outside_box,
+        mean_neighbours
+    );
+    let stale = stale_frames(&out, args.frames);
+    if stale > 0 {
+        println!(
+            "  note: {} holds {stale} particles_*.ply files past frame {} from an earlier run",
+            out.display(),
+            args.frames
+        );
+    }
+    Ok(())
+}
+
+/// Particle files numbered past `last` (left by an earlier, longer run).
+fn stale_frames(dir: &Path, last: u32) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    entries
+        .filter_map(|e| e.ok())
+        .filter(|e| {
+            let name = e.file_name();
+            let name = name.to_string_lossy();
+            name.strip_prefix("particles_")
+                .and_then(|s| s.strip_suffix(".ply"))
+                .and_then(|s| s.parse::<u32>().ok())
+                .is_some_and(|k| k > last)
+        })
+        .count()
+}
