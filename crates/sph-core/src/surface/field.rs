@@ -13,6 +13,12 @@ pub fn metaball(s: f32) -> f32 {
     if s >= 1.0 {
         return 0.0;
     }
+    metaball_unclamped(s)
+}
+
+/// The falloff's polynomial for 0 ≤ s ≤ 1 (exactly 0 at s = 1).
+#[inline(always)]
+fn metaball_unclamped(s: f32) -> f32 {
     let s3 = s * s * s;
     1.0 + s3 * (-10.0 + s * (15.0 - 6.0 * s))
 }
@@ -150,12 +156,13 @@ pub fn metaball_field(positions: &[Vec3], grid: &Grid, radius: f32) -> ScalarFie
     }
     let d = grid.dims;
     let inv_cell = 1.0 / grid.cell;
-    // The range of points within `radius` of a coordinate along one axis (clamped).
-    let range = |c: f32, o: f32, n: u32| -> Option<(u32, u32)> {
-        let lo = ((c - radius - o) * inv_cell).ceil().max(0.0);
-        let hi = ((c + radius - o) * inv_cell).floor().min(n as f32 - 1.0);
+    // The range of points within `w` of a coordinate `c` along one axis (clamped).
+    let range_within = |c: f32, w: f32, o: f32, n: u32| -> Option<(u32, u32)> {
+        let lo = ((c - w - o) * inv_cell).ceil().max(0.0);
+        let hi = ((c + w - o) * inv_cell).floor().min(n as f32 - 1.0);
         (lo <= hi).then_some((lo as u32, hi as u32))
     };
+    let range = |c: f32, o: f32, n: u32| range_within(c, radius, o, n);
     let slabs = d.z.div_ceil(SLAB) as usize;
     let mut lists: Vec<Vec<u32>> = vec![Vec::new(); slabs];
     for (i, p) in positions.iter().enumerate() {
@@ -193,13 +200,19 @@ pub fn metaball_field(positions: &[Vec3], grid: &Grid, radius: f32) -> ScalarFie
                         if dyz2 >= r2 {
                             continue;
                         }
+                        // Only the chord of the row inside the ball; s is clamped at 1, where
+                        // f is exactly 0, so a point that rounding lets in adds nothing.
+                        let Some((xa, xb)) =
+                            range_within(p.x, (r2 - dyz2).sqrt(), grid.origin.x, d.x)
+                        else {
+                            continue;
+                        };
                         let row = (z - zs) as usize * plane + y as usize * d.x as usize;
-                        for x in x0..=x1 {
-                            let dx = grid.origin.x + x as f32 * grid.cell - p.x;
-                            let q2 = dx * dx + dyz2;
-                            if q2 < r2 {
-                                slab[row + x as usize] += metaball(q2.sqrt() * inv_r);
-                            }
+                        let out = &mut slab[row + xa as usize..=row + xb as usize];
+                        for (k, v) in out.iter_mut().enumerate() {
+                            let dx = grid.origin.x + (xa + k as u32) as f32 * grid.cell - p.x;
+                            let s = ((dx * dx + dyz2).sqrt() * inv_r).min(1.0);
+                            *v += metaball_unclamped(s);
                         }
                     }
                 }
@@ -220,6 +233,7 @@ mod tests {
         assert_eq!(metaball(0.0), 1.0);
         assert_eq!(metaball(0.5), 0.5);
         assert_eq!(metaball(1.0), 0.0);
+        assert_eq!(metaball_unclamped(1.0), 0.0);
         assert!(metaball(0.999).abs() < 1e-6);
         // f(s) + f(1 − s) = 1 (odd symmetry about s = ½).
         for i in 0..=100 {

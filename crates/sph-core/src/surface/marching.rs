@@ -36,6 +36,15 @@ pub fn marching_cubes(field: &ScalarField, iso: f32) -> Mesh {
         return Mesh::default();
     }
     let inside = |x: u32, y: u32, z: u32| field.at(x, y, z) >= iso;
+    // Rows of points (fixed y, z) with a point inside: a row of cells or edges between rows
+    // with none has nothing to emit and is skipped, so the work follows the fluid.
+    let row_len = d.x as usize;
+    let occupied: Vec<bool> = field
+        .values
+        .par_chunks(row_len)
+        .map(|row| row.iter().any(|&v| v >= iso))
+        .collect();
+    let occ = |y: u32, z: u32| y < d.y && z < d.z && occupied[(y + d.y * z) as usize];
 
     // Pass 1: one vertex per crossed grid edge.
     let planes: Vec<PlaneVertices> = (0..d.z)
@@ -47,6 +56,9 @@ pub fn marching_cubes(field: &ScalarField, iso: f32) -> Mesh {
                 normals: Vec::new(),
             };
             for y in 0..d.y {
+                if !(occ(y, z) || occ(y + 1, z) || occ(y, z + 1)) {
+                    continue;
+                }
                 for x in 0..d.x {
                     let here = inside(x, y, z);
                     let base = g.index(x, y, z) as u64 * 3;
@@ -100,6 +112,9 @@ pub fn marching_cubes(field: &ScalarField, iso: f32) -> Mesh {
         .map(|z| {
             let mut tris = Vec::new();
             for y in 0..d.y - 1 {
+                if !(occ(y, z) || occ(y + 1, z) || occ(y, z + 1) || occ(y + 1, z + 1)) {
+                    continue;
+                }
                 for x in 0..d.x - 1 {
                     let mut case = 0usize;
                     for (i, c) in CORNERS.iter().enumerate() {
