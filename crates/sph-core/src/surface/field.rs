@@ -184,8 +184,8 @@ pub fn metaball_field(positions: &[Vec3], grid: &Grid, radius: f32) -> ScalarFie
             let ze = (zs + SLAB).min(d.z) - 1;
             for &i in list {
                 let p = positions[i as usize];
-                let (Some((x0, x1)), Some((y0, y1)), Some((z0, z1))) = (
-                    range(p.x, grid.origin.x, d.x),
+                // (The x range is taken per row below, as the chord of the ball.)
+                let (Some((y0, y1)), Some((z0, z1))) = (
                     range(p.y, grid.origin.y, d.y),
                     range(p.z, grid.origin.z, d.z),
                 ) else {
