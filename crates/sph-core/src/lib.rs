@@ -5,8 +5,9 @@
 //! and their wall integrals), [`grid`] (the original's cell hash, counting sort and 27-cell
 //! ranges), [`scene`] (fluid blocks and spheres, TOML scene files, the built-in scenes),
 //! [`reference`] (the CPU reference solver, the oracle of the GPU tests and the fallback where no
-//! GPU exists), [`diagnostics`] (energy, momentum, density, the guards) and [`io`] (particle
-//! files, written atomically).
+//! GPU exists), [`diagnostics`] (energy, momentum, density, the guards), [`surface`] (the
+//! metaball field and marching cubes: the surface mesh's reference) and [`io`] (particle and
+//! mesh files, written atomically).
 //!
 //! ```
 //! use sph_core::{scene::Scene, reference::CpuSolver};

@@ -1,7 +1,7 @@
 //! PLY surface meshes.
 //!
 //! Written as `binary_little_endian 1.0`: an element `vertex` with `float x y z nx ny nz`
-//! (position [m] and outward unit normal) and an element `face` with
+//! (position \[m\] and outward unit normal) and an element `face` with
 //! `list uchar uint vertex_indices` (three per face, 0-based, counter-clockwise seen from
 //! outside). Blender, ParaView and MeshLab read these files as they are.
 

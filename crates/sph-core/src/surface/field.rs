@@ -47,10 +47,10 @@ pub fn lattice_plateau(ratio: f64) -> f64 {
 /// Points are stored x fastest, then y, then z ([`Grid::index`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Grid {
-    /// Position of point (0, 0, 0) [m]; always a whole multiple of `cell` on every axis, so
+    /// Position of point (0, 0, 0) \[m\]; always a whole multiple of `cell` on every axis, so
     /// meshes of different frames share one lattice of sample points.
     pub origin: Vec3,
-    /// Distance between neighbouring points [m].
+    /// Distance between neighbouring points \[m\].
     pub cell: f32,
     /// Number of points along each axis (cells are one fewer).
     pub dims: UVec3,
@@ -93,7 +93,7 @@ impl Grid {
         x as usize + self.dims.x as usize * (y as usize + self.dims.y as usize * z as usize)
     }
 
-    /// Position of point (x, y, z) [m].
+    /// Position of point (x, y, z) \[m\].
     #[inline]
     pub fn point(&self, x: u32, y: u32, z: u32) -> Vec3 {
         self.origin + UVec3::new(x, y, z).as_vec3() * self.cell
@@ -116,7 +116,7 @@ impl ScalarField {
         self.values[self.grid.index(x, y, z)]
     }
 
-    /// ∇f at point (x, y, z) by central differences (one-sided on the grid's faces) [1/m].
+    /// ∇f at point (x, y, z) by central differences (one-sided on the grid's faces) \[1/m\].
     pub fn gradient(&self, x: u32, y: u32, z: u32) -> Vec3 {
         let d = self.grid.dims;
         let diff = |lo: f32, hi: f32, steps: u32| {
@@ -141,7 +141,7 @@ impl ScalarField {
 const SLAB: u32 = 4;
 
 /// The summed metaball field Σ_j f(|x − x_j|/R) of `positions` at every point of `grid`,
-/// unnormalised (`radius` = R [m]).
+/// unnormalised (`radius` = R \[m\]).
 ///
 /// Each particle is splatted into the points within R of it. The grid is cut into slabs of
 /// z-planes filled in parallel; each slab adds the particles that reach it in their input

@@ -8,7 +8,7 @@ use thiserror::Error;
 /// positive). `bytemuck::cast_slice(&mesh.indices)` gives the flat `u32` index buffer.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
-    /// Vertex positions [m].
+    /// Vertex positions \[m\].
     pub positions: Vec<Vec3>,
     /// Outward unit normals, one per vertex.
     pub normals: Vec<Vec3>,
@@ -54,7 +54,7 @@ impl Mesh {
         self.indices.is_empty()
     }
 
-    /// Signed enclosed volume Σ a·(b × c)/6 [m³], accumulated in f64: positive for a closed
+    /// Signed enclosed volume Σ a·(b × c)/6 \[m³\], accumulated in f64: positive for a closed
     /// mesh wound counter-clockwise seen from outside.
     pub fn volume(&self) -> f64 {
         self.indices
@@ -67,7 +67,7 @@ impl Mesh {
             / 6.0
     }
 
-    /// Surface area [m²].
+    /// Surface area \[m²\].
     pub fn area(&self) -> f64 {
         self.indices
             .iter()
@@ -154,7 +154,7 @@ impl Mesh {
         self.check_closed_manifold().is_ok()
     }
 
-    /// Centroid of the vertices [m] (zero for an empty mesh).
+    /// Centroid of the vertices \[m\] (zero for an empty mesh).
     pub fn vertex_centroid(&self) -> Vec3 {
         if self.positions.is_empty() {
             return Vec3::ZERO;

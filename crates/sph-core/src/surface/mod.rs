@@ -20,8 +20,32 @@
 //!    differences, triangles counter-clockwise seen from outside.
 //!
 //! A consequence of the normalisation: a particle with few neighbours does not reach iso·P
-//! (an isolated particle peaks at 1/P ≈ 0.1 of the plateau at R = 2.5Δx), so single flying
-//! droplets leave no surface; clusters of a few particles do.
+//! (an isolated particle peaks at 1/P = 0.086 of the plateau at R = 2.5Δx, P = 11.6), so
+//! single flying droplets leave no surface; clusters of a dozen particles or so do.
+//!
+//! ## Accuracy (the tests in `tests.rs`)
+//!
+//! * One metaball contoured at ½ of its raw field is a sphere of radius R/2; the mesh's
+//!   volume error is −14.8%, −3.7%, −0.93%, −0.23% at 2, 4, 8, 16 cells per sphere radius
+//!   (marching cubes cuts the convex surface's chords); the normals' worst n·r̂ is 0.9994 at
+//!   2 cells per radius and above 0.9999 from 4.
+//! * A jittered lattice block of 24³ particles at the defaults: +2.4% against N·m/ρ0
+//!   (+1.9% after settling 0.3 s under gravity). N·m/ρ0 = N·Δx³/S is smaller than the
+//!   N·Δx³ that the lattice fills by the kernel's lattice sum S (1.034 for Wendland C2 at
+//!   h = 2Δx); the mesh encloses about N·Δx³ less the rounding of its edges and corners.
+//!   Iso 0.55 meets N·m/ρ0 within 0.2% for that block.
+//! * Random noise fields and random particle clouds, full of ambiguous faces, give closed,
+//!   consistently oriented manifolds.
+//!
+//! ## For a GPU twin
+//!
+//! Everything needed to reproduce the mesh exactly up to float rounding: the grid of
+//! [`surface_grid`] (origin a multiple of the cell, padding R + one cell), the raw iso value
+//! [`SurfaceParams::raw_iso`], points with f ≥ iso inside, case bit i set when corner i of
+//! [`tables::CORNERS`] is outside, one vertex per crossed grid edge, vertices ordered by the
+//! key `3 · point index + axis` and triangles by cell index (z slowest), as listed in
+//! [`tables::TRIANGLES`]. Vertex and triangle counts then match exactly unless a field value
+//! lies within rounding of the iso value.
 //!
 //! ```
 //! use glam::Vec3;
@@ -62,16 +86,16 @@ pub const MAX_GRID_POINTS: u64 = 1 << 30;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SurfaceParams {
-    /// Influence radius R of each particle [Δx]. Default 2.5 (larger than the usual
-    /// h = 2Δx). Allowed 1–16. Larger is smoother but rounds edges and corners more (the
-    /// volume of a block 20Δx across falls by about 1% per 0.5 added) and costs ∝ R³ per
+    /// Influence radius R of each particle \[Δx\]. Default 2.5 (larger than the usual
+    /// h = 2Δx). Allowed 1–16. Larger is smoother but rounds edges and corners more (a
+    /// block 24Δx across encloses 0.7% less at R = 3 than at 2.5) and costs ∝ (R/c)³ per
     /// particle; below 2 the surface shows the particles as bumps.
     pub radius: f32,
-    /// Edge length c of the sampling grid's cells [Δx]. Default 0.5. At most radius/2 and at
+    /// Edge length c of the sampling grid's cells \[Δx\]. Default 0.5. At most radius/2 and at
     /// least radius/64. Time and memory grow as 1/c³; the volume error of marching cubes
     /// falls about as c² (see `../shared/VALIDATION.md`).
     pub cell: f32,
-    /// Iso value of the normalised field (1 in the bulk of the fluid) [dimensionless].
+    /// Iso value of the normalised field (1 in the bulk of the fluid) \[dimensionless\].
     /// Default 0.5: a flat surface lies half a spacing beyond its outermost particles and the
     /// mesh encloses the fluid's volume. Allowed (0, 1); higher values shrink the mesh.
     pub iso: f32,
@@ -199,8 +223,8 @@ pub fn surface_grid(
     Ok(Some(grid))
 }
 
-/// The surface mesh of the fluid whose particles are at `positions` [m], for particles of
-/// lattice spacing `spacing` [m]. No particle gives an empty mesh.
+/// The surface mesh of the fluid whose particles are at `positions` \[m\], for particles of
+/// lattice spacing `spacing` \[m\]. No particle gives an empty mesh.
 ///
 /// The mesh is closed, welded and oriented outward wherever the fluid is (it does not
 /// depend on the box walls); it is the same for any number of threads.

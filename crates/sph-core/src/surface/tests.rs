@@ -322,3 +322,56 @@ fn parameters_are_checked_and_serialised() {
     assert!((base.plateau() - lattice_plateau(2.5) as f32).abs() < 1e-6);
     assert!(base.raw_iso() > 5.0);
 }
+
+/// The block after settling under gravity in a box as wide as it is (its density now varies
+/// with depth and its particles have left the lattice). Slow in a debug build:
+/// `cargo test --release -p sph-core settled -- --ignored`.
+#[test]
+#[ignore = "slow: runs the CPU solver for 0.3 s of simulated time"]
+fn settled_block_volume_matches_the_fluid() {
+    use crate::reference::CpuSolver;
+    let dx = 0.005;
+    let n = 20.0;
+    let g = Vec3::new(0.0, -9.81, 0.0);
+    let side = n * dx;
+    let scene = Scene {
+        name: "settle".into(),
+        description: String::new(),
+        params: SimParams {
+            spacing: dx,
+            h: 2.0 * dx,
+            stiffness: SimParams::stiffness_for_height(g, side),
+            gravity: g,
+            box_max: Vec3::new(side, 2.0 * side, side),
+            ..SimParams::default()
+        },
+        blocks: vec![Block {
+            min: Vec3::ZERO,
+            max: Vec3::splat(side),
+            velocity: Vec3::ZERO,
+        }],
+        spheres: vec![],
+        jitter: crate::scene::DEFAULT_JITTER,
+        seed: 9,
+    };
+    let mut s = CpuSolver::new(&scene).unwrap();
+    while s.time() < 0.3 {
+        s.run(100);
+        s.diagnostics().check_guards(&scene.params, side).unwrap();
+    }
+    let snap = s.snapshot();
+    let sim = scene.params;
+    let fluid = snap.pos.len() as f64 * sim.mass() as f64 / sim.rest_density as f64;
+    let m = reconstruct(&snap.pos, dx, &SurfaceParams::default()).unwrap();
+    assert_closed_sphere_like(&m, "settled block");
+    let rho = snap.density.iter().map(|&r| r as f64).sum::<f64>() / snap.density.len() as f64;
+    let err = m.volume() / fluid - 1.0;
+    println!(
+        "settled block of {} particles after {:.3} s ({} steps): mean density {rho:.1}, mesh volume error {:+.2}%",
+        snap.pos.len(),
+        s.time(),
+        s.steps(),
+        100.0 * err
+    );
+    assert!(err.abs() <= 0.05, "settled block volume error {err:+.4}");
+}
