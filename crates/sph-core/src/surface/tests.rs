@@ -32,6 +32,64 @@ fn assert_closed_sphere_like(m: &Mesh, what: &str) {
     }
     assert_eq!(m.euler_characteristic(), 2, "{what}");
     assert!(m.volume() > 0.0, "{what}: signed volume {}", m.volume());
+    assert_eq!(normals_against_winding(m), 0, "{what}");
+}
+
+/// Triangles whose winding normal points against the mean of their vertex normals.
+fn normals_against_winding(m: &Mesh) -> usize {
+    m.indices
+        .iter()
+        .filter(|t| {
+            let [a, b, c] = t.map(|i| m.positions[i as usize]);
+            let n: Vec3 = t.iter().map(|&i| m.normals[i as usize]).sum();
+            (b - a).cross(c - a).dot(n) <= 0.0
+        })
+        .count()
+}
+
+/// Lattice sites of spacing `dx` for which `inside` holds, within ±`extent`.
+fn lattice(dx: f32, extent: f32, inside: impl Fn(Vec3) -> bool) -> Vec<Vec3> {
+    let n = (extent / dx).ceil() as i32;
+    let mut v = Vec::new();
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let p = Vec3::new(i as f32, j as f32, k as f32) * dx;
+                if inside(p) {
+                    v.push(p);
+                }
+            }
+        }
+    }
+    v
+}
+
+#[test]
+fn topology_follows_the_fluid() {
+    let dx = 0.01;
+    let params = SurfaceParams::default();
+    // Two drops apart: two spheres, χ = 4.
+    let drops = lattice(dx, 0.15, |p| {
+        p.distance(Vec3::new(-0.07, 0.0, 0.0)) < 0.045
+            || p.distance(Vec3::new(0.08, 0.01, 0.0)) < 0.04
+    });
+    let m = reconstruct(&drops, dx, &params).unwrap();
+    assert!(m.is_closed_manifold());
+    assert_eq!(m.euler_characteristic(), 4);
+    // A ring: a torus, χ = 0.
+    let ring = lattice(dx, 0.15, |p| {
+        let q = Vec3::new(p.x.hypot(p.z) - 0.09, p.y, 0.0);
+        q.length() < 0.035
+    });
+    let m = reconstruct(&ring, dx, &params).unwrap();
+    assert!(m.is_closed_manifold());
+    assert_eq!(m.euler_characteristic(), 0);
+    assert_eq!(normals_against_winding(&m), 0);
+    // About the torus's volume 2π²·R·r² (lattice sites within r fill about that much).
+    let exact = 2.0 * std::f64::consts::PI.powi(2) * 0.09 * 0.035f64.powi(2);
+    let ratio = m.volume() / exact;
+    println!("torus volume / 2π²Rr² = {ratio:.4}");
+    assert!((0.85..1.15).contains(&ratio), "torus volume ratio {ratio}");
 }
 
 #[test]
