@@ -41,6 +41,9 @@ pub enum MeshDefect {
     /// Two triangles run along their shared edge the same way: one of them is flipped.
     #[error("edge {a}-{b} is run the same way by both its triangles (inconsistent orientation)")]
     Orientation { a: u32, b: u32 },
+    /// The triangles around a vertex form more than one fan: surfaces touch at a point.
+    #[error("vertex {vertex} joins {fans} separate fans of triangles (surfaces touch there)")]
+    PinchedVertex { vertex: u32, fans: usize },
 }
 
 impl Mesh {
@@ -101,7 +104,8 @@ impl Mesh {
     }
 
     /// The first reason the mesh is not closed, manifold and consistently oriented: every edge
-    /// must be used by exactly two triangles that run along it in opposite directions.
+    /// must be used by exactly two triangles that run along it in opposite directions, and
+    /// the triangles around every vertex must form a single fan.
     pub fn check_closed_manifold(&self) -> Result<(), MeshDefect> {
         let n = self.positions.len();
         if self.normals.len() != n {
@@ -145,11 +149,79 @@ impl Mesh {
                 }
             }
         }
+        self.check_vertex_fans()
+    }
+
+    /// With every edge shared by two opposite triangles: the triangles around each vertex
+    /// must form one fan, i.e. the links (b → c for triangle (v, b, c)) one cycle.
+    fn check_vertex_fans(&self) -> Result<(), MeshDefect> {
+        let n = self.positions.len();
+        let mut start = vec![0u32; n + 1];
+        for t in &self.indices {
+            for &v in t {
+                start[v as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut links = vec![(0u32, 0u32); 3 * self.indices.len()];
+        for &[a, b, c] in &self.indices {
+            for (v, from, to) in [(a, b, c), (b, c, a), (c, a, b)] {
+                links[fill[v as usize] as usize] = (from, to);
+                fill[v as usize] += 1;
+            }
+        }
+        for v in 0..n {
+            let fan = &mut links[start[v] as usize..start[v + 1] as usize];
+            if fan.is_empty() {
+                continue;
+            }
+            fan.sort_unstable();
+            // Walk the cycle from the first link; each link is visited at most once, since a
+            // closed, oriented edge-manifold makes `from → to` a permutation.
+            let (first, mut at) = fan[0];
+            let mut steps = 1;
+            while at != first {
+                match fan.binary_search_by_key(&at, |l| l.0) {
+                    Ok(i) => at = fan[i].1,
+                    Err(_) => break,
+                }
+                steps += 1;
+                if steps > fan.len() {
+                    break;
+                }
+            }
+            if steps != fan.len() {
+                let mut seen = vec![false; fan.len()];
+                let mut fans = 0;
+                for s0 in 0..fan.len() {
+                    if seen[s0] {
+                        continue;
+                    }
+                    fans += 1;
+                    let mut i = s0;
+                    while !seen[i] {
+                        seen[i] = true;
+                        match fan.binary_search_by_key(&fan[i].1, |l| l.0) {
+                            Ok(j) => i = j,
+                            Err(_) => break,
+                        }
+                    }
+                }
+                return Err(MeshDefect::PinchedVertex {
+                    vertex: v as u32,
+                    fans,
+                });
+            }
+        }
         Ok(())
     }
 
-    /// True when every edge is used by exactly two triangles with opposite orientation (see
-    /// [`Mesh::check_closed_manifold`] for the reason when not).
+    /// True when every edge is used by exactly two triangles with opposite orientation and
+    /// the triangles around every vertex form one fan (see [`Mesh::check_closed_manifold`]
+    /// for the reason when not).
     pub fn is_closed_manifold(&self) -> bool {
         self.check_closed_manifold().is_ok()
     }
@@ -236,6 +308,21 @@ mod tests {
             fin.check_closed_manifold(),
             Err(MeshDefect::NonManifold { count: 4, .. })
         ));
+
+        // Two cubes that touch at one corner: every edge is fine, the corner is pinched.
+        let mut pinched = cube();
+        let b = cube();
+        let map = |i: u32| if i == 0 { 7 } else { i + 7 };
+        pinched
+            .positions
+            .extend(b.positions[1..].iter().map(|p| *p + 1.0));
+        pinched.normals.extend(&b.normals[1..]);
+        pinched.indices.extend(b.indices.iter().map(|t| t.map(map)));
+        assert_eq!(
+            pinched.check_closed_manifold(),
+            Err(MeshDefect::PinchedVertex { vertex: 7, fans: 2 })
+        );
+        assert_eq!(pinched.euler_characteristic(), 3);
 
         let mut bad = cube();
         bad.indices[0] = [0, 0, 1];
