@@ -7,8 +7,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use sph_core::diagnostics::Diagnostics;
 use sph_core::io::{atomic_write, write_particles_file, ParticleFields};
+use sph_core::reference::ParticleSnapshot;
 use sph_core::scene::Scene;
-use sph_core::Formulation;
+use sph_core::{Formulation, SimParams};
 use std::collections::BTreeMap;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -129,6 +130,62 @@ fn folder_name(name: &str) -> String {
     }
 }
 
+/// Measures of one written frame.
+#[derive(Serialize)]
+struct FrameRecord {
+    frame: u32,
+    /// [s]
+    time_s: f64,
+    /// [J]
+    kinetic_energy: f64,
+    /// Kinetic + potential + internal [J].
+    total_energy: f64,
+    /// [m/s]
+    v_max: f32,
+    /// [kg/m³]
+    density_max: f32,
+    /// Surge front: the 99.5th percentile of x − box_min.x over the particles with at least 5
+    /// neighbours (VALIDATION.md's measure, sprays left out) [m].
+    front_x: f32,
+    /// Highest y − box_min.y over the particles with at least 5 neighbours [m].
+    height: f32,
+}
+
+impl FrameRecord {
+    fn new(
+        frame: u32,
+        time_s: f64,
+        snap: &ParticleSnapshot,
+        d: &Diagnostics,
+        p: &SimParams,
+    ) -> Self {
+        let mut xs: Vec<f32> = Vec::with_capacity(snap.pos.len());
+        let mut height = 0.0f32;
+        for (x, &n) in snap.pos.iter().zip(&snap.neighbours) {
+            if n >= 5 {
+                xs.push(x.x - p.box_min.x);
+                height = height.max(x.y - p.box_min.y);
+            }
+        }
+        xs.sort_by(f32::total_cmp);
+        let front_x = if xs.is_empty() {
+            0.0
+        } else {
+            xs[((xs.len() as f64 * 0.995).ceil() as usize).clamp(1, xs.len()) - 1]
+        };
+        Self {
+            frame,
+            time_s,
+            kinetic_energy: d.kinetic_energy,
+            total_energy: d.total_energy(),
+            v_max: d.v_max,
+            density_max: d.density_max,
+            front_x,
+            height,
+        }
+    }
+}
+
 /// What summary.json holds.
 #[derive(Serialize)]
 struct Summary<'a> {
@@ -169,7 +226,7 @@ struct Summary<'a> {
     simulated_time_s: f64,
     /// Wall time spent stepping [s].
     wall_s: f64,
-    /// Wall time spent reading back and writing particle files [s].
+    /// Wall time spent on the frames: read-back, measures, writing the files [s].
     io_s: f64,
     /// particles · steps / wall_s.
     psps: f64,
@@ -177,6 +234,8 @@ struct Summary<'a> {
     /// Wall time per step of each pass [ms].
     passes_ms_per_step: BTreeMap<String, f64>,
     initial: Diagnostics,
+    /// One record per particle file.
+    frame_log: Vec<FrameRecord>,
     /// Final diagnostics.
     diagnostics: Diagnostics,
 }
@@ -258,6 +317,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     };
 
     let initial = solver.diagnostics()?;
+    let mut frame_log = Vec::with_capacity(args.frames as usize + 1);
     let backend_name = solver.backend();
     let comments = |k: u32, time: f64| {
         vec![
@@ -306,6 +366,14 @@ pub fn run(args: RunArgs) -> Result<()> {
         let c = comments(k, k as f64 * frame_interval);
         let c: Vec<&str> = c.iter().map(String::as_str).collect();
         write_particles_file(&path, &ParticleFields::from(&snap), &c)?;
+        let d = solver.diagnostics()?;
+        frame_log.push(FrameRecord::new(
+            k,
+            k as f64 * frame_interval,
+            &snap,
+            &d,
+            &p,
+        ));
         io_time += t.elapsed();
         bar.set_message(format!("frame {k}/{}", args.frames));
     }
@@ -359,6 +427,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         mean_neighbours,
         passes_ms_per_step,
         initial,
+        frame_log,
         diagnostics,
     };
     let summary_path = out.join("summary.json");

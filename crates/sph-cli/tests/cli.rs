@@ -109,6 +109,19 @@ fn a_short_run_writes_every_frame_and_a_summary() {
     assert_eq!(s["diagnostics"]["particles"].as_u64().unwrap() as usize, n);
     assert_eq!(s["diagnostics"]["outside_box"], 0);
     assert_eq!(s["diagnostics"]["non_finite"], 0);
+    let log = s["frame_log"].as_array().unwrap();
+    assert_eq!(log.len(), 4, "one record per particle file");
+    for (k, r) in log.iter().enumerate() {
+        assert_eq!(r["frame"].as_u64().unwrap() as usize, k);
+        let t = r["time_s"].as_f64().unwrap();
+        assert!((t - k as f64 * per_frame as f64 * dt).abs() < 1e-9, "{r}");
+        // The column is 0.1 m wide and 0.2 m high.
+        let (x, y) = (
+            r["front_x"].as_f64().unwrap(),
+            r["height"].as_f64().unwrap(),
+        );
+        assert!(x > 0.09 && x < 0.12 && y > 0.18 && y < 0.21, "{r}");
+    }
 
     // Frame 0 is the scene's initial state; every frame holds every particle once.
     let scene = Scene::builtin("dam_break").unwrap().with_particles(1500);
