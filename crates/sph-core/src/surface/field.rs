@@ -137,7 +137,8 @@ impl ScalarField {
     }
 }
 
-/// Number of z-planes of points that one parallel task fills.
+/// Most z-planes of points that one parallel task fills (fewer where the grid is thin in z,
+/// so that every thread has slabs to fill).
 const SLAB: u32 = 4;
 
 /// The summed metaball field Σ_j f(|x − x_j|/R) of `positions` at every point of `grid`,
@@ -145,7 +146,8 @@ const SLAB: u32 = 4;
 ///
 /// Each particle is splatted into the points within R of it. The grid is cut into slabs of
 /// z-planes filled in parallel; each slab adds the particles that reach it in their input
-/// order, so the result is bitwise the same for any number of threads.
+/// order, so every point sums its particles in input order and the result is bitwise the
+/// same for any number of threads.
 pub fn metaball_field(positions: &[Vec3], grid: &Grid, radius: f32) -> ScalarField {
     let mut values = vec![0.0f32; grid.len()];
     if grid.is_empty() {
@@ -163,11 +165,14 @@ pub fn metaball_field(positions: &[Vec3], grid: &Grid, radius: f32) -> ScalarFie
         (lo <= hi).then_some((lo as u32, hi as u32))
     };
     let range = |c: f32, o: f32, n: u32| range_within(c, radius, o, n);
-    let slabs = d.z.div_ceil(SLAB) as usize;
+    // Each slab's list holds its particles in input order, so the sum at every point adds
+    // the same particles in the same order whatever the slab thickness.
+    let slab_planes = (d.z / (4 * rayon::current_num_threads() as u32)).clamp(1, SLAB);
+    let slabs = d.z.div_ceil(slab_planes) as usize;
     let mut lists: Vec<Vec<u32>> = vec![Vec::new(); slabs];
     for (i, p) in positions.iter().enumerate() {
         if let Some((z0, z1)) = range(p.z, grid.origin.z, d.z) {
-            for list in &mut lists[(z0 / SLAB) as usize..=(z1 / SLAB) as usize] {
+            for list in &mut lists[(z0 / slab_planes) as usize..=(z1 / slab_planes) as usize] {
                 list.push(i as u32);
             }
         }
@@ -176,12 +181,12 @@ pub fn metaball_field(positions: &[Vec3], grid: &Grid, radius: f32) -> ScalarFie
     let r2 = radius * radius;
     let inv_r = 1.0 / radius;
     values
-        .par_chunks_mut(plane * SLAB as usize)
+        .par_chunks_mut(plane * slab_planes as usize)
         .zip(lists.par_iter())
         .enumerate()
         .for_each(|(s, (slab, list))| {
-            let zs = s as u32 * SLAB;
-            let ze = (zs + SLAB).min(d.z) - 1;
+            let zs = s as u32 * slab_planes;
+            let ze = (zs + slab_planes).min(d.z) - 1;
             for &i in list {
                 let p = positions[i as usize];
                 // (The x range is taken per row below, as the chord of the ball.)
@@ -299,11 +304,14 @@ mod tests {
                 }
             }
         }
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap();
-        let serial = pool.install(|| metaball_field(&pos, &g, r));
-        assert_eq!(serial, f);
+        // 1, 3 and 9 threads cut the grid into slabs of 4, 2 and 1 planes.
+        for threads in [1, 3, 9] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let other = pool.install(|| metaball_field(&pos, &g, r));
+            assert!(other == f, "{threads} threads give another field");
+        }
     }
 }
