@@ -14,8 +14,9 @@ pub struct Diagnostics {
     pub kinetic_energy: f64,
     /// Σ −m g·x [J] (zero at the origin).
     pub potential_energy: f64,
-    /// Σ m e(ρ), e(ρ) = k (ln(ρ/ρ0) + ρ0/ρ − 1) the elastic energy of p = k(ρ − ρ0) (0 where
-    /// the pressure is clamped) [J].
+    /// Σ m e(ρ)/κ, e(ρ) = k (ln(ρ/ρ0) + ρ0/ρ − 1) the elastic energy of p = k(ρ − ρ0) (0
+    /// where the pressure is clamped), κ the gradient correction the pressure force is
+    /// divided by [J].
     pub internal_energy: f64,
     /// Σ m v [kg·m/s].
     pub momentum: DVec3,
@@ -50,7 +51,8 @@ impl Diagnostics {
     ) -> Self {
         let m = mass as f64;
         let g = params.gravity.as_dvec3();
-        let (k, rho0) = (params.stiffness as f64, params.rest_density as f64);
+        let k = params.stiffness as f64 / params.gradient_correction() as f64;
+        let rho0 = params.rest_density as f64;
         let (lo, hi) = (Vec3A::from(params.box_min), Vec3A::from(params.box_max));
         let eps = 1e-6 * params.spacing;
         let wall = 0.1 * params.spacing;

@@ -126,6 +126,35 @@ pub fn lattice_sum(kind: KernelKind, ratio: f64) -> f64 {
     sum / ratio.powi(3)
 }
 
+/// Gradient moment κ = −(1/S) Σ_j Δx³ z_j ∂W/∂z(x_j) of a kernel on the cubic lattice with
+/// h = ratio·Δx (S its lattice sum, as the mass normalisation uses): the factor by which the
+/// discrete gradient Σ_j (m/ρ) (f_j − f_i) ∇W_ij of a linear field f falls short of the exact
+/// one. 0.950 for Wendland C2 at h = 2Δx, → 1 as h/Δx grows.
+pub fn lattice_gradient_moment(kind: KernelKind, ratio: f64) -> f64 {
+    let n = ratio.ceil() as i64;
+    let pi = std::f64::consts::PI;
+    let mut sum = 0.0f64;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let r = ((i * i + j * j + k * k) as f64).sqrt() / ratio; // r/h
+                if r >= 1.0 || r == 0.0 {
+                    continue;
+                }
+                let z = k as f64 / ratio;
+                // −W'(r)/r with h = 1.
+                let slope = match kind {
+                    KernelKind::Poly6 => 6.0 * 315.0 / (64.0 * pi) * (1.0 - r * r).powi(2),
+                    KernelKind::Spiky => 45.0 / pi * (1.0 - r).powi(2) / r,
+                    KernelKind::Wendland => 210.0 / pi * (1.0 - r).powi(3),
+                };
+                sum += z * z * slope;
+            }
+        }
+    }
+    sum / ratio.powi(3) / lattice_sum(kind, ratio)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -179,6 +208,9 @@ mod tests {
         }
         let s = lattice_sum(KernelKind::Wendland, 2.0);
         assert!((s - 1.03384).abs() < 1e-4, "wendland S(2) = {s}");
+        let k = lattice_gradient_moment(KernelKind::Wendland, 2.0);
+        assert!((k - 0.9501).abs() < 1e-3, "wendland κ(2) = {k}");
+        assert!((lattice_gradient_moment(KernelKind::Wendland, 5.0) - 1.0).abs() < 0.01);
     }
 
     #[test]

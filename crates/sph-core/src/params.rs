@@ -1,6 +1,6 @@
 //! Simulation parameters, their derived values and their validation.
 
-use crate::kernels::{lattice_sum, KernelKind};
+use crate::kernels::{lattice_gradient_moment, lattice_sum, KernelKind};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -103,6 +103,10 @@ pub struct SimParams {
     /// density and pressure force that a mirrored fluid beyond the wall would give, so wall
     /// particles see a full neighbourhood instead of being pressed onto the wall.
     pub wall_correction: bool,
+    /// No-slip walls. Default true: the mirror image beyond a wall moves opposite to the
+    /// fluid, so viscosity holds the fluid at the wall as a real wall does. False gives
+    /// free-slip walls (only motion through the wall is damped). Needs `wall_correction`.
+    pub no_slip: bool,
     /// Largest particle count accepted [particles]. Default 2²⁶ (67 108 864).
     pub max_particles: u32,
 }
@@ -124,6 +128,7 @@ impl Default for SimParams {
             formulation: Formulation::Consistent,
             clamp_pressure: true,
             wall_correction: true,
+            no_slip: true,
             max_particles: 1 << 26,
         }
     }
@@ -132,7 +137,7 @@ impl Default for SimParams {
 /// The time step limits of `../shared/VALIDATION.md` [s].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct StabilityLimits {
-    /// Δt ≤ 0.4 (h/2)/(c + v_max).
+    /// Δt ≤ 0.4 (h/2)/(c + v_max), c = √(k/κ) the sound speed of the corrected force.
     pub cfl: f32,
     /// Δt ≤ 0.125 (h/2)²/ν with ν = μ/ρ0 (infinite without viscosity).
     pub viscous: f32,
@@ -163,6 +168,8 @@ pub struct Derived {
     pub mass: f32,
     /// Lattice sum S(h/Δx) of the density kernel.
     pub lattice_sum: f32,
+    /// Gradient correction κ (see [`SimParams::gradient_correction`]).
+    pub gradient_correction: f32,
     /// Sound speed c = √k [m/s].
     pub sound_speed: f32,
     /// Speed the stability limits are computed for [m/s]: the larger of √(2 |g| H), H the
@@ -245,6 +252,22 @@ impl SimParams {
         self.stiffness.max(0.0).sqrt()
     }
 
+    /// Gradient correction κ of the consistent formulation: the lattice gradient moment of
+    /// the kernel ([`crate::kernels::lattice_gradient_moment`], 0.950 at h = 2Δx). Its pressure
+    /// force is divided by κ so that, as the mass normalisation makes the lattice density
+    /// exact, the discrete gradient of a linear pressure is exact: a resting column then
+    /// holds the hydrostatic slope ρg instead of ρg/κ (+5% at h = 2Δx). The force stays the
+    /// exact gradient of an energy (the elastic energy divided by κ), so energy is still
+    /// conserved. 1 for the classic formulation, which is the original's unchanged.
+    pub fn gradient_correction(&self) -> f32 {
+        match self.formulation {
+            Formulation::Consistent => {
+                lattice_gradient_moment(KernelKind::Wendland, (self.h / self.spacing) as f64) as f32
+            }
+            Formulation::Classic => 1.0,
+        }
+    }
+
     /// Particle mass from the lattice sum of the density kernel [kg].
     pub fn mass(&self) -> f32 {
         let s = lattice_sum(
@@ -267,7 +290,8 @@ impl SimParams {
         let nu = self.viscosity / self.rest_density;
         let g = self.gravity.length();
         StabilityLimits {
-            cfl: 0.4 * half_h / (self.sound_speed() + v_max),
+            // The corrected pressure force propagates sound at √(k/κ).
+            cfl: 0.4 * half_h / (self.sound_speed() / self.gradient_correction().sqrt() + v_max),
             viscous: if nu > 0.0 {
                 0.125 * half_h * half_h / nu
             } else {
@@ -370,6 +394,7 @@ impl SimParams {
         Ok(Derived {
             mass: self.mass(),
             lattice_sum,
+            gradient_correction: self.gradient_correction(),
             sound_speed: self.sound_speed(),
             v_max_estimate,
             limits,

@@ -7,7 +7,7 @@
 //!
 //! ```toml
 //! name = "my_tank"
-//! jitter = 0.1          # ± fraction of the spacing, seeded (0 gives a perfect lattice)
+//! jitter = 0.02         # ± fraction of the spacing, seeded (0 gives a perfect lattice)
 //! seed = 1
 //! [params]              # any field of SimParams; missing ones keep their defaults
 //! spacing = 0.005
@@ -63,8 +63,15 @@ pub struct InitialParticle {
     pub vel: Vec3,
 }
 
+/// Default jitter, as a fraction of the spacing. Small on purpose: ±0.1 Δx (a common choice)
+/// gives a ±3% density noise at h = 2Δx, and at a water-like sound speed that noise releases,
+/// within 20 ms, acoustic energy comparable to the potential energy a dam break frees, which
+/// throws the free surface up and sends the dam-break front 16–35% ahead of the experiment.
+/// ±0.02 Δx breaks the lattice's symmetry without that.
+pub const DEFAULT_JITTER: f32 = 0.02;
+
 fn default_jitter() -> f32 {
-    0.1
+    DEFAULT_JITTER
 }
 fn default_seed() -> u64 {
     1
@@ -89,7 +96,7 @@ pub struct Scene {
     #[serde(default, rename = "sphere")]
     pub spheres: Vec<Sphere>,
     /// Initial positions are moved by up to ± jitter·spacing per axis (seeded), so that a
-    /// lattice does not hold together like a solid at release. Default 0.1.
+    /// lattice does not hold together like a solid at release. Default [`DEFAULT_JITTER`].
     #[serde(default = "default_jitter")]
     pub jitter: f32,
     /// Seed of the jitter. Default 1.
@@ -163,7 +170,7 @@ impl Scene {
                     },
                     blocks: vec![Block { min: Vec3::ZERO, max: Vec3::new(a, 2.0 * a, 6.0 * dx), velocity: Vec3::ZERO }],
                     spheres: vec![],
-                    jitter: 0.1,
+                    jitter: DEFAULT_JITTER,
                     seed: 1,
                 }
             }
@@ -183,7 +190,7 @@ impl Scene {
                     },
                     blocks: vec![Block { min: Vec3::ZERO, max: Vec3::new(0.2, depth, 0.1), velocity: Vec3::ZERO }],
                     spheres: vec![],
-                    jitter: 0.1,
+                    jitter: DEFAULT_JITTER,
                     seed: 1,
                 }
             }
@@ -210,7 +217,7 @@ impl Scene {
                         radius: 0.05,
                         velocity: Vec3::new(0.0, -0.5, 0.0),
                     }],
-                    jitter: 0.1,
+                    jitter: DEFAULT_JITTER,
                     seed: 1,
                 }
             }
@@ -232,7 +239,7 @@ impl Scene {
                         Sphere { center: Vec3::new(0.13, 0.22, 0.2), radius: 0.06, velocity: Vec3::ZERO },
                         Sphere { center: Vec3::new(0.27, 0.32, 0.21), radius: 0.06, velocity: Vec3::ZERO },
                     ],
-                    jitter: 0.1,
+                    jitter: DEFAULT_JITTER,
                     seed: 1,
                 }
             }
@@ -504,7 +511,7 @@ mod tests {
             max = max.max((j.pos - l.pos).abs().max_element());
         }
         assert!(
-            max <= 0.1 * dx * 1.0001 && max > 0.08 * dx,
+            max <= DEFAULT_JITTER * dx * 1.0001 && max > 0.8 * DEFAULT_JITTER * dx,
             "max jitter {max}"
         );
         let (lo, hi) = (s.params.box_min + 0.5 * dx, s.params.box_max - 0.5 * dx);

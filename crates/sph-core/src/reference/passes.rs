@@ -8,8 +8,10 @@
 //! exactly ρ0 instead of about 0.55 ρ0, its pressure does not clamp to 0, and the fluid behind
 //! does not press it onto the wall. Because |x_i − R x_j| = |R x_i − x_j|, the ghosts near x_i
 //! are found as the real particles near R(x_i), with the same 27-cell search. In the consistent
-//! formulation the ghost terms are part of the same energy, so energy stays conserved; the
-//! walls are free-slip (the mirrored velocity damps only normal motion through viscosity).
+//! formulation the ghost terms are part of the same energy, so energy stays conserved. The
+//! ghosts' velocity sets the wall's friction through the viscosity term: reversed for a
+//! no-slip wall (the default, as real walls are; without it a dam-break front runs 8–10%
+//! ahead of Martin & Moyce's), normal part reversed for a free-slip wall.
 
 use crate::grid::{for_each_candidate, CellIndex, Grid};
 use crate::params::{Formulation, SimParams};
@@ -31,13 +33,14 @@ pub struct Constants {
     pub stiffness: f32,
     pub clamp_pressure: bool,
     pub wall_correction: bool,
+    pub no_slip: bool,
     pub gravity: Vec3A,
     pub box_min: Vec3A,
     pub box_max: Vec3A,
     pub restitution: f32,
     /// poly6: 315/(64 π h⁹); Wendland: 21/(2π h³).
     pub density_coef: f32,
-    /// spiky: 45/(π h⁶); Wendland: 210/(π h⁵).
+    /// spiky: 45/(π h⁶); Wendland: 210/(π h⁵)/κ (κ the gradient correction).
     pub gradient_coef: f32,
     /// m μ 45/(π h⁶).
     pub viscosity_coef: f32,
@@ -49,7 +52,10 @@ impl Constants {
         let h = params.h;
         let (density_coef, gradient_coef) = match params.formulation {
             Formulation::Classic => (315.0 / (64.0 * PI * h.powi(9)), 45.0 / (PI * h.powi(6))),
-            Formulation::Consistent => (21.0 / (2.0 * PI * h * h * h), 210.0 / (PI * h.powi(5))),
+            Formulation::Consistent => (
+                21.0 / (2.0 * PI * h * h * h),
+                210.0 / (PI * h.powi(5)) / params.gradient_correction(),
+            ),
         };
         Self {
             formulation: params.formulation,
@@ -60,6 +66,7 @@ impl Constants {
             stiffness: params.stiffness,
             clamp_pressure: params.clamp_pressure,
             wall_correction: params.wall_correction,
+            no_slip: params.no_slip,
             gravity: params.gravity.into(),
             box_min: params.box_min.into(),
             box_max: params.box_max.into(),
@@ -133,10 +140,15 @@ impl Mirror {
     pub fn position(&self, x: Vec3A) -> Vec3A {
         self.sign * x + self.offset
     }
-    /// The image of a velocity (normal components reversed).
+    /// The image of a velocity: reversed (no-slip: the fluid at the wall is at rest) or with
+    /// only its normal components reversed (free-slip).
     #[inline]
-    pub fn velocity(&self, v: Vec3A) -> Vec3A {
-        self.sign * v
+    pub fn velocity(&self, v: Vec3A, no_slip: bool) -> Vec3A {
+        if no_slip {
+            -v
+        } else {
+            self.sign * v
+        }
     }
 }
 
@@ -308,7 +320,7 @@ pub fn forces(
                                 vi,
                                 rhoi,
                                 pi,
-                                m.velocity(vel[j]),
+                                m.velocity(vel[j], c.no_slip),
                                 density[j],
                                 pressure[j],
                                 &mut f_p,
