@@ -433,3 +433,30 @@ fn settled_block_volume_matches_the_fluid() {
     );
     assert!(err.abs() <= 0.05, "settled block volume error {err:+.4}");
 }
+
+#[test]
+fn built_in_scenes_mesh_closed_at_their_volume() {
+    // Quasi-2D (six layers between two walls) and 3-D scenes as they start: one column; a
+    // ball above a pool (two surfaces, χ = 4).
+    for (name, chi) in [("dam_break", 2), ("drop", 4)] {
+        let scene = Scene::builtin(name).unwrap();
+        let pos: Vec<Vec3> = scene.particles().unwrap().iter().map(|p| p.pos).collect();
+        let sim = scene.params;
+        let m = reconstruct(&pos, sim.spacing, &SurfaceParams::default()).unwrap();
+        if let Err(e) = m.check_closed_manifold() {
+            panic!("{name}: {e}");
+        }
+        assert!(m.volume() > 0.0);
+        let fluid = pos.len() as f64 * sim.mass() as f64 / sim.rest_density as f64;
+        let err = m.volume() / fluid - 1.0;
+        println!(
+            "{name}: {} particles, {} triangles, χ = {}, volume error {:+.2}%",
+            pos.len(),
+            m.triangle_count(),
+            m.euler_characteristic(),
+            100.0 * err
+        );
+        assert!(err.abs() <= 0.05, "{name}: volume error {err:+.4}");
+        assert_eq!(m.euler_characteristic(), chi, "{name}");
+    }
+}
