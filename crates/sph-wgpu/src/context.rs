@@ -1,0 +1,163 @@
+//! A headless device: the adapter named by `WGPU_ADAPTER_NAME` on the backends of
+//! `WGPU_BACKEND`, otherwise the best real GPU, otherwise a CPU adapter (lavapipe).
+
+use crate::error::GpuError;
+use wgpu::{Adapter, AdapterInfo, Backends, DeviceType};
+
+/// How to choose the adapter.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ContextOptions {
+    /// Backends to search. `None`: all of them (or `WGPU_BACKEND` with [`ContextOptions::from_env`]).
+    pub backends: Option<Backends>,
+    /// Take the first adapter whose name contains this (case-insensitive).
+    pub adapter_name: Option<String>,
+}
+
+impl ContextOptions {
+    /// Options from `WGPU_BACKEND` (e.g. `vulkan`, `gl`, `metal`, `dx12`, comma-separated) and
+    /// `WGPU_ADAPTER_NAME` (a part of the adapter's name, e.g. `llvmpipe` or `H100`).
+    pub fn from_env() -> Self {
+        Self {
+            backends: Backends::from_env(),
+            adapter_name: std::env::var("WGPU_ADAPTER_NAME")
+                .ok()
+                .filter(|s| !s.is_empty()),
+        }
+    }
+}
+
+/// A device and what it was made from.
+pub struct GpuContext {
+    pub instance: wgpu::Instance,
+    pub adapter: Adapter,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    /// The adapter's name, backend, type and driver.
+    pub info: AdapterInfo,
+}
+
+impl std::fmt::Debug for GpuContext {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GpuContext")
+            .field("info", &self.info)
+            .finish_non_exhaustive()
+    }
+}
+
+/// One line about an adapter: "name (backend, type, driver)".
+pub fn describe(info: &AdapterInfo) -> String {
+    let driver = [info.driver.as_str(), info.driver_info.as_str()]
+        .iter()
+        .filter(|s| !s.is_empty())
+        .cloned()
+        .collect::<Vec<_>>()
+        .join(" ");
+    format!(
+        "{} ({:?}, {:?}, driver {})",
+        info.name,
+        info.backend,
+        info.device_type,
+        if driver.is_empty() { "?" } else { &driver }
+    )
+}
+
+fn instance(backends: Backends) -> wgpu::Instance {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle().with_env();
+    desc.backends = backends;
+    wgpu::Instance::new(desc)
+}
+
+/// Every adapter wgpu sees on `backends` (all when `None`).
+pub fn list_adapters(backends: Option<Backends>) -> Vec<AdapterInfo> {
+    let inst = instance(backends.unwrap_or(Backends::all()));
+    pollster::block_on(inst.enumerate_adapters(backends.unwrap_or(Backends::all())))
+        .iter()
+        .map(Adapter::get_info)
+        .collect()
+}
+
+/// Preference among adapters: real GPUs first, the CPU adapter last.
+fn rank(t: DeviceType) -> u8 {
+    match t {
+        DeviceType::DiscreteGpu => 0,
+        DeviceType::IntegratedGpu => 1,
+        DeviceType::VirtualGpu => 2,
+        DeviceType::Other => 3,
+        DeviceType::Cpu => 4,
+    }
+}
+
+/// A headless device chosen by [`ContextOptions::from_env`].
+pub fn create_headless() -> Result<GpuContext, GpuError> {
+    create_headless_with(&ContextOptions::from_env())
+}
+
+/// A headless device chosen by `opts`. The device gets the adapter's own limits (so large
+/// scenes fit) and `TIMESTAMP_QUERY` where the adapter has it.
+pub fn create_headless_with(opts: &ContextOptions) -> Result<GpuContext, GpuError> {
+    let backends = opts.backends.unwrap_or(Backends::all());
+    let inst = instance(backends);
+    let adapters = pollster::block_on(inst.enumerate_adapters(backends));
+    if adapters.is_empty() {
+        return Err(GpuError::NoAdapter {
+            backends: format!("{backends:?}"),
+        });
+    }
+    let chosen = match &opts.adapter_name {
+        Some(name) => {
+            let want = name.to_lowercase();
+            adapters
+                .into_iter()
+                .find(|a| a.get_info().name.to_lowercase().contains(&want))
+                .ok_or_else(|| GpuError::AdapterNotFound {
+                    name: name.clone(),
+                    seen: list_adapters(Some(backends))
+                        .iter()
+                        .map(describe)
+                        .collect::<Vec<_>>()
+                        .join("; "),
+                })?
+        }
+        None => adapters
+            .into_iter()
+            .enumerate()
+            .min_by_key(|(k, a)| (rank(a.get_info().device_type), *k))
+            .map(|(_, a)| a)
+            .expect("the list is not empty"),
+    };
+    let info = chosen.get_info();
+    if info.device_type == DeviceType::Cpu {
+        log::info!(
+            "sph-wgpu: no GPU adapter chosen, using the CPU adapter {}",
+            describe(&info)
+        );
+    } else {
+        log::info!("sph-wgpu: using adapter {}", describe(&info));
+    }
+    let features = chosen.features() & wgpu::Features::TIMESTAMP_QUERY;
+    let (device, queue) = pollster::block_on(chosen.request_device(&wgpu::DeviceDescriptor {
+        label: Some("sph.device"),
+        required_features: features,
+        required_limits: chosen.limits(),
+        ..Default::default()
+    }))
+    .map_err(|source| GpuError::RequestDevice {
+        adapter: describe(&info),
+        source,
+    })?;
+    Ok(GpuContext {
+        instance: inst,
+        adapter: chosen,
+        device,
+        queue,
+        info,
+    })
+}
+
+/// Makes every uncaptured wgpu error (a validation error of a pass, say) panic with its
+/// message, so a test fails where the error happened instead of computing garbage.
+pub fn panic_on_uncaptured_errors(device: &wgpu::Device) {
+    device.on_uncaptured_error(std::sync::Arc::new(|e| {
+        panic!("uncaptured wgpu error: {e}")
+    }));
+}

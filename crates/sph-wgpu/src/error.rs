@@ -1,0 +1,54 @@
+//! The one error type of the crate.
+
+use sph_core::{scene::SceneError, ParamError};
+use thiserror::Error;
+
+/// What the package manager calls the software Vulkan driver (lavapipe) on Debian and Ubuntu.
+pub const SOFTWARE_DRIVER_PACKAGE: &str = "mesa-vulkan-drivers";
+
+/// Everything that can go wrong between asking for an adapter and reading particles back.
+#[derive(Debug, Error)]
+pub enum GpuError {
+    /// wgpu sees no adapter at all for the backends asked for.
+    #[error(
+        "no GPU adapter found (backends: {backends}); install a Vulkan driver, or for the \
+         software adapter lavapipe on Debian/Ubuntu: `apt-get install -y {SOFTWARE_DRIVER_PACKAGE} libvulkan1`"
+    )]
+    NoAdapter {
+        /// The backends that were searched.
+        backends: String,
+    },
+    /// `WGPU_ADAPTER_NAME` (or the name asked for) matches none of the adapters.
+    #[error("no adapter name contains {name:?} (WGPU_ADAPTER_NAME); adapters seen: {seen}")]
+    AdapterNotFound {
+        /// The name asked for.
+        name: String,
+        /// The adapters there are, as "name (backend, type)".
+        seen: String,
+    },
+    /// The adapter refused to give a device.
+    #[error("adapter {adapter} refused a device: {source}")]
+    RequestDevice {
+        adapter: String,
+        source: wgpu::RequestDeviceError,
+    },
+    /// The scene cannot be built.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// The parameters are unsound.
+    #[error(transparent)]
+    Params(#[from] ParamError),
+    /// A buffer or dispatch larger than the device allows.
+    #[error(
+        "{what} needs {needed} but this device allows {limit} (limit `{limit_name}`); use fewer particles or a coarser grid"
+    )]
+    TooLarge {
+        what: String,
+        needed: u64,
+        limit: u64,
+        limit_name: &'static str,
+    },
+    /// Mapping a buffer for reading failed.
+    #[error("reading back {what} failed: {message}")]
+    Readback { what: &'static str, message: String },
+}

@@ -1,0 +1,69 @@
+//! Copying a buffer back to the CPU.
+
+use crate::error::GpuError;
+use bytemuck::Pod;
+
+/// Reads `count` values of `T` from `buffer` at byte `offset` (the buffer needs `COPY_SRC`).
+pub fn read_buffer<T: Pod>(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    buffer: &wgpu::Buffer,
+    offset: u64,
+    count: usize,
+    what: &'static str,
+) -> Result<Vec<T>, GpuError> {
+    let bytes = (count * std::mem::size_of::<T>()) as u64;
+    if bytes == 0 {
+        return Ok(Vec::new());
+    }
+    let staging = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("sph.readback"),
+        size: bytes,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+        label: Some("sph.readback"),
+    });
+    enc.copy_buffer_to_buffer(buffer, offset, &staging, 0, bytes);
+    queue.submit([enc.finish()]);
+    map_and_read(device, &staging, what)
+}
+
+/// Maps a `MAP_READ` buffer (after its copy was submitted) and returns its contents.
+pub(crate) fn map_and_read<T: Pod>(
+    device: &wgpu::Device,
+    staging: &wgpu::Buffer,
+    what: &'static str,
+) -> Result<Vec<T>, GpuError> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    staging.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| GpuError::Readback {
+            what,
+            message: e.to_string(),
+        })?;
+    rx.recv()
+        .map_err(|e| GpuError::Readback {
+            what,
+            message: e.to_string(),
+        })?
+        .map_err(|e| GpuError::Readback {
+            what,
+            message: e.to_string(),
+        })?;
+    let out = {
+        let view = staging
+            .get_mapped_range(..)
+            .map_err(|e| GpuError::Readback {
+                what,
+                message: e.to_string(),
+            })?;
+        bytemuck::pod_collect_to_vec(&view)
+    };
+    staging.unmap();
+    Ok(out)
+}

@@ -1,0 +1,404 @@
+//! Each GPU pass against its CPU twin (`sph_core::reference::passes`, `sph_core::grid`) on
+//! random, non-symmetric input: a box off the origin with unequal sides, particles anywhere in
+//! it (walls, edges and corners included), random velocities, accelerations and ids.
+//! Exact for hash, histogram, scan, sort and ranges; a relative tolerance for the floats.
+
+mod common;
+
+use common::{gpu, run, Rng};
+use glam::{Vec3, Vec3A};
+use sph_core::grid::{counting_sort, CellIndex, Grid};
+use sph_core::reference::passes::{self, Constants};
+use sph_core::scene::InitialParticle;
+use sph_core::{Formulation, SimParams};
+use sph_wgpu::scan::{scan_cpu, PrefixScan};
+use sph_wgpu::{
+    GpuContext, GpuParticle, IndexBuffer, ParticleBuffer, Pipelines, Simulation, Stage,
+};
+use wgpu::util::DeviceExt;
+
+fn params(formulation: Formulation, wall_correction: bool, clamp_pressure: bool) -> SimParams {
+    walled(formulation, wall_correction, clamp_pressure, true)
+}
+
+fn walled(
+    formulation: Formulation,
+    wall_correction: bool,
+    clamp_pressure: bool,
+    no_slip: bool,
+) -> SimParams {
+    SimParams {
+        spacing: 0.01,
+        h: 0.02,
+        box_min: Vec3::new(-0.13, 0.05, 0.2),
+        box_max: Vec3::new(0.11, 0.21, 0.29),
+        formulation,
+        wall_correction,
+        clamp_pressure,
+        no_slip,
+        viscosity: 0.1,
+        ..SimParams::default()
+    }
+}
+
+/// A random state: about 25 particles per h-sphere, so each sees a real neighbourhood.
+fn random_state(p: &SimParams, n: u32, rng: &mut Rng) -> Vec<GpuParticle> {
+    let ids = rng.permutation(n);
+    (0..n as usize)
+        .map(|i| {
+            let mut pos = rng.vec3(p.box_min, p.box_max);
+            // Some particles exactly on a wall or in a corner, where the mirrors combine.
+            if i % 97 == 0 {
+                pos.x = p.box_min.x;
+            }
+            if i % 89 == 0 {
+                pos = p.box_max;
+            }
+            let vel = rng.vec3(Vec3::splat(-1.0), Vec3::splat(1.0));
+            let acc = rng.vec3(Vec3::splat(-20.0), Vec3::splat(20.0));
+            GpuParticle {
+                pos: pos.to_array(),
+                id: ids[i],
+                vel: vel.to_array(),
+                density: rng.range(900.0, 1100.0),
+                acc: acc.to_array(),
+                pressure: rng.range(0.0, 5000.0),
+            }
+        })
+        .collect()
+}
+
+fn sim_for(
+    ctx: &GpuContext,
+    pipelines: &Pipelines,
+    p: SimParams,
+    state: &[GpuParticle],
+) -> Simulation {
+    let init: Vec<InitialParticle> = state
+        .iter()
+        .map(|q| InitialParticle {
+            pos: Vec3::from(q.pos),
+            vel: Vec3::ZERO,
+        })
+        .collect();
+    let sim = Simulation::from_particles(&ctx.device, pipelines, p, &init).unwrap();
+    sim.write_raw(&ctx.queue, state);
+    sim
+}
+
+fn pos_of(state: &[GpuParticle]) -> Vec<Vec3A> {
+    state.iter().map(|q| Vec3A::from(q.pos)).collect()
+}
+
+/// |a − b| ≤ rel·|b| + abs, or the index and values of the worst offender.
+fn close(a: f32, b: f32, rel: f32, abs: f32) -> bool {
+    (a - b).abs() <= rel * b.abs() + abs
+}
+
+#[test]
+fn sort_passes_are_exact() {
+    let ctx = gpu();
+    let pipelines = Pipelines::new(&ctx.device);
+    let p = params(Formulation::Consistent, true, true);
+    let n = 9000;
+    let state = random_state(&p, n, &mut Rng(7));
+    let sim = sim_for(&ctx, &pipelines, p, &state);
+    let grid = Grid::new(p.box_min, p.box_max, p.h);
+    assert_eq!(sim.grid(), &grid);
+    assert!(
+        grid.dims.x != grid.dims.y && grid.dims.y != grid.dims.z,
+        "{:?}",
+        grid.dims
+    );
+
+    run(&ctx, |enc| {
+        for s in [
+            Stage::Hash,
+            Stage::Scan,
+            Stage::Scatter,
+            Stage::Ranges,
+            Stage::Reorder,
+        ] {
+            sim.record_stage(enc, s);
+        }
+    });
+    let read = |w| sim.read_index(&ctx.device, &ctx.queue, w).unwrap();
+
+    let mut hashes = Vec::new();
+    passes::hash(&grid, &pos_of(&state), &mut hashes);
+    assert_eq!(read(IndexBuffer::Hashes), hashes, "hash");
+
+    let mut counts = vec![0u32; grid.num_cells()];
+    for &h in &hashes {
+        counts[h as usize] += 1;
+    }
+    assert_eq!(read(IndexBuffer::Counts), counts, "histogram");
+
+    let mut index = CellIndex::default();
+    counting_sort(&hashes, grid.num_cells(), &mut index);
+    assert_eq!(
+        read(IndexBuffer::CellStart),
+        index.cell_start,
+        "scan (cell start)"
+    );
+    assert_eq!(
+        read(IndexBuffer::Order),
+        index.order,
+        "scatter (stable order)"
+    );
+    assert_eq!(
+        read(IndexBuffer::CellEnd),
+        index.cell_end,
+        "ranges (cell end)"
+    );
+
+    let sorted = sim
+        .read_raw(&ctx.device, &ctx.queue, ParticleBuffer::Sorted)
+        .unwrap();
+    let mut expect = Vec::new();
+    passes::reorder(&index.order, &state, &mut expect);
+    assert_eq!(sorted, expect, "reorder");
+
+    // Crowded cells are where atomic arrival order varies; the rank pass must hide it.
+    let crowded = counts.iter().filter(|&&c| c >= 3).count();
+    assert!(crowded > 100, "only {crowded} cells hold ≥ 3 particles");
+    run(&ctx, |enc| {
+        for s in [Stage::Hash, Stage::Scan, Stage::Scatter] {
+            sim.record_stage(enc, s);
+        }
+    });
+    assert_eq!(read(IndexBuffer::Order), index.order, "scatter, second run");
+}
+
+#[test]
+fn all_particles_in_one_cell_sort_stably() {
+    // The worst case of the rank pass: one crowded cell (every particle clamped into it).
+    let ctx = gpu();
+    let pipelines = Pipelines::new(&ctx.device);
+    let p = params(Formulation::Consistent, true, true);
+    let mut rng = Rng(3);
+    let mut state = random_state(&p, 700, &mut rng);
+    for (i, q) in state.iter_mut().enumerate() {
+        q.pos = if i % 2 == 0 {
+            p.box_min.to_array()
+        } else {
+            (p.box_min + Vec3::splat(0.001 * rng.f32())).to_array()
+        };
+    }
+    let sim = sim_for(&ctx, &pipelines, p, &state);
+    run(&ctx, |enc| {
+        for s in [Stage::Hash, Stage::Scan, Stage::Scatter, Stage::Ranges] {
+            sim.record_stage(enc, s);
+        }
+    });
+    let order = sim
+        .read_index(&ctx.device, &ctx.queue, IndexBuffer::Order)
+        .unwrap();
+    assert_eq!(order, (0..700).collect::<Vec<u32>>());
+    let end = sim
+        .read_index(&ctx.device, &ctx.queue, IndexBuffer::CellEnd)
+        .unwrap();
+    assert_eq!(end[0], 700);
+    assert!(end[1..].iter().all(|&e| e == 700));
+}
+
+#[test]
+fn prefix_scan_of_any_length_is_exact() {
+    let ctx = gpu();
+    let pipelines = Pipelines::new(&ctx.device);
+    let mut rng = Rng(11);
+    // 1 and 256 are one level; 257 and 65_536 two; 65_537 and 1_000_003 three.
+    for (len, levels) in [
+        (0u32, 0usize),
+        (1, 1),
+        (255, 1),
+        (256, 1),
+        (257, 2),
+        (65_536, 2),
+        (65_537, 3),
+        (1_000_003, 3),
+    ] {
+        let input: Vec<u32> = (0..len).map(|_| rng.below(9)).collect();
+        let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
+        let a = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("test.scan.in"),
+                contents: bytemuck::cast_slice(if len == 0 { &[0u32][..] } else { &input }),
+                usage,
+            });
+        let b = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("test.scan.out"),
+            size: 4 * len.max(1) as u64,
+            usage,
+            mapped_at_creation: false,
+        });
+        let scan = PrefixScan::new(&ctx.device, &pipelines, &a, &b, len).unwrap();
+        assert_eq!(scan.levels(), levels, "levels for {len}");
+        run(&ctx, |enc| {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            scan.record(&pipelines, &mut pass);
+        });
+        let got: Vec<u32> =
+            sph_wgpu::readback::read_buffer(&ctx.device, &ctx.queue, &b, 0, len as usize, "scan")
+                .unwrap();
+        assert_eq!(got, scan_cpu(&input), "scan of {len}");
+    }
+}
+
+/// Density and forces of every formulation and wall setting against the CPU twins.
+#[test]
+fn density_and_forces_match_the_cpu_twins() {
+    let ctx = gpu();
+    let pipelines = Pipelines::new(&ctx.device);
+    let mut rng = Rng(5);
+    for (formulation, walls, clamp, no_slip) in [
+        (Formulation::Consistent, true, true, true),
+        (Formulation::Consistent, true, true, false),
+        (Formulation::Consistent, false, false, true),
+        (Formulation::Classic, true, true, true),
+        (Formulation::Classic, true, false, false),
+        (Formulation::Classic, false, true, true),
+    ] {
+        let what = format!("{formulation:?}, walls {walls}, clamp {clamp}, no-slip {no_slip}");
+        let p = walled(formulation, walls, clamp, no_slip);
+        let state = random_state(&p, 6000, &mut rng);
+        let sim = sim_for(&ctx, &pipelines, p, &state);
+        run(&ctx, |enc| {
+            for s in [
+                Stage::Hash,
+                Stage::Scan,
+                Stage::Scatter,
+                Stage::Reorder,
+                Stage::Ranges,
+                Stage::Density,
+            ] {
+                sim.record_stage(enc, s);
+            }
+        });
+        let grid = *sim.grid();
+        let c = Constants::new(&p, sim.derived().mass);
+        let start = sim
+            .read_index(&ctx.device, &ctx.queue, IndexBuffer::CellStart)
+            .unwrap();
+        let end = sim
+            .read_index(&ctx.device, &ctx.queue, IndexBuffer::CellEnd)
+            .unwrap();
+        let index = CellIndex {
+            order: Vec::new(),
+            cell_start: start,
+            cell_end: end,
+        };
+        let sorted = sim
+            .read_raw(&ctx.device, &ctx.queue, ParticleBuffer::Sorted)
+            .unwrap();
+        let nb = sim
+            .read_index(&ctx.device, &ctx.queue, IndexBuffer::Neighbours)
+            .unwrap();
+        let pos = pos_of(&sorted);
+        let n = pos.len();
+        let (mut rho, mut pr, mut cnt) = (vec![0.0; n], vec![0.0; n], vec![0u32; n]);
+        passes::density(&c, &grid, &index, &pos, &mut rho, &mut pr, &mut cnt);
+        let mut worst = 0.0f32;
+        for i in 0..n {
+            let g = sorted[i].density;
+            worst = worst.max((g - rho[i]).abs() / rho[i]);
+            assert!(
+                close(g, rho[i], 2e-5, 0.0),
+                "{what}: density {i}: gpu {g} cpu {}",
+                rho[i]
+            );
+            assert!(
+                close(sorted[i].pressure, pr[i], 2e-3, 1e-3 * p.stiffness),
+                "{what}: pressure {i}: gpu {} cpu {}",
+                sorted[i].pressure,
+                pr[i]
+            );
+        }
+        let mismatched = (0..n).filter(|&i| nb[i] != cnt[i]).count();
+        assert!(
+            mismatched <= n / 1000,
+            "{what}: {mismatched} neighbour counts differ"
+        );
+        let mean_nb = cnt.iter().sum::<u32>() as f32 / n as f32;
+        assert!(mean_nb > 15.0, "{what}: mean neighbours {mean_nb}");
+        eprintln!(
+            "{what}: density worst relative error {worst:e}, {mismatched} neighbour counts differ"
+        );
+
+        // Forces from the GPU's own density and pressure, so this compares the force pass alone.
+        run(&ctx, |enc| sim.record_stage(enc, Stage::Forces));
+        let out = sim
+            .read_raw(&ctx.device, &ctx.queue, ParticleBuffer::State)
+            .unwrap();
+        let vel: Vec<Vec3A> = sorted.iter().map(|q| Vec3A::from(q.vel)).collect();
+        let rho_g: Vec<f32> = sorted.iter().map(|q| q.density).collect();
+        let pr_g: Vec<f32> = sorted.iter().map(|q| q.pressure).collect();
+        let mut acc = vec![Vec3A::ZERO; n];
+        passes::forces(&c, &grid, &index, &pos, &vel, &rho_g, &pr_g, &mut acc);
+        let scale = acc.iter().map(|a| a.length()).sum::<f32>() / n as f32;
+        let mut worst = 0.0f32;
+        for i in 0..n {
+            let (g, e) = (Vec3A::from(out[i].acc), acc[i]);
+            // Random positions put pairs almost on top of each other: the sums cancel a lot,
+            // so the error is measured against the particle's |a| plus a small part of the mean.
+            let err = (g - e).length() / (e.length() + 1e-3 * scale);
+            worst = worst.max(err);
+            assert!(err < 1e-4, "{what}: acceleration {i}: gpu {g} cpu {e}");
+            // The rest of the particle is carried through unchanged.
+            assert_eq!(
+                (out[i].pos, out[i].id, out[i].vel),
+                (sorted[i].pos, sorted[i].id, sorted[i].vel)
+            );
+        }
+        eprintln!("{what}: acceleration worst relative error {worst:e} (mean |a| {scale})");
+    }
+}
+
+#[test]
+fn integrate_matches_the_cpu_twin_and_keeps_particles_inside() {
+    let ctx = gpu();
+    let pipelines = Pipelines::new(&ctx.device);
+    let p = params(Formulation::Consistent, true, true);
+    let mut rng = Rng(13);
+    let mut state = random_state(&p, 5000, &mut rng);
+    let sim0 = sim_for(&ctx, &pipelines, p, &state);
+    let dt = sim0.derived().dt;
+    // Fast enough that many particles cross a wall within the step.
+    let vmax = 0.2 * (p.box_max - p.box_min).min_element() / dt;
+    for q in &mut state {
+        q.vel = rng.vec3(Vec3::splat(-vmax), Vec3::splat(vmax)).to_array();
+    }
+    let sim = sim_for(&ctx, &pipelines, p, &state);
+    run(&ctx, |enc| sim.record_stage(enc, Stage::Integrate));
+    let out = sim
+        .read_raw(&ctx.device, &ctx.queue, ParticleBuffer::State)
+        .unwrap();
+    let c = Constants::new(&p, sim.derived().mass);
+    let mut pos = pos_of(&state);
+    let mut vel: Vec<Vec3A> = state.iter().map(|q| Vec3A::from(q.vel)).collect();
+    let acc: Vec<Vec3A> = state.iter().map(|q| Vec3A::from(q.acc)).collect();
+    passes::integrate(&c, dt, &mut pos, &mut vel, &acc);
+    let mut bounced = 0;
+    for i in 0..state.len() {
+        let (gx, gv) = (Vec3A::from(out[i].pos), Vec3A::from(out[i].vel));
+        assert!(
+            (gx - pos[i]).abs().max_element() <= 1e-6,
+            "position {i}: gpu {gx} cpu {}",
+            pos[i]
+        );
+        assert!(
+            (gv - vel[i]).length() <= 1e-5 * (vel[i].length() + 1.0),
+            "velocity {i}: gpu {gv} cpu {}",
+            vel[i]
+        );
+        assert!(
+            gx.cmpge(p.box_min.into()).all() && gx.cmple(p.box_max.into()).all(),
+            "{i} left the box: {gx}"
+        );
+        if Vec3A::from(state[i].vel).signum() != gv.signum() {
+            bounced += 1;
+        }
+    }
+    assert!(bounced > 500, "only {bounced} particles hit a wall");
+}

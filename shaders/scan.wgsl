@@ -1,0 +1,65 @@
+// Exclusive prefix sum of any length, in levels: `scan_blocks` scans each block of WG elements
+// and writes the block's total to `block_sums`; the block sums are scanned the same way (the
+// next level); `add_offsets` then adds each block's scanned offset to its elements, top level
+// first. Integer sums, so the result is exact and independent of the block size.
+#import common
+
+struct ScanParams {
+    len: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+@group(0) @binding(0) var<uniform> scan: ScanParams;
+@group(0) @binding(1) var<storage, read> input: array<u32>;
+@group(0) @binding(2) var<storage, read_write> output: array<u32>;
+@group(0) @binding(3) var<storage, read_write> block_sums: array<u32>;
+
+var<workgroup> tile: array<u32, WG>;
+
+@compute @workgroup_size(WG)
+fn scan_blocks(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let block = workgroup_number(wg, nwg);
+    let i = block * WG + lid;
+    var x = 0u;
+    if i < scan.len {
+        x = input[i];
+    }
+    tile[lid] = x;
+    workgroupBarrier();
+    // Hillis-Steele inclusive scan of the tile.
+    for (var d = 1u; d < WG; d = d << 1u) {
+        var y = 0u;
+        if lid >= d {
+            y = tile[lid - d];
+        }
+        workgroupBarrier();
+        tile[lid] += y;
+        workgroupBarrier();
+    }
+    if i < scan.len {
+        output[i] = tile[lid] - x;
+    }
+    if lid == WG - 1u && block * WG < scan.len {
+        block_sums[block] = tile[lid];
+    }
+}
+
+// Bound as `input` = the scanned block sums of the next level, `output` = this level's scan.
+@compute @workgroup_size(WG)
+fn add_offsets(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let block = workgroup_number(wg, nwg);
+    let i = block * WG + lid;
+    if i < scan.len {
+        output[i] += input[block];
+    }
+}

@@ -1,0 +1,47 @@
+// Counting-sort scatter, deterministic: `bucket` drops each particle into its cell's range at
+// its arrival slot (atomic order); `rank` then gives each particle its rank among the cell's
+// particles by index, so order[cell_start + rank] is the stable counting sort of the CPU twin
+// (grid::counting_sort) whatever order the atomics ran in. A cell of n particles costs n reads
+// per particle: cells hold a handful of particles in a fluid.
+#import common
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> hashes: array<u32>;
+@group(0) @binding(2) var<storage, read> slot: array<u32>;
+@group(0) @binding(3) var<storage, read> cell_start: array<u32>;
+@group(0) @binding(4) var<storage, read> counts: array<u32>;
+@group(0) @binding(5) var<storage, read_write> bucket: array<u32>;
+@group(0) @binding(6) var<storage, read_write> order: array<u32>;
+
+@compute @workgroup_size(WG)
+fn fill_buckets(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let i = global_index(wg, nwg, lid);
+    if i >= params.num_particles {
+        return;
+    }
+    bucket[cell_start[hashes[i]] + slot[i]] = i;
+}
+
+@compute @workgroup_size(WG)
+fn rank(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let i = global_index(wg, nwg, lid);
+    if i >= params.num_particles {
+        return;
+    }
+    let h = hashes[i];
+    let start = cell_start[h];
+    let end = start + counts[h];
+    var r = 0u;
+    for (var k = start; k < end; k++) {
+        r += select(0u, 1u, bucket[k] < i);
+    }
+    order[start + r] = i;
+}

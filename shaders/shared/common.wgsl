@@ -1,0 +1,186 @@
+// Shared by every pass: the parameter block, the particle layout, the grid hash, the smoothing
+// kernels and the wall mirrors. The CPU twins are in sph-core's `reference::passes` and `grid`;
+// keep the expressions in the same order as there, so the GPU rounds as the CPU does.
+
+const WG: u32 = 256u;
+
+const FORMULATION_CONSISTENT: u32 = 0u;
+const FORMULATION_CLASSIC: u32 = 1u;
+
+// Matches `sph_wgpu::GpuParams` (a layout test checks size and offsets).
+struct Params {
+    box_min: vec3<f32>,
+    h: f32,
+    box_max: vec3<f32>,
+    h2: f32,
+    gravity: vec3<f32>,
+    mass: f32,
+    grid_origin: vec3<f32>,
+    cell: f32,
+    grid_dims: vec3<u32>,
+    num_cells: u32,
+    num_particles: u32,
+    formulation: u32,
+    clamp_pressure: u32,
+    wall_correction: u32,
+    rest_density: f32,
+    stiffness: f32,
+    restitution: f32,
+    dt: f32,
+    density_coef: f32,
+    gradient_coef: f32,
+    viscosity_coef: f32,
+    half_dt: f32,
+    spacing: f32,
+    no_slip: u32,
+    // k/kappa, the stiffness of the elastic energy (diagnostics only).
+    energy_stiffness: f32,
+    _pad2: u32,
+}
+
+// Matches `sph_wgpu::GpuParticle`; position first so a renderer can read it as a vertex attribute.
+struct Particle {
+    pos: vec3<f32>,
+    id: u32,
+    // v^{n-1/2}
+    vel: vec3<f32>,
+    density: f32,
+    acc: vec3<f32>,
+    pressure: f32,
+}
+
+// The global index of an invocation. Dispatches wider than the per-dimension workgroup limit
+// are split over y, so the workgroup's linear number spans x and y.
+fn global_index(wg: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
+    return (wg.y * nwg.x + wg.x) * WG + lid;
+}
+
+fn workgroup_number(wg: vec3<u32>, nwg: vec3<u32>) -> u32 {
+    return wg.y * nwg.x + wg.x;
+}
+
+// True for ±inf and NaN. A bit test, because comparisons with NaN may be folded away by a
+// driver that assumes finite math.
+fn non_finite(x: f32) -> bool {
+    return (bitcast<u32>(x) & 0x7f800000u) == 0x7f800000u;
+}
+
+fn non_finite3(v: vec3<f32>) -> bool {
+    return non_finite(v.x) || non_finite(v.y) || non_finite(v.z);
+}
+
+// Grid::cell_of: positions outside the grid fall into its border cells; NaN goes to 0.
+fn cell_of(p: Params, x: vec3<f32>) -> vec3<u32> {
+    let c = floor((x - p.grid_origin) / p.cell);
+    let top = vec3<f32>(p.grid_dims - vec3<u32>(1u));
+    let lo = select(vec3<f32>(0.0), c, c > vec3<f32>(0.0));
+    let cl = select(top, lo, lo < top);
+    return vec3<u32>(cl);
+}
+
+// The original program's hash: z + y dimZ + x dimY dimZ.
+fn cell_hash(p: Params, c: vec3<u32>) -> u32 {
+    return c.z + c.y * p.grid_dims.z + c.x * p.grid_dims.y * p.grid_dims.z;
+}
+
+// Constants::density_kernel, from r^2 (the caller has checked r^2 < h^2).
+fn density_kernel(p: Params, r2: f32) -> f32 {
+    if p.formulation == FORMULATION_CLASSIC {
+        let d = p.h2 - r2;
+        return p.density_coef * d * d * d;
+    }
+    let q = sqrt(r2) / p.h;
+    let a = 1.0 - q;
+    let a2 = a * a;
+    return p.density_coef * a2 * a2 * (1.0 + 4.0 * q);
+}
+
+// Constants::pressure: the equation of state.
+fn pressure_of(p: Params, density: f32) -> f32 {
+    let pr = p.stiffness * (density - p.rest_density);
+    if p.clamp_pressure != 0u {
+        return max(pr, 0.0);
+    }
+    return pr;
+}
+
+// The 27 cells around a cell as 9 contiguous z-ranges (for_each_candidate).
+struct CellBox {
+    lo: vec3<u32>,
+    hi: vec3<u32>,
+}
+
+fn cell_box(p: Params, c: vec3<u32>) -> CellBox {
+    let lo = select(c - vec3<u32>(1u), vec3<u32>(0u), c == vec3<u32>(0u));
+    let hi = min(c + vec3<u32>(1u), p.grid_dims - vec3<u32>(1u));
+    return CellBox(lo, hi);
+}
+
+// The mirrors of for_each_mirror: per axis, option 0 is the identity, options 1 and 2 reflect
+// across the walls nearer than h (lower wall first), at offsets off1 and off2.
+struct Mirrors {
+    count: vec3<u32>,
+    off1: vec3<f32>,
+    off2: vec3<f32>,
+}
+
+fn mirrors_of(p: Params, x: vec3<f32>) -> Mirrors {
+    var m = Mirrors(vec3<u32>(1u), vec3<f32>(0.0), vec3<f32>(0.0));
+    for (var axis = 0u; axis < 3u; axis++) {
+        let lo = p.box_min[axis];
+        let hi = p.box_max[axis];
+        if x[axis] - lo < p.h {
+            m.off1[axis] = 2.0 * lo;
+            m.count[axis] = 2u;
+        }
+        if hi - x[axis] < p.h {
+            if m.count[axis] == 1u {
+                m.off1[axis] = 2.0 * hi;
+            } else {
+                m.off2[axis] = 2.0 * hi;
+            }
+            m.count[axis] += 1u;
+        }
+    }
+    return m;
+}
+
+fn mirror_sign(a: u32) -> f32 {
+    return select(-1.0, 1.0, a == 0u);
+}
+
+fn mirror_offset(a: u32, o1: f32, o2: f32) -> f32 {
+    if a == 0u {
+        return 0.0;
+    }
+    return select(o2, o1, a == 1u);
+}
+
+struct Mirror {
+    sign: vec3<f32>,
+    offset: vec3<f32>,
+}
+
+// Mirror (a, b, d) of the set, a/b/d the option per axis.
+fn mirror_at(m: Mirrors, a: u32, b: u32, d: u32) -> Mirror {
+    let sign = vec3<f32>(mirror_sign(a), mirror_sign(b), mirror_sign(d));
+    let offset = vec3<f32>(
+        mirror_offset(a, m.off1.x, m.off2.x),
+        mirror_offset(b, m.off1.y, m.off2.y),
+        mirror_offset(d, m.off1.z, m.off2.z),
+    );
+    return Mirror(sign, offset);
+}
+
+fn mirror_position(m: Mirror, x: vec3<f32>) -> vec3<f32> {
+    return m.sign * x + m.offset;
+}
+
+// Mirror::velocity: a no-slip wall's ghost moves opposite to the fluid; a free-slip wall's
+// ghost has only its normal components reversed.
+fn ghost_velocity(p: Params, m: Mirror, v: vec3<f32>) -> vec3<f32> {
+    if p.no_slip != 0u {
+        return -v;
+    }
+    return m.sign * v;
+}
