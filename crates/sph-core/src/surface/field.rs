@@ -4,7 +4,7 @@
 //! that falls smoothly from 1 to 0 with zero first and second derivatives at both ends; f(½) =
 //! ½, so one particle alone at iso ½ is a sphere of radius R/2). Contributions are summed.
 
-use glam::{UVec3, Vec3};
+use glam::{DVec3, UVec3, Vec3};
 use rayon::prelude::*;
 
 /// The metaball falloff f(s) = 1 − 6s⁵ + 15s⁴ − 10s³ for 0 ≤ s < 1, else 0.
@@ -67,11 +67,13 @@ impl Grid {
         let (lo, hi) = positions
             .iter()
             .fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p)));
-        let i0 = ((lo - radius) / cell).floor() - 1.0;
-        let i1 = ((hi + radius) / cell).ceil() + 1.0;
-        let dims = (i1 - i0 + 1.0).as_uvec3();
+        // In f64, so that whole cell indices stay exact far from the origin too.
+        let (r, c) = (radius as f64, cell as f64);
+        let i0 = ((lo.as_dvec3() - r) / c).floor() - 1.0;
+        let i1 = ((hi.as_dvec3() + r) / c).ceil() + 1.0;
+        let dims = (i1 - i0 + 1.0).min(DVec3::splat(u32::MAX as f64)).as_uvec3();
         Some(Grid {
-            origin: i0 * cell,
+            origin: (i0 * c).as_vec3(),
             cell,
             dims,
         })

@@ -212,7 +212,8 @@ pub fn surface_grid(
     let Some(grid) = Grid::around(positions, params.radius * spacing, params.cell * spacing) else {
         return Ok(None);
     };
-    let points = grid.dims.as_u64vec3().element_product();
+    let d = grid.dims.as_u64vec3();
+    let points = d.x.saturating_mul(d.y).saturating_mul(d.z);
     if points > MAX_GRID_POINTS {
         return Err(SurfaceError::GridTooLarge {
             dims: grid.dims,

@@ -321,11 +321,13 @@ fn reconstruction_is_deterministic_and_validated() {
         reconstruct(&bad, sim.spacing, &params),
         Err(SurfaceError::NonFiniteParticle { index: 7, .. })
     ));
-    let far = [Vec3::ZERO, Vec3::splat(1000.0)];
-    assert!(matches!(
-        reconstruct(&far, 0.005, &params),
-        Err(SurfaceError::GridTooLarge { .. })
-    ));
+    for far in [1000.0, 1e30] {
+        let far = [Vec3::ZERO, Vec3::splat(far)];
+        assert!(matches!(
+            reconstruct(&far, 0.005, &params),
+            Err(SurfaceError::GridTooLarge { .. })
+        ));
+    }
 }
 
 #[test]
