@@ -71,7 +71,9 @@ impl Grid {
         let (r, c) = (radius as f64, cell as f64);
         let i0 = ((lo.as_dvec3() - r) / c).floor() - 1.0;
         let i1 = ((hi.as_dvec3() + r) / c).ceil() + 1.0;
-        let dims = (i1 - i0 + 1.0).min(DVec3::splat(u32::MAX as f64)).as_uvec3();
+        let dims = (i1 - i0 + 1.0)
+            .min(DVec3::splat(u32::MAX as f64))
+            .as_uvec3();
         Some(Grid {
             origin: (i0 * c).as_vec3(),
             cell,
