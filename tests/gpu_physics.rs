@@ -91,11 +91,22 @@ fn gpu_resting_column_holds_hydrostatic_pressure() {
         d.on_wall
     );
     assert_eq!(d.outside_box, 0);
-    assert!(d.kinetic_energy <= 0.05 * ke_peak, "KE {} > 5% of its peak {ke_peak}", d.kinetic_energy);
+    assert!(
+        d.kinetic_energy <= 0.05 * ke_peak,
+        "KE {} > 5% of its peak {ke_peak}",
+        d.kinetic_energy
+    );
     let v_lim = 0.05 * (g * HEIGHT).sqrt();
     assert!(d.v_max <= v_lim, "v_max {} > {v_lim}", d.v_max);
-    assert!((surface / HEIGHT - 1.0).abs() <= 0.05, "surface at {surface}, started at {HEIGHT}");
-    assert!((d.on_wall as f64) < 0.05 * sim.len() as f64, "{} particles on a wall", d.on_wall);
+    assert!(
+        (surface / HEIGHT - 1.0).abs() <= 0.05,
+        "surface at {surface}, started at {HEIGHT}"
+    );
+    assert!(
+        (d.on_wall as f64) < 0.05 * sim.len() as f64,
+        "{} particles on a wall",
+        d.on_wall
+    );
 
     let (mut depth, mut p, mut rho) = (vec![], vec![], vec![]);
     for i in 0..sim.len() {
@@ -109,8 +120,14 @@ fn gpu_resting_column_holds_hydrostatic_pressure() {
     let rho_bar = rho.iter().sum::<f64>() / rho.len() as f64;
     let (slope, _) = linear_fit(&depth, &p);
     let expect = rho_bar * g as f64;
-    println!("pressure slope {slope:.1} Pa/m, ρ̄g = {expect:.1} ({:+.2}%)", 100.0 * (slope / expect - 1.0));
-    assert!((slope / expect - 1.0).abs() <= 0.05, "pressure slope {slope} vs ρ̄g {expect}");
+    println!(
+        "pressure slope {slope:.1} Pa/m, ρ̄g = {expect:.1} ({:+.2}%)",
+        100.0 * (slope / expect - 1.0)
+    );
+    assert!(
+        (slope / expect - 1.0).abs() <= 0.05,
+        "pressure slope {slope} vs ρ̄g {expect}"
+    );
     let c = scene.params.sound_speed();
     let tol = g * HEIGHT / (c * c) + 0.01;
     let worst = (0..sim.len())
@@ -133,7 +150,9 @@ fn gpu_dam_break_front_matches_martin_moyce() {
     let mut sim = Simulation::new(&ctx.device, &pipelines, &scene).unwrap();
     let g = scene.params.gravity.length() as f64;
     let t_scale = (2.0 * g / a).sqrt(); // T = n t √(g/a), n = √2
-    let every = ((0.05 / t_scale) / sim.derived().dt as f64).round().max(1.0) as u32;
+    let every = ((0.05 / t_scale) / sim.derived().dt as f64)
+        .round()
+        .max(1.0) as u32;
     let (mut front, mut height) = (vec![], vec![]);
     loop {
         let snap = sim.read_particles(&ctx.device, &ctx.queue).unwrap();
@@ -153,11 +172,17 @@ fn gpu_dam_break_front_matches_martin_moyce() {
         println!("T {t:.2} Z {z:.3}");
     }
     let r = compare_front(&front, &MARTIN_MOYCE_FRONT, 0.8, 3.0);
-    println!("GPU front vs Martin & Moyce after {} steps: {r:?}", sim.steps());
+    println!(
+        "GPU front vs Martin & Moyce after {} steps: {r:?}",
+        sim.steps()
+    );
     assert!(r.points >= 12, "{r:?}");
     assert!(r.max_error <= 0.15 && r.mean_error <= 0.08, "{r:?}");
     assert!(r.slope <= 2.0, "front faster than Ritter's ideal: {r:?}");
     let r = compare_front(&height, &MARTIN_MOYCE_HEIGHT, 0.5, 2.3);
     println!("GPU residual column vs Martin & Moyce: {r:?}");
-    assert!(r.points >= 9 && r.mean_error <= 0.08 && r.max_error <= 0.15, "{r:?}");
+    assert!(
+        r.points >= 9 && r.mean_error <= 0.08 && r.max_error <= 0.15,
+        "{r:?}"
+    );
 }

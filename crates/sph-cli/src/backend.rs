@@ -18,6 +18,11 @@ use std::time::Duration;
 pub enum BackendKind {
     /// The CPU reference solver (all cores, through rayon).
     Cpu,
+    /// The WGSL compute passes of sph-wgpu on the adapter chosen by WGPU_ADAPTER_NAME and
+    /// WGPU_BACKEND, else the best GPU, else a CPU adapter (lavapipe).
+    Gpu,
+    /// The GPU when wgpu finds an adapter, else the CPU with a warning.
+    Auto,
 }
 
 impl BackendKind {
@@ -25,6 +30,8 @@ impl BackendKind {
     pub fn name(self) -> &'static str {
         match self {
             BackendKind::Cpu => "cpu",
+            BackendKind::Gpu => "gpu",
+            BackendKind::Auto => "auto",
         }
     }
 }
@@ -57,11 +64,25 @@ pub trait Solver {
 
 /// Makes the solver of `kind` for `scene` (the scene is validated here).
 pub fn create(kind: BackendKind, scene: &Scene) -> Result<Box<dyn Solver>> {
-    match kind {
-        BackendKind::Cpu => Ok(Box::new(Cpu {
+    let cpu = || -> Result<Box<dyn Solver>> {
+        Ok(Box::new(Cpu {
             solver: CpuSolver::new(scene)?,
             adapter: cpu_adapter(),
-        })),
+        }))
+    };
+    match kind {
+        BackendKind::Cpu => cpu(),
+        BackendKind::Gpu => Ok(Box::new(crate::gpu::Gpu::new(
+            sph_wgpu::create_headless()?,
+            scene,
+        )?)),
+        BackendKind::Auto => match sph_wgpu::create_headless() {
+            Ok(ctx) => Ok(Box::new(crate::gpu::Gpu::new(ctx, scene)?)),
+            Err(e) => {
+                eprintln!("warning: {e}; using the CPU backend");
+                cpu()
+            }
+        },
     }
 }
 

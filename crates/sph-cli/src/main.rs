@@ -1,7 +1,9 @@
 //! `sph`: run SPH scenes headless, benchmark the solvers, list the built-in scenes.
 
+mod adapters;
 mod backend;
 mod bench;
+mod gpu;
 mod run;
 mod scenes;
 
@@ -27,6 +29,8 @@ enum Command {
     Run(run::RunArgs),
     /// Time solver steps: ms per step, per pass, particle·steps/s.
     Bench(bench::BenchArgs),
+    /// List every adapter wgpu sees: name, backend, type, driver.
+    Adapters,
 }
 
 fn main() -> ExitCode {
@@ -35,6 +39,7 @@ fn main() -> ExitCode {
         Command::Scenes => scenes::scenes(),
         Command::Run(args) => run::run(args),
         Command::Bench(args) => bench::bench(args),
+        Command::Adapters => adapters::adapters(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

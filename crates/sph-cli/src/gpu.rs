@@ -1,0 +1,97 @@
+//! The GPU backend: sph-wgpu's [`Simulation`] behind the [`Solver`] trait. Pass times come
+//! from timestamp queries where the adapter has them.
+
+use crate::backend::{BackendKind, Solver};
+use anyhow::Result;
+use sph_core::diagnostics::Diagnostics;
+use sph_core::reference::ParticleSnapshot;
+use sph_core::scene::Scene;
+use sph_core::{Derived, SimParams};
+use sph_wgpu::{context, GpuContext, Pipelines, Simulation, Stage};
+use std::time::Duration;
+
+/// Substeps per submission: what one query set can time (4096 queries, 16 per step).
+const CHUNK: u64 = 256;
+
+pub struct Gpu {
+    ctx: GpuContext,
+    sim: Simulation,
+    adapter: String,
+    timed: bool,
+    times: Vec<(String, Duration)>,
+}
+
+impl Gpu {
+    pub fn new(ctx: GpuContext, scene: &Scene) -> Result<Self> {
+        let pipelines = Pipelines::new(&ctx.device);
+        let mut sim = Simulation::new(&ctx.device, &pipelines, scene)?;
+        let timed = sim.enable_timestamps(&ctx.device, &ctx.queue, CHUNK as u32);
+        Ok(Self {
+            adapter: context::describe(&ctx.info),
+            ctx,
+            sim,
+            timed,
+            times: Stage::STEP
+                .iter()
+                .map(|s| (s.name().to_owned(), Duration::ZERO))
+                .collect(),
+        })
+    }
+}
+
+impl Solver for Gpu {
+    fn backend(&self) -> &'static str {
+        BackendKind::Gpu.name()
+    }
+    fn adapter(&self) -> &str {
+        &self.adapter
+    }
+    fn len(&self) -> usize {
+        self.sim.len()
+    }
+    fn params(&self) -> &SimParams {
+        self.sim.params()
+    }
+    fn derived(&self) -> &Derived {
+        self.sim.derived()
+    }
+    fn step(&mut self, n: u64) -> Result<()> {
+        let mut left = n;
+        while left > 0 {
+            let k = left.min(CHUNK);
+            let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+            self.sim.step(&mut enc, k as u32);
+            self.ctx.queue.submit([enc.finish()]);
+            // Reading the timestamps waits for the GPU; without them, wait here, so that a
+            // caller timing `step` times the work.
+            match self.sim.read_pass_times(&self.ctx.device)? {
+                Some(t) if self.timed => {
+                    for ((_, total), (_, ms)) in self.times.iter_mut().zip(&t.per_step_ms) {
+                        *total += Duration::from_secs_f64(ms * 1e-3 * t.steps as f64);
+                    }
+                }
+                _ => {
+                    self.ctx.device.poll(wgpu::PollType::wait_indefinitely())?;
+                }
+            }
+            left -= k;
+        }
+        Ok(())
+    }
+    fn steps(&self) -> u64 {
+        self.sim.steps()
+    }
+    fn snapshot(&mut self) -> Result<ParticleSnapshot> {
+        Ok(self.sim.read_particles(&self.ctx.device, &self.ctx.queue)?)
+    }
+    fn diagnostics(&mut self) -> Result<Diagnostics> {
+        Ok(self.sim.diagnostics(&self.ctx.device, &self.ctx.queue)?)
+    }
+    fn mean_neighbours(&mut self) -> Result<f64> {
+        let s = self.snapshot()?;
+        Ok(s.neighbours.iter().map(|&k| k as f64).sum::<f64>() / s.neighbours.len().max(1) as f64)
+    }
+    fn pass_times(&self) -> Vec<(String, Duration)> {
+        self.times.clone()
+    }
+}

@@ -1,0 +1,123 @@
+//! `sph` with the GPU backend (lavapipe where there is no GPU): `sph adapters`, and
+//! `sph run`/`sph bench --backend gpu|auto` against the CPU backend.
+
+use serde_json::Value;
+use sph_core::io::read_particles_file;
+use std::fs;
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+fn sph(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sph"))
+        .args(args)
+        .env("NODEVICE_SELECT", "1")
+        .stdin(Stdio::null())
+        .output()
+        .expect("the sph binary runs")
+}
+
+fn ok(o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "sph failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+#[test]
+fn adapters_lists_what_wgpu_sees() {
+    let out = ok(&sph(&["adapters"]));
+    let lines: Vec<&str> = out.lines().collect();
+    assert!(lines.len() >= 2, "{out}");
+    assert!(lines.iter().any(|l| l.contains("driver")), "{out}");
+    assert!(
+        lines.last().unwrap().starts_with("--backend gpu uses: "),
+        "{out}"
+    );
+}
+
+#[test]
+fn bench_json_reports_the_adapter_and_gpu_pass_times() {
+    for backend in ["gpu", "auto"] {
+        let out = ok(&sph(&[
+            "bench",
+            "dam_break",
+            "--backend",
+            backend,
+            "--particles",
+            "2000",
+            "--steps",
+            "10",
+            "--warmup",
+            "2",
+            "--json",
+        ]));
+        let j: Value = serde_json::from_str(out.trim()).unwrap();
+        assert_eq!(j["backend"], "gpu", "{j}");
+        assert!(j["adapter"].as_str().unwrap().contains('('), "{j}");
+        let passes = j["passes"].as_object().unwrap();
+        // serde_json's map is sorted by key.
+        let names: Vec<&str> = passes.keys().map(|k| k.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "density",
+                "forces",
+                "hash",
+                "integrate",
+                "ranges",
+                "reorder",
+                "scan",
+                "scatter"
+            ]
+        );
+        assert!(passes["density"].as_f64().unwrap() > 0.0, "{j}");
+        assert!(j["mean_neighbours"].as_f64().unwrap() > 10.0, "{j}");
+    }
+}
+
+#[test]
+fn gpu_and_cpu_runs_write_the_same_frames() {
+    let base = Path::new(env!("CARGO_TARGET_TMPDIR")).join("gpu-cli-run");
+    let _ = fs::remove_dir_all(&base);
+    let mut frames = Vec::new();
+    for backend in ["cpu", "gpu"] {
+        let dir = base.join(backend);
+        ok(&sph(&[
+            "run",
+            "dam_break",
+            "--backend",
+            backend,
+            "--particles",
+            "1500",
+            "--frames",
+            "2",
+            "--fps",
+            "200",
+            "--out",
+            dir.to_str().unwrap(),
+        ]));
+        let mut files: Vec<_> = fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "ply"))
+            .collect();
+        files.sort();
+        assert_eq!(files.len(), 3, "{backend}: {files:?}");
+        frames.push(read_particles_file(files.last().unwrap()).unwrap());
+        let s: Value =
+            serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(s["backend"], backend);
+    }
+    // The passes agree with their CPU twins to rounding, so the frames agree closely.
+    let (c, g) = (&frames[0], &frames[1]);
+    assert_eq!(c.pos.len(), g.pos.len());
+    let dx = c
+        .pos
+        .iter()
+        .zip(&g.pos)
+        .map(|(a, b)| (*a - *b).abs().max_element())
+        .fold(0.0, f32::max);
+    assert!(dx < 1e-5, "frames differ by {dx} m");
+}
