@@ -10,27 +10,27 @@ use serde::Serialize;
 pub struct Diagnostics {
     /// Particle count.
     pub particles: usize,
-    /// Σ ½ m v² [J].
+    /// Σ ½ m v² \[J\].
     pub kinetic_energy: f64,
-    /// Σ −m g·x [J] (zero at the origin).
+    /// Σ −m g·x \[J\] (zero at the origin).
     pub potential_energy: f64,
     /// Σ m e(ρ)/κ, e(ρ) = k (ln(ρ/ρ0) + ρ0/ρ − 1) the elastic energy of p = k(ρ − ρ0) (0
     /// where the pressure is clamped), κ the gradient correction the pressure force is
-    /// divided by [J].
+    /// divided by \[J\].
     pub internal_energy: f64,
-    /// Σ m v [kg·m/s].
+    /// Σ m v \[kg·m/s\].
     pub momentum: DVec3,
-    /// Σ m |v| [kg·m/s], the scale momentum errors are measured against.
+    /// Σ m |v| \[kg·m/s\], the scale momentum errors are measured against.
     pub momentum_scale: f64,
-    /// Σ m x × v [kg·m²/s].
+    /// Σ m x × v \[kg·m²/s\].
     pub angular_momentum: DVec3,
-    /// Fastest particle [m/s].
+    /// Fastest particle \[m/s\].
     pub v_max: f32,
-    /// Lowest density [kg/m³].
+    /// Lowest density \[kg/m³\].
     pub density_min: f32,
-    /// Mean density [kg/m³].
+    /// Mean density \[kg/m³\].
     pub density_mean: f32,
-    /// Highest density [kg/m³].
+    /// Highest density \[kg/m³\].
     pub density_max: f32,
     /// Particles outside the box.
     pub outside_box: usize,
@@ -93,12 +93,12 @@ impl Diagnostics {
         d
     }
 
-    /// Kinetic + potential + internal energy [J].
+    /// Kinetic + potential + internal energy \[J\].
     pub fn total_energy(&self) -> f64 {
         self.kinetic_energy + self.potential_energy + self.internal_energy
     }
 
-    /// The guards of VALIDATION.md for a fluid of height `height` [m]: everything finite,
+    /// The guards of VALIDATION.md for a fluid of height `height` \[m\]: everything finite,
     /// ρ > 0, everything inside the box, v_max ≤ 10 √(g H). `Err` says which failed.
     pub fn check_guards(&self, params: &SimParams, height: f32) -> Result<(), String> {
         if self.non_finite > 0 {

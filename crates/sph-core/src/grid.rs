@@ -11,9 +11,9 @@ use serde::Serialize;
 /// Cell geometry: `dims` cells of edge `cell` from `origin`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Grid {
-    /// Lower corner of cell (0, 0, 0) [m].
+    /// Lower corner of cell (0, 0, 0) \[m\].
     pub origin: Vec3,
-    /// Cell edge [m] (≥ h, so 27 cells cover the support).
+    /// Cell edge \[m\] (≥ h, so 27 cells cover the support).
     pub cell: f32,
     /// Number of cells per axis (each ≥ 1).
     pub dims: UVec3,

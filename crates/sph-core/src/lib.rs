@@ -4,7 +4,7 @@
 //! and default, derived values, validation), [`kernels`] (poly6, spiky, viscosity, Wendland C2
 //! and their wall integrals), [`grid`] (the original's cell hash, counting sort and 27-cell
 //! ranges), [`scene`] (fluid blocks and spheres, TOML scene files, the built-in scenes),
-//! [`reference`] (the CPU reference solver, the oracle of the GPU tests and the fallback where no
+//! [`mod@reference`] (the CPU reference solver, the oracle of the GPU tests and the fallback where no
 //! GPU exists), [`diagnostics`] (energy, momentum, density, the guards), [`surface`] (the
 //! metaball field and marching cubes: the surface mesh's reference) and [`io`] (particle and
 //! mesh files, written atomically).

@@ -64,13 +64,13 @@ impl std::str::FromStr for Formulation {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimParams {
-    /// Spacing Δx of the initial particle lattice [m]. Default 0.005.
+    /// Spacing Δx of the initial particle lattice \[m\]. Default 0.005.
     /// It fixes the particle mass (see [`Derived::mass`]).
     pub spacing: f32,
-    /// Kernel support radius h [m]: particles interact when closer than h. Default 0.01.
+    /// Kernel support radius h \[m\]: particles interact when closer than h. Default 0.01.
     /// Keep h ≥ 2Δx (about 30 neighbours); below 1.5Δx the fluid turns into a gas.
     pub h: f32,
-    /// Rest density ρ0 [kg/m³]. Default 1000 (water).
+    /// Rest density ρ0 \[kg/m³\]. Default 1000 (water).
     pub rest_density: f32,
     /// Stiffness k of the equation of state p = k (ρ − ρ0) [m²/s², i.e. Pa per kg/m³];
     /// the sound speed is √k. Rule of thumb: √k ≥ 10 √(2 g H) for a fluid of height H.
@@ -79,9 +79,9 @@ pub struct SimParams {
     /// Dynamic viscosity μ of Müller's viscosity term [Pa·s]. Default 0.05.
     /// The consistent formulation needs 0–0.05; classic needs 0.1–1 to stay together.
     pub viscosity: f32,
-    /// Gravity [m/s²]. Default (0, −9.81, 0).
+    /// Gravity \[m/s²\]. Default (0, −9.81, 0).
     pub gravity: Vec3,
-    /// Time step [s]. Default `None`: chosen from the stability limits with `cfl`.
+    /// Time step \[s\]. Default `None`: chosen from the stability limits with `cfl`.
     /// A given value past those limits is refused.
     pub dt: Option<f32>,
     /// CFL number λ used when `dt` is chosen: Δt = λ (h/2)/(c + v_max). Default 0.3
@@ -90,9 +90,9 @@ pub struct SimParams {
     /// Coefficient of restitution e at the walls [0, 1]: the normal velocity of a particle that
     /// hits a wall is reversed and scaled by e. Default 0.5.
     pub restitution: f32,
-    /// Lower corner of the box that holds the fluid [m]. Default (0, 0, 0).
+    /// Lower corner of the box that holds the fluid \[m\]. Default (0, 0, 0).
     pub box_min: Vec3,
-    /// Upper corner of the box [m]. Default (0.8, 0.3, 0.03).
+    /// Upper corner of the box \[m\]. Default (0.8, 0.3, 0.03).
     pub box_max: Vec3,
     /// SPH equations. Default [`Formulation::Consistent`].
     pub formulation: Formulation,
@@ -107,7 +107,7 @@ pub struct SimParams {
     /// fluid, so viscosity holds the fluid at the wall as a real wall does. False gives
     /// free-slip walls (only motion through the wall is damped). Needs `wall_correction`.
     pub no_slip: bool,
-    /// Largest particle count accepted [particles]. Default 2²⁶ (67 108 864).
+    /// Largest particle count accepted \[particles\]. Default 2²⁶ (67 108 864).
     pub max_particles: u32,
 }
 
@@ -134,7 +134,7 @@ impl Default for SimParams {
     }
 }
 
-/// The time step limits of `../shared/VALIDATION.md` [s].
+/// The time step limits of `../shared/VALIDATION.md` \[s\].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct StabilityLimits {
     /// Δt ≤ 0.4 (h/2)/(c + v_max), c = √(k/κ) the sound speed of the corrected force.
@@ -164,20 +164,20 @@ impl StabilityLimits {
 /// Values computed from [`SimParams`], never typed in.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Derived {
-    /// Particle mass m = ρ0 Δx³ / S(h/Δx) [kg], S the lattice sum of the density kernel.
+    /// Particle mass m = ρ0 Δx³ / S(h/Δx) \[kg\], S the lattice sum of the density kernel.
     pub mass: f32,
     /// Lattice sum S(h/Δx) of the density kernel.
     pub lattice_sum: f32,
     /// Gradient correction κ (see [`SimParams::gradient_correction`]).
     pub gradient_correction: f32,
-    /// Sound speed c = √k [m/s].
+    /// Sound speed c = √k \[m/s\].
     pub sound_speed: f32,
-    /// Speed the stability limits are computed for [m/s]: the larger of √(2 |g| H), H the
+    /// Speed the stability limits are computed for \[m/s\]: the larger of √(2 |g| H), H the
     /// box's extent along gravity, and the fastest initial particle.
     pub v_max_estimate: f32,
     /// The stability limits for `v_max_estimate`.
     pub limits: StabilityLimits,
-    /// The time step used [s]: `dt` if given, else the CFL step at λ = `cfl` capped by the others.
+    /// The time step used \[s\]: `dt` if given, else the CFL step at λ = `cfl` capped by the others.
     pub dt: f32,
 }
 
@@ -247,7 +247,7 @@ fn positive(field: &'static str, value: f32) -> Result<f32, ParamError> {
 }
 
 impl SimParams {
-    /// Sound speed c = √k [m/s].
+    /// Sound speed c = √k \[m/s\].
     pub fn sound_speed(&self) -> f32 {
         self.stiffness.max(0.0).sqrt()
     }
@@ -268,7 +268,7 @@ impl SimParams {
         }
     }
 
-    /// Particle mass from the lattice sum of the density kernel [kg].
+    /// Particle mass from the lattice sum of the density kernel \[kg\].
     pub fn mass(&self) -> f32 {
         let s = lattice_sum(
             self.formulation.density_kernel(),
@@ -278,13 +278,13 @@ impl SimParams {
     }
 
     /// Stiffness for a sound speed of 10 √(2 |g| H), the rule of thumb for a fluid of height
-    /// H [m] (density then varies by under 1%).
+    /// H \[m\] (density then varies by under 1%).
     pub fn stiffness_for_height(gravity: Vec3, height: f32) -> f32 {
         let c = 10.0 * (2.0 * gravity.length() * height).sqrt();
         c * c
     }
 
-    /// The stability limits for particles up to `v_max` [m/s].
+    /// The stability limits for particles up to `v_max` \[m/s\].
     pub fn limits(&self, v_max: f32) -> StabilityLimits {
         let half_h = 0.5 * self.h;
         let nu = self.viscosity / self.rest_density;
@@ -319,7 +319,7 @@ impl SimParams {
     }
 
     /// Checks every field and computes the derived values for particles whose fastest initial
-    /// speed is `initial_v_max` [m/s].
+    /// speed is `initial_v_max` \[m/s\].
     pub fn derive(&self, initial_v_max: f32) -> Result<Derived, ParamError> {
         positive("spacing", self.spacing)?;
         positive("h", self.h)?;

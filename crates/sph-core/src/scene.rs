@@ -9,14 +9,14 @@
 //! name = "my_tank"
 //! jitter = 0.02         # ± fraction of the spacing, seeded (0 gives a perfect lattice)
 //! seed = 1
-//! [params]              # any field of SimParams; missing ones keep their defaults
+//! \[params\]              # any field of SimParams; missing ones keep their defaults
 //! spacing = 0.005
 //! h = 0.01
 //! box_max = [0.4, 0.3, 0.2]
-//! [[block]]
+//! [\[block\]]
 //! min = [0.0, 0.0, 0.0]
 //! max = [0.1, 0.2, 0.2]
-//! [[sphere]]
+//! [\[sphere\]]
 //! center = [0.3, 0.2, 0.1]
 //! radius = 0.04
 //! velocity = [0.0, -1.0, 0.0]
@@ -32,11 +32,11 @@ use thiserror::Error;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Block {
-    /// Lower corner [m].
+    /// Lower corner \[m\].
     pub min: Vec3,
-    /// Upper corner [m].
+    /// Upper corner \[m\].
     pub max: Vec3,
-    /// Initial velocity [m/s]. Default 0.
+    /// Initial velocity \[m/s\]. Default 0.
     #[serde(default)]
     pub velocity: Vec3,
 }
@@ -45,11 +45,11 @@ pub struct Block {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Sphere {
-    /// Centre [m].
+    /// Centre \[m\].
     pub center: Vec3,
-    /// Radius [m].
+    /// Radius \[m\].
     pub radius: f32,
-    /// Initial velocity [m/s]. Default 0.
+    /// Initial velocity \[m/s\]. Default 0.
     #[serde(default)]
     pub velocity: Vec3,
 }
@@ -57,9 +57,9 @@ pub struct Sphere {
 /// One particle's initial state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InitialParticle {
-    /// Position [m].
+    /// Position \[m\].
     pub pos: Vec3,
-    /// Velocity [m/s].
+    /// Velocity \[m/s\].
     pub vel: Vec3,
 }
 
@@ -431,7 +431,7 @@ impl Scene {
         self
     }
 
-    /// Height of the highest fluid point above the box floor (along gravity) [m].
+    /// Height of the highest fluid point above the box floor (along gravity) \[m\].
     pub fn fluid_height(&self) -> f32 {
         let g = self.params.gravity.normalize_or(Vec3::NEG_Y);
         let floor = if g.y <= 0.0 {

@@ -125,7 +125,7 @@ pub struct ParticleFields<'a> {
 }
 
 impl<'a> ParticleFields<'a> {
-    /// Positions [m], velocities [m/s], densities [kg/m³] and pressures [Pa] of the same
+    /// Positions \[m\], velocities \[m/s\], densities \[kg/m³\] and pressures \[Pa\] of the same
     /// particles; `id` gives each particle's id, or `None` for its index.
     pub fn new(
         pos: &'a [Vec3],

@@ -34,15 +34,15 @@ impl PassTimes {
 /// The solver's arrays in storage (cell-sorted) order.
 #[derive(Clone, Copy, Debug)]
 pub struct RawState<'a> {
-    /// Positions x^n [m].
+    /// Positions x^n \[m\].
     pub pos: &'a [Vec3A],
-    /// Half-step velocities v^{n−½} [m/s].
+    /// Half-step velocities v^{n−½} \[m/s\].
     pub vel_half: &'a [Vec3A],
-    /// Accelerations a^n [m/s²].
+    /// Accelerations a^n \[m/s²\].
     pub acc: &'a [Vec3A],
-    /// Densities ρ^n [kg/m³].
+    /// Densities ρ^n \[kg/m³\].
     pub density: &'a [f32],
-    /// Pressures p^n [Pa].
+    /// Pressures p^n \[Pa\].
     pub pressure: &'a [f32],
     /// Neighbour counts.
     pub neighbours: &'a [u32],
@@ -57,13 +57,13 @@ pub struct RawState<'a> {
 /// Particle state ordered by particle id, at the solver's current time.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ParticleSnapshot {
-    /// Positions x^n [m].
+    /// Positions x^n \[m\].
     pub pos: Vec<Vec3>,
-    /// Velocities v^n = v^{n−½} + ½ a^n Δt [m/s].
+    /// Velocities v^n = v^{n−½} + ½ a^n Δt \[m/s\].
     pub vel: Vec<Vec3>,
-    /// Densities [kg/m³].
+    /// Densities \[kg/m³\].
     pub density: Vec<f32>,
-    /// Pressures [Pa].
+    /// Pressures \[Pa\].
     pub pressure: Vec<f32>,
     /// Neighbour counts (particles closer than h, self excluded).
     pub neighbours: Vec<u32>,
@@ -248,7 +248,7 @@ impl CpuSolver {
     pub fn steps(&self) -> u64 {
         self.steps
     }
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub fn time(&self) -> f64 {
         self.steps as f64 * self.derived.dt as f64
     }
