@@ -49,3 +49,5 @@ pub use layout::{GpuDiagnostics, GpuParams, GpuParticle};
 pub use pipelines::Pipelines;
 pub use simulation::{IndexBuffer, ParticleBuffer, PassTimes, Simulation, Stage};
 pub use sph_core;
+/// The wgpu this crate is built on (30.x), for callers that need its types.
+pub use wgpu;
