@@ -88,17 +88,17 @@ impl GpuParams {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuParticle {
-    /// Position x^n [m].
+    /// Position x^n \[m\].
     pub pos: [f32; 3],
     /// Index of the particle in the scene.
     pub id: u32,
-    /// Half-step velocity v^{n−½} [m/s].
+    /// Half-step velocity v^{n−½} \[m/s\].
     pub vel: [f32; 3],
-    /// Density ρ^n [kg/m³].
+    /// Density ρ^n \[kg/m³\].
     pub density: f32,
-    /// Acceleration a^n [m/s²].
+    /// Acceleration a^n \[m/s²\].
     pub acc: [f32; 3],
-    /// Pressure p^n [Pa].
+    /// Pressure p^n \[Pa\].
     pub pressure: f32,
 }
 

@@ -8,7 +8,7 @@ use crate::layout::GpuLen;
 use crate::pipelines::{dispatch, split_groups, Pipelines, WORKGROUP};
 use wgpu::util::DeviceExt;
 
-/// The CPU twin: out[i] = Σ_{k<i} input[k] (wrapping, as the GPU).
+/// The CPU twin: `out[i] = Σ_{k<i} input[k]` (wrapping, as the GPU).
 pub fn scan_cpu(input: &[u32]) -> Vec<u32> {
     let mut sum = 0u32;
     input

@@ -106,7 +106,7 @@ pub struct PassTimes {
 }
 
 impl PassTimes {
-    /// Sum over the stages [ms per step].
+    /// Sum over the stages \[ms per step\].
     pub fn total_ms(&self) -> f64 {
         self.per_step_ms.iter().map(|(_, t)| t).sum()
     }
@@ -843,7 +843,7 @@ impl Simulation {
     pub fn steps(&self) -> u64 {
         self.steps
     }
-    /// Simulated time of the recorded steps [s].
+    /// Simulated time of the recorded steps \[s\].
     pub fn time(&self) -> f64 {
         self.steps as f64 * self.derived.dt as f64
     }
