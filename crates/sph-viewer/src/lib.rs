@@ -1,0 +1,42 @@
+//! # sph-viewer
+//!
+//! Draws the GPU simulation's own particle buffer ([`sph_wgpu::Simulation::particle_buffer`])
+//! as shaded spheres, with no copy through the CPU: camera-facing quads read the buffer as
+//! storage in the vertex shader and are ray-cast per pixel against the exact sphere, which
+//! gives each pixel its normal and writes its true depth, so spheres intersect correctly.
+//!
+//! - [`renderer`]: draws a particle buffer and the box into any colour + depth view.
+//! - [`camera`]: orbit, pan and zoom, with a default framing of the box.
+//! - [`offscreen`]: one frame into a texture, read back, saved as PNG (`--screenshot`).
+//! - [`export`]: the `o` key's numbered surface meshes.
+//! - `app` (feature `window`, on by default): the live window (winit).
+//!
+//! ```no_run
+//! use sph_viewer::offscreen::snapshot;
+//! use sph_wgpu::{context, sph_core::scene::Scene, Pipelines, Simulation};
+//!
+//! fn main() -> Result<(), Box<dyn std::error::Error>> {
+//!     let gpu = context::create_headless()?;
+//!     let pipelines = Pipelines::new(&gpu.device);
+//!     let scene = Scene::builtin("dam_break")?;
+//!     let mut sim = Simulation::new(&gpu.device, &pipelines, &scene)?;
+//!     let mut enc = gpu.device.create_command_encoder(&Default::default());
+//!     sim.step(&mut enc, 500);
+//!     gpu.queue.submit([enc.finish()]);
+//!     let image = snapshot(&gpu.device, &gpu.queue, &sim, 800, 450, None, None)?;
+//!     image.save_png("dam_break.png".as_ref())?;
+//!     Ok(())
+//! }
+//! ```
+
+#[cfg(feature = "window")]
+pub mod app;
+pub mod camera;
+pub mod export;
+pub mod offscreen;
+pub mod renderer;
+pub mod shaders;
+
+pub use camera::OrbitCamera;
+pub use offscreen::{render_image, snapshot, Image};
+pub use renderer::{ColorMode, ParticleBinding, RenderError, Renderer, Style, ViewUniforms};

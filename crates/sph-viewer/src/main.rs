@@ -1,0 +1,167 @@
+//! `sph-viewer`: the simulation live in a window, or one frame rendered headless to a PNG.
+
+use anyhow::{anyhow, bail, Context as _, Result};
+use clap::Parser;
+use sph_viewer::app::{load_scene, run_window, WindowOptions};
+use sph_viewer::offscreen::snapshot;
+use sph_viewer::{ColorMode, Renderer, Style};
+use sph_wgpu::{context, Pipelines, Simulation};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "sph-viewer",
+    version,
+    about = "Watch the SPH simulation live, drawn from the GPU's own particle buffer",
+    after_help = "Keys: space pause/resume, o export the surface mesh (output/000.obj, 001.obj, …), \
+                  r reset, 1-4 built-in scenes, +/- substeps per frame, c colour by speed/density, \
+                  Esc quit. Mouse: left drag orbit, right drag (or shift + left) pan, wheel zoom.\n\
+                  Without a display: --steps N --screenshot FILE.png renders one frame headless."
+)]
+struct Cli {
+    /// A built-in scene (dam_break, still_water, drop, original) or a scene TOML file.
+    #[arg(long, default_value = "dam_break")]
+    scene: String,
+    /// Rescale the scene to about this many particles.
+    #[arg(long)]
+    particles: Option<usize>,
+    /// Time steps per frame (each of the scene's fixed Δt).
+    #[arg(long, default_value_t = 20)]
+    substeps: u32,
+    /// Headless: run this many steps, then render one frame to --screenshot and exit.
+    #[arg(long, requires = "screenshot")]
+    steps: Option<u64>,
+    /// Headless: write one rendered frame to this PNG file (no window).
+    #[arg(long)]
+    screenshot: Option<PathBuf>,
+    /// Window or screenshot size in pixels, WxH.
+    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    size: (u32, u32),
+    /// Quit the window after this many presented frames and print how many were presented.
+    #[arg(long, conflicts_with = "screenshot")]
+    frames: Option<u64>,
+    /// Colour the particles by speed or density (`c` toggles in the window).
+    #[arg(long, default_value = "speed", value_parser = parse_color)]
+    color: ColorMode,
+    /// Folder of the `o` key's meshes.
+    #[arg(long, default_value = "output")]
+    out: PathBuf,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("{s:?} is not WxH (e.g. 1280x720)"))?;
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|&n| (1..=16384).contains(&n))
+            .ok_or_else(|| format!("{v:?} is not a size of 1 to 16384 pixels"))
+    };
+    Ok((parse(w)?, parse(h)?))
+}
+
+fn parse_color(s: &str) -> Result<ColorMode, String> {
+    match s {
+        "speed" => Ok(ColorMode::Speed),
+        "density" => Ok(ColorMode::Density),
+        _ => Err(format!("{s:?}: expected speed or density")),
+    }
+}
+
+/// Steps per submission in the headless run: enough to keep the GPU busy, few enough that
+/// one submission never takes long on a software adapter.
+const HEADLESS_CHUNK: u64 = 100;
+
+fn screenshot(cli: &Cli, path: &Path) -> Result<()> {
+    let scene = load_scene(&cli.scene, cli.particles)?;
+    let gpu = context::create_headless().map_err(|e| {
+        anyhow!(
+            "{e}; --screenshot renders without a window but needs an adapter; \
+             `sph run --backend cpu` simulates with none"
+        )
+    })?;
+    println!("sph-viewer: adapter {}", context::describe(&gpu.info));
+    Renderer::check_adapter(&gpu.adapter)?;
+    let pipelines = Pipelines::new(&gpu.device);
+    let mut sim = Simulation::new(&gpu.device, &pipelines, &scene)
+        .with_context(|| format!("scene {}", scene.name))?;
+    println!(
+        "sph-viewer: scene {}: {} particles, dt {:.3e} s",
+        scene.name,
+        sim.len(),
+        sim.derived().dt
+    );
+    let steps = cli.steps.unwrap_or(0);
+    let t = Instant::now();
+    let mut done = 0;
+    while done < steps {
+        let n = HEADLESS_CHUNK.min(steps - done);
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        sim.step(&mut enc, n as u32);
+        gpu.queue.submit([enc.finish()]);
+        gpu.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .context("waiting for the steps")?;
+        done += n;
+    }
+    println!(
+        "sph-viewer: {steps} steps, t = {:.4} s simulated ({:.2} s)",
+        sim.time(),
+        t.elapsed().as_secs_f64()
+    );
+    let (w, h) = cli.size;
+    let mut style = Style::for_simulation(&sim);
+    style.color_mode = cli.color;
+    let image = snapshot(&gpu.device, &gpu.queue, &sim, w, h, None, Some(&style))?;
+    image.save_png(path)?;
+    println!("sph-viewer: wrote {} ({w}x{h})", path.display());
+    Ok(())
+}
+
+fn run(cli: Cli) -> Result<()> {
+    if cli.substeps == 0 {
+        bail!("--substeps must be at least 1");
+    }
+    if let Some(path) = &cli.screenshot {
+        return screenshot(&cli, path);
+    }
+    run_window(WindowOptions {
+        scene: cli.scene,
+        particles: cli.particles,
+        substeps: cli.substeps,
+        size: cli.size,
+        frames: cli.frames,
+        out_dir: cli.out,
+        color_mode: cli.color,
+    })
+}
+
+fn main() -> ExitCode {
+    // wgpu probes every backend; EGL's failure to load a DRI driver on a machine that renders
+    // with Vulkan is noise, so it is silenced unless RUST_LOG asks for it.
+    env_logger::Builder::from_env(
+        env_logger::Env::default().default_filter_or("warn,wgpu_hal::gles::egl=off"),
+    )
+    .init();
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let mut text = String::new();
+            for cause in e.chain() {
+                let c = cause.to_string();
+                if !text.contains(&c) {
+                    if !text.is_empty() {
+                        text.push_str(": ");
+                    }
+                    text.push_str(&c);
+                }
+            }
+            eprintln!("sph-viewer: error: {text}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,164 @@
+//! One frame rendered into a texture and read back: `sph-viewer --screenshot`, the tests, and
+//! any tool that wants a picture of a simulation without a window.
+
+use crate::camera::OrbitCamera;
+use crate::renderer::{depth_view, ParticleBinding, RenderError, Renderer, Style, ViewUniforms};
+use sph_core::io::{atomic_write, WriteError};
+use sph_wgpu::Simulation;
+use std::path::Path;
+
+/// The offscreen colour format: 8-bit sRGB, as a PNG stores it.
+pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+/// An RGBA8 picture, rows top to bottom.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    /// `width * height * 4` bytes, sRGB, alpha 255.
+    pub rgba: Vec<u8>,
+}
+
+impl Image {
+    /// The pixel at column `x`, row `y` (0 at the top).
+    pub fn pixel(&self, x: u32, y: u32) -> [u8; 4] {
+        let i = 4 * (y as usize * self.width as usize + x as usize);
+        [
+            self.rgba[i],
+            self.rgba[i + 1],
+            self.rgba[i + 2],
+            self.rgba[i + 3],
+        ]
+    }
+
+    /// Encodes the image as PNG into `w`.
+    pub fn write_png<W: std::io::Write>(&self, w: W) -> std::io::Result<()> {
+        let mut enc = png::Encoder::new(w, self.width, self.height);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        let mut writer = enc.write_header().map_err(std::io::Error::other)?;
+        writer
+            .write_image_data(&self.rgba)
+            .map_err(std::io::Error::other)?;
+        writer.finish().map_err(std::io::Error::other)
+    }
+
+    /// Writes the image as a PNG file atomically (a temporary file renamed onto `path`), so
+    /// an interrupted run never leaves half a picture.
+    pub fn save_png(&self, path: &Path) -> Result<(), WriteError> {
+        atomic_write(path, |w| self.write_png(w))
+    }
+}
+
+/// Renders one frame of `binding` into a `width` × `height` texture and reads it back.
+/// `renderer` must have been made for [`FORMAT`].
+pub fn render_image(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    renderer: &Renderer,
+    binding: &ParticleBinding,
+    uniforms: &ViewUniforms,
+    width: u32,
+    height: u32,
+) -> Result<Image, RenderError> {
+    assert_eq!(renderer.format(), FORMAT, "offscreen renderer format");
+    let size = wgpu::Extent3d {
+        width,
+        height,
+        depth_or_array_layers: 1,
+    };
+    let target = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("sph.viewer.offscreen"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let color = target.create_view(&Default::default());
+    let depth = depth_view(device, width, height);
+    // Rows of a texture-to-buffer copy are padded to 256 bytes.
+    let row = 4 * width;
+    let padded =
+        row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let staging = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("sph.viewer.offscreen.readback"),
+        size: padded as u64 * height as u64,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+        label: Some("sph.viewer.offscreen"),
+    });
+    renderer.draw(queue, &mut encoder, &color, &depth, binding, uniforms);
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture: &target,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &staging,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(height),
+            },
+        },
+        size,
+    );
+    queue.submit([encoder.finish()]);
+    let (tx, rx) = std::sync::mpsc::channel();
+    staging.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| RenderError::Readback(e.to_string()))?
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    let mut rgba = Vec::with_capacity((row * height) as usize);
+    {
+        let mapped = staging
+            .get_mapped_range(..)
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        for r in 0..height as usize {
+            let start = r * padded as usize;
+            rgba.extend_from_slice(&mapped[start..start + row as usize]);
+        }
+    }
+    staging.unmap();
+    Ok(Image {
+        width,
+        height,
+        rgba,
+    })
+}
+
+/// A picture of `sim` as it is now, from the default camera (or `camera`), in `style` (or
+/// the simulation's default style).
+pub fn snapshot(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    sim: &Simulation,
+    width: u32,
+    height: u32,
+    camera: Option<&OrbitCamera>,
+    style: Option<&Style>,
+) -> Result<Image, RenderError> {
+    let renderer = Renderer::new(device, FORMAT);
+    let binding = renderer.bind_simulation(device, sim)?;
+    let aspect = width as f32 / height as f32;
+    let p = sim.params();
+    let camera = camera
+        .copied()
+        .unwrap_or_else(|| OrbitCamera::framing(p.box_min, p.box_max, aspect));
+    let style = style.copied().unwrap_or_else(|| Style::for_simulation(sim));
+    let uniforms = ViewUniforms::for_simulation(&camera, aspect, sim, &style);
+    render_image(device, queue, &renderer, &binding, &uniforms, width, height)
+}

@@ -1,0 +1,416 @@
+//! Draws a particle buffer ([`sph_wgpu::GpuParticle`]s, e.g. [`sph_wgpu::Simulation::particle_buffer`])
+//! into any colour + depth view: ray-cast sphere impostors (`shaders/render_particles.wgsl`,
+//! which reads the buffer as storage in the vertex stage, so the frame costs no copy) and the
+//! box's wireframe (`shaders/render_box.wgsl`).
+
+use crate::camera::OrbitCamera;
+use crate::shaders;
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+use sph_wgpu::{GpuParticle, Simulation};
+
+/// The depth format the renderer draws with.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// The colour behind the scene (linear RGB).
+pub const BACKGROUND: wgpu::Color = wgpu::Color {
+    r: 0.012,
+    g: 0.014,
+    b: 0.020,
+    a: 1.0,
+};
+
+/// What the particles' colour shows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ColorMode {
+    /// |v| from 0 (blue) to [`Style::speed_max`] (red).
+    #[default]
+    Speed,
+    /// ρ − ρ0 from −[`Style::density_range`] (blue) to +[`Style::density_range`] (red).
+    Density,
+}
+
+impl ColorMode {
+    /// The other mode.
+    pub fn toggled(self) -> Self {
+        match self {
+            ColorMode::Speed => ColorMode::Density,
+            ColorMode::Density => ColorMode::Speed,
+        }
+    }
+
+    /// Lower-case name, for the title and the console.
+    pub fn name(self) -> &'static str {
+        match self {
+            ColorMode::Speed => "speed",
+            ColorMode::Density => "density",
+        }
+    }
+}
+
+/// How the particles are coloured and sized.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Style {
+    pub color_mode: ColorMode,
+    /// Speed at the red end of the ramp [m/s].
+    pub speed_max: f32,
+    /// Density deviation at either end of the ramp [kg/m³].
+    pub density_range: f32,
+    /// Sphere radius [m].
+    pub radius: f32,
+    /// Rest density ρ0 [kg/m³], the middle of the density ramp.
+    pub rest_density: f32,
+}
+
+impl Style {
+    /// Spheres of half the particle spacing (neighbours at rest touch); the speed ramp tops
+    /// out at the free-fall speed over the box's height, √(2 g H), so a dam break's surge
+    /// reaches the red end; densities ±3% of ρ0 (a weakly compressible fluid's range).
+    pub fn for_simulation(sim: &Simulation) -> Self {
+        let p = sim.params();
+        let height = (p.box_max - p.box_min)
+            .dot(p.gravity.normalize_or(Vec3::NEG_Y))
+            .abs();
+        let g = p.gravity.length();
+        let speed_max = (2.0 * g * height).sqrt();
+        Self {
+            color_mode: ColorMode::Speed,
+            speed_max: if speed_max.is_finite() && speed_max > 0.0 {
+                speed_max
+            } else {
+                1.0
+            },
+            density_range: 0.03 * p.rest_density,
+            radius: 0.5 * p.spacing,
+            rest_density: p.rest_density,
+        }
+    }
+}
+
+/// The renderer's uniform block (WGSL `View` in `shaders/shared/view.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct ViewUniforms {
+    pub view: [[f32; 4]; 4],
+    pub proj: [[f32; 4]; 4],
+    pub box_min: [f32; 3],
+    pub radius: f32,
+    pub box_max: [f32; 3],
+    /// 0 speed, 1 density.
+    pub color_mode: u32,
+    pub light_dir: [f32; 3],
+    pub speed_max: f32,
+    pub rest_density: f32,
+    pub density_range: f32,
+    pub _pad: [u32; 2],
+}
+
+impl ViewUniforms {
+    /// The block for `camera` at aspect ratio `aspect`, the box `box_min`..`box_max` and `style`.
+    pub fn new(
+        camera: &OrbitCamera,
+        aspect: f32,
+        box_min: Vec3,
+        box_max: Vec3,
+        style: &Style,
+    ) -> Self {
+        // From above, left and behind the eye: the free surface is lit, the walls facing the
+        // viewer are in half light.
+        let light = Vec3::new(-0.4, 0.8, 0.45).normalize();
+        Self {
+            view: camera.view().to_cols_array_2d(),
+            proj: camera.proj(aspect).to_cols_array_2d(),
+            box_min: box_min.to_array(),
+            radius: style.radius,
+            box_max: box_max.to_array(),
+            color_mode: match style.color_mode {
+                ColorMode::Speed => 0,
+                ColorMode::Density => 1,
+            },
+            light_dir: light.to_array(),
+            speed_max: style.speed_max,
+            rest_density: style.rest_density,
+            density_range: style.density_range.max(f32::MIN_POSITIVE),
+            _pad: [0; 2],
+        }
+    }
+
+    /// The block for a simulation's box.
+    pub fn for_simulation(
+        camera: &OrbitCamera,
+        aspect: f32,
+        sim: &Simulation,
+        style: &Style,
+    ) -> Self {
+        let p = sim.params();
+        Self::new(camera, aspect, p.box_min, p.box_max, style)
+    }
+}
+
+/// A particle buffer bound for drawing, with the number of particles in it.
+#[derive(Debug)]
+pub struct ParticleBinding {
+    bind_group: wgpu::BindGroup,
+    count: u32,
+}
+
+impl ParticleBinding {
+    /// Particles drawn.
+    pub fn count(&self) -> u32 {
+        self.count
+    }
+}
+
+/// The compiled render pipelines and the uniform buffer; one per target format.
+#[derive(Debug)]
+pub struct Renderer {
+    particles: wgpu::RenderPipeline,
+    wireframe: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    uniforms: wgpu::Buffer,
+    format: wgpu::TextureFormat,
+}
+
+/// What the renderer needs that not every adapter has.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// The particle shader reads the particle buffer in the vertex stage.
+    #[error("adapter {adapter} cannot read storage buffers in vertex shaders (downlevel flag VERTEX_STORAGE), which the particle renderer needs")]
+    NoVertexStorage { adapter: String },
+    /// The particle buffer is smaller than the particles to draw.
+    #[error("particle buffer holds {bytes} bytes, fewer than {count} particles of {stride} bytes")]
+    BufferTooSmall { bytes: u64, count: u32, stride: u64 },
+    /// Reading the rendered image back failed.
+    #[error("reading the rendered image back failed: {0}")]
+    Readback(String),
+}
+
+impl Renderer {
+    /// Checks that `adapter` can run the renderer.
+    pub fn check_adapter(adapter: &wgpu::Adapter) -> Result<(), RenderError> {
+        let caps = adapter.get_downlevel_capabilities();
+        let limits = adapter.limits();
+        if !caps.flags.contains(wgpu::DownlevelFlags::VERTEX_STORAGE)
+            || limits.max_storage_buffers_per_shader_stage == 0
+        {
+            return Err(RenderError::NoVertexStorage {
+                adapter: sph_wgpu::context::describe(&adapter.get_info()),
+            });
+        }
+        Ok(())
+    }
+
+    /// Pipelines drawing into colour targets of `format` with [`DEPTH_FORMAT`] depth.
+    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
+        let module = |name: &str| {
+            device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(&format!("sph.viewer.shader.{name}")),
+                source: wgpu::ShaderSource::Wgsl(shaders::source(name).into()),
+            })
+        };
+        let particles_module = module("render_particles");
+        let box_module = module("render_box");
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sph.viewer.bind_layout"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(
+                            std::mem::size_of::<ViewUniforms>() as u64,
+                        ),
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::VERTEX,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(
+                            std::mem::size_of::<GpuParticle>() as u64
+                        ),
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("sph.viewer.pipeline_layout"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = |label: &str, m: &wgpu::ShaderModule, topology: wgpu::PrimitiveTopology| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: m,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: m,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sph.viewer.uniforms"),
+            size: std::mem::size_of::<ViewUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Self {
+            particles: pipeline(
+                "sph.viewer.particles",
+                &particles_module,
+                wgpu::PrimitiveTopology::TriangleList,
+            ),
+            wireframe: pipeline(
+                "sph.viewer.box",
+                &box_module,
+                wgpu::PrimitiveTopology::LineList,
+            ),
+            layout,
+            uniforms,
+            format,
+        }
+    }
+
+    /// The colour format this renderer draws into.
+    pub fn format(&self) -> wgpu::TextureFormat {
+        self.format
+    }
+
+    /// Binds the first `count` particles of `buffer` (which needs `STORAGE` usage).
+    pub fn bind(
+        &self,
+        device: &wgpu::Device,
+        buffer: &wgpu::Buffer,
+        count: u32,
+    ) -> Result<ParticleBinding, RenderError> {
+        let stride = std::mem::size_of::<GpuParticle>() as u64;
+        if buffer.size() < count as u64 * stride || count == 0 && buffer.size() < stride {
+            return Err(RenderError::BufferTooSmall {
+                bytes: buffer.size(),
+                count,
+                stride,
+            });
+        }
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sph.viewer.bind"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.uniforms.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: buffer.as_entire_binding(),
+                },
+            ],
+        });
+        Ok(ParticleBinding { bind_group, count })
+    }
+
+    /// Binds a simulation's state buffer.
+    pub fn bind_simulation(
+        &self,
+        device: &wgpu::Device,
+        sim: &Simulation,
+    ) -> Result<ParticleBinding, RenderError> {
+        self.bind(device, sim.particle_buffer(), sim.len() as u32)
+    }
+
+    /// Records a frame: clears `color` and `depth`, draws the particles of `binding` and the
+    /// box. The uniforms are written through `queue`, so submit this encoder before recording
+    /// the next frame with this renderer.
+    pub fn draw(
+        &self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        color: &wgpu::TextureView,
+        depth: &wgpu::TextureView,
+        binding: &ParticleBinding,
+        uniforms: &ViewUniforms,
+    ) {
+        queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(uniforms));
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("sph.viewer.frame"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: color,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(BACKGROUND),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &binding.bind_group, &[]);
+        if binding.count > 0 {
+            pass.set_pipeline(&self.particles);
+            pass.draw(0..6, 0..binding.count);
+        }
+        pass.set_pipeline(&self.wireframe);
+        pass.draw(0..24, 0..1);
+    }
+}
+
+/// A depth texture view of `width` × `height` for [`Renderer::draw`].
+pub fn depth_view(device: &wgpu::Device, width: u32, height: u32) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some("sph.viewer.depth"),
+            size: wgpu::Extent3d {
+                width: width.max(1),
+                height: height.max(1),
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        })
+        .create_view(&Default::default())
+}

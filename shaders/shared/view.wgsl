@@ -1,0 +1,26 @@
+// The renderer's per-frame block, shared by render_particles.wgsl and render_box.wgsl. Matches
+// `sph_viewer::renderer::ViewUniforms` (a layout test checks size and offsets).
+
+const COLOR_BY_SPEED: u32 = 0u;
+const COLOR_BY_DENSITY: u32 = 1u;
+
+struct View {
+    // World to view space (right-handed, camera looking down -z).
+    view: mat4x4<f32>,
+    // View to clip space, depth 0..1.
+    proj: mat4x4<f32>,
+    box_min: vec3<f32>,
+    // Sphere radius of a particle [m].
+    radius: f32,
+    box_max: vec3<f32>,
+    color_mode: u32,
+    // Towards the light, view space, unit length.
+    light_dir: vec3<f32>,
+    // The speed at the top of the colour ramp [m/s].
+    speed_max: f32,
+    rest_density: f32,
+    // The density deviation from rest that reaches either end of the ramp [kg/m^3].
+    density_range: f32,
+    _pad0: u32,
+    _pad1: u32,
+}
