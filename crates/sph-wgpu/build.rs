@@ -21,6 +21,15 @@ const PASSES: [&str; 9] = [
     "diagnostics",
 ];
 
+/// The surface reconstruction's passes (`src/surface.rs`), in the order of `shaders::SURFACE`.
+const SURFACE_PASSES: [&str; 5] = [
+    "surface_bounds",
+    "surface_mark",
+    "surface_splat",
+    "surface_cells",
+    "surface_emit",
+];
+
 fn resolve(
     shared: &Path,
     src: &str,
@@ -59,7 +68,7 @@ fn main() {
         println!("cargo:rerun-if-changed={}", entry.unwrap().path().display());
     }
     let mut failures = Vec::new();
-    for pass in PASSES {
+    for pass in PASSES.into_iter().chain(SURFACE_PASSES) {
         let path = dir.join(format!("{pass}.wgsl"));
         println!("cargo:rerun-if-changed={}", path.display());
         let src = fs::read_to_string(&path)

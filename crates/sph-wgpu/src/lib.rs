@@ -42,6 +42,7 @@ pub mod readback;
 pub mod scan;
 pub mod shaders;
 pub mod simulation;
+pub mod surface;
 
 pub use context::{create_headless, create_headless_with, ContextOptions, GpuContext};
 pub use error::GpuError;
@@ -49,5 +50,6 @@ pub use layout::{GpuDiagnostics, GpuParams, GpuParticle};
 pub use pipelines::Pipelines;
 pub use simulation::{IndexBuffer, ParticleBuffer, PassTimes, Simulation, Stage};
 pub use sph_core;
+pub use surface::{GpuSurface, GpuSurfaceError, SurfacePipelines};
 /// The wgpu this crate is built on (30.x), for callers that need its types.
 pub use wgpu;

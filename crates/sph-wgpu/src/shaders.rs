@@ -23,9 +23,19 @@ pub const ALL: [(&str, &str); 9] = [
     shader!("diagnostics"),
 ];
 
+/// (name, resolved source) of the surface reconstruction's passes (`crate::surface`).
+pub const SURFACE: [(&str, &str); 5] = [
+    shader!("surface_bounds"),
+    shader!("surface_mark"),
+    shader!("surface_splat"),
+    shader!("surface_cells"),
+    shader!("surface_emit"),
+];
+
 /// The resolved source of a pass.
 pub fn source(name: &str) -> &'static str {
     ALL.iter()
+        .chain(&SURFACE)
         .find(|(n, _)| *n == name)
         .map(|(_, s)| *s)
         .unwrap_or_else(|| panic!("no shader named {name}"))

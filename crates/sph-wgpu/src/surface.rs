@@ -1,0 +1,865 @@
+//! The fluid's surface mesh on the GPU: the GPU twin of [`sph_core::surface::reconstruct`].
+//!
+//! Same grid (from [`surface_grid`]: origin a multiple of the cell, padded by R and one cell),
+//! same raw iso value, same inside test (f ≥ iso), one vertex per crossed grid edge, normals
+//! −∇f from central differences, the same 256-case table uploaded from
+//! [`sph_core::surface::tables`]. So the mesh is the CPU's up to float rounding: the same
+//! vertices and triangles (counts equal unless a field value lies within rounding of the iso
+//! value), in another order (see below). Passes, all WGSL, no CPU loop over cells:
+//!
+//! 1. **Bounds** (`surface_bounds.wgsl`, only for a particle buffer): an exact atomic min/max
+//!    of the positions; the 24 bytes come back and the grid is made from them on the CPU by
+//!    the reference's own code.
+//! 2. **Active bricks** (`surface_mark.wgsl`): the grid is cut into bricks of [`BRICK`]³
+//!    cells; each particle flags the bricks with a cell within its reach, the flags are
+//!    scanned ([`PrefixScan`]) and compacted into a list of active bricks, each given a slot.
+//!    Only these bricks get memory and threads, so the work follows the fluid, not its
+//!    bounding box. Their count comes back (4 bytes) to size the per-point buffers.
+//! 3. **Field** (`surface_splat.wgsl`): each particle adds the metaball falloff to the points
+//!    within R, as u32 fixed point through atomics. Integer sums do not depend on the order
+//!    of the additions, so the field, and the whole mesh, is bitwise the same on every run
+//!    (a splat of f32 atomics would not be; a gather through the simulation's cells would
+//!    need a second sort of the particles at the surface's resolution). The scale is the
+//!    power of two that leaves room for [`FIELD_HEADROOM`] times the fluid's plateau; a sum
+//!    past 2³² is reported ([`GpuSurfaceError::FieldOverflow`]), never wrapped.
+//! 4. **Cells** (`surface_cells.wgsl`): every point of the active bricks counts the crossed
+//!    edges it owns (+x, +y, +z) and its cell's triangles; both counts are scanned into first
+//!    vertex and first triangle. The totals come back (12 bytes) to size the mesh.
+//! 5. **Emission** (`surface_emit.wgsl`): vertices with normals at their scanned places;
+//!    triangles whose corners are found by edge (lower point, axis), so shared edges share
+//!    their vertex (welded).
+//!
+//! Vertices are ordered by active brick (brick index ascending), then by point within the
+//! brick (x fastest), then by axis; triangles by the cell's place in the same order, then as
+//! the table lists them. The CPU orders by global point index instead; both are
+//! deterministic.
+//!
+//! Pipelines ([`SurfacePipelines`], compiled once per device) are kept apart from the
+//! per-size buffers of a [`GpuSurface`], which grow when a frame needs more and are reused.
+//!
+//! ```no_run
+//! use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
+//! use sph_wgpu::{context, sph_core::scene::Scene, sph_core::surface::SurfaceParams};
+//! use sph_wgpu::{Pipelines, Simulation};
+//!
+//! fn main() -> Result<(), Box<dyn std::error::Error>> {
+//!     let gpu = context::create_headless()?;
+//!     let pipelines = Pipelines::new(&gpu.device);
+//!     let sim = Simulation::new(&gpu.device, &pipelines, &Scene::builtin("dam_break")?)?;
+//!     let mut surface = GpuSurface::new(&gpu.device, &SurfacePipelines::new(&gpu.device, &pipelines));
+//!     let mesh = surface.reconstruct_simulation(&gpu.device, &gpu.queue, &sim, &SurfaceParams::default())?;
+//!     assert!(mesh.is_closed_manifold());
+//!     Ok(())
+//! }
+//! ```
+
+use crate::error::GpuError;
+use crate::pipelines::{dispatch, split_groups, Pipelines, WORKGROUP};
+use crate::readback::map_and_read;
+use crate::scan::{entry, PrefixScan};
+use crate::shaders;
+use crate::simulation::Simulation;
+use bytemuck::{Pod, Zeroable};
+use glam::{UVec3, Vec3};
+use sph_core::surface::tables::{CORNERS, EDGE_KEYS, TRIANGLES};
+use sph_core::surface::{surface_grid, Grid, Mesh, SurfaceError, SurfaceParams};
+use thiserror::Error;
+
+/// Cells along each edge of a brick, the unit of the active-region compaction.
+pub const BRICK: u32 = 8;
+/// Grid points a brick owns (one per cell).
+pub const BRICK_POINTS: u32 = BRICK * BRICK * BRICK;
+/// The fixed-point field holds up to this many times the plateau of the particle lattice
+/// (the field inside the fluid): room for a fluid compressed 40-fold or particles piled up.
+pub const FIELD_HEADROOM: f32 = 32.0;
+
+/// A GPU reconstruction that cannot be done.
+#[derive(Debug, Error)]
+pub enum GpuSurfaceError {
+    /// Parameters, spacing or grid size refused (the CPU reference's checks).
+    #[error(transparent)]
+    Surface(#[from] SurfaceError),
+    /// A buffer or dispatch past the device's limits, or a failed read-back.
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    /// Positions that are NaN or infinite in the particle buffer.
+    #[error(
+        "{count} particles have non-finite positions (the first is particle {first} of the buffer)"
+    )]
+    NonFiniteParticles { count: u32, first: u32 },
+    /// The summed field passed what the fixed-point sums can hold.
+    #[error("the metaball field passes {limit} (its fixed-point range, {FIELD_HEADROOM} times the fluid's plateau): the particles lie far closer than the spacing given; pass their real spacing")]
+    FieldOverflow { limit: f32 },
+    /// The particle buffer's layout cannot be read.
+    #[error("particle buffer: {0}")]
+    BadBuffer(String),
+}
+
+/// The uniform block of every surface pass (WGSL `SurfaceParams`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuSurfaceParams {
+    pub origin: [f32; 3],
+    pub cell: f32,
+    pub dims: [u32; 3],
+    pub num_particles: u32,
+    pub bricks: [u32; 3],
+    /// Words between two particles' positions.
+    pub stride: u32,
+    pub radius: f32,
+    pub inv_cell: f32,
+    pub inv_radius: f32,
+    /// iso · plateau, in raw field units.
+    pub iso: f32,
+    pub to_fixed: f32,
+    pub from_fixed: f32,
+    pub num_active: u32,
+    pub num_bricks: u32,
+    /// Invocations of the splat per particle: the z-planes its reach can span.
+    pub splat_planes: u32,
+    pub _pad: [u32; 3],
+}
+
+/// The marching cubes tables as the shaders read them (WGSL `Tables`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct GpuTables {
+    /// Per case: edge numbers 4 bits each, 15 after the last (x: slots 0–7, y: 8–15), and
+    /// the triangle count (z).
+    pub cases: [[u32; 4]; 256],
+    /// Per edge: offset of its lower point (xyz) and axis (w).
+    pub edges: [[u32; 4]; 12],
+    /// Per corner: offset from the cell's lowest point.
+    pub corners: [[u32; 4]; 8],
+}
+
+impl GpuTables {
+    /// Packs [`TRIANGLES`], [`EDGE_KEYS`] and [`CORNERS`].
+    pub fn new() -> Self {
+        let mut t = Self::zeroed();
+        for (case, row) in TRIANGLES.iter().enumerate() {
+            let mut words = [0u32; 2];
+            let mut count = 0u32;
+            for (slot, &e) in row.iter().enumerate() {
+                let nibble = if e < 0 { 15 } else { e as u32 };
+                if e >= 0 {
+                    count += 1;
+                }
+                words[slot / 8] |= nibble << (4 * (slot % 8));
+            }
+            t.cases[case] = [words[0], words[1], count / 3, 0];
+        }
+        for (e, (off, axis)) in EDGE_KEYS.iter().enumerate() {
+            t.edges[e] = [off[0], off[1], off[2], *axis as u32];
+        }
+        for (k, c) in CORNERS.iter().enumerate() {
+            t.corners[k] = [c[0], c[1], c[2], 0];
+        }
+        t
+    }
+}
+
+impl Default for GpuTables {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The fixed-point scale for a plateau P: the largest power of two with
+/// `FIELD_HEADROOM · P · scale ≤ 2³²`.
+pub fn fixed_point_scale(plateau: f32) -> f32 {
+    let max = (u32::MAX as f64 + 1.0) / (FIELD_HEADROOM as f64 * plateau.max(1.0) as f64);
+    2f64.powi(max.log2().floor() as i32) as f32
+}
+
+/// The compiled surface passes, and the simulation's (for the prefix scan they share).
+#[derive(Clone, Debug)]
+pub struct SurfacePipelines {
+    scan: Pipelines,
+    bounds: wgpu::ComputePipeline,
+    mark: wgpu::ComputePipeline,
+    compact: wgpu::ComputePipeline,
+    splat: wgpu::ComputePipeline,
+    classify: wgpu::ComputePipeline,
+    totals: wgpu::ComputePipeline,
+    vertices: wgpu::ComputePipeline,
+    triangles: wgpu::ComputePipeline,
+}
+
+impl SurfacePipelines {
+    /// Compiles the surface passes for `device`; `pipelines` gives the prefix scan.
+    pub fn new(device: &wgpu::Device, pipelines: &Pipelines) -> Self {
+        let module = |name: &str| {
+            device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(&format!("sph.shader.{name}")),
+                source: wgpu::ShaderSource::Wgsl(shaders::source(name).into()),
+            })
+        };
+        let pipeline = |m: &wgpu::ShaderModule, entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(&format!("sph.pipeline.surface.{entry}")),
+                layout: None,
+                module: m,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        let bounds = module("surface_bounds");
+        let mark = module("surface_mark");
+        let splat = module("surface_splat");
+        let cells = module("surface_cells");
+        let emit = module("surface_emit");
+        Self {
+            scan: pipelines.clone(),
+            bounds: pipeline(&bounds, "bounds_reduce"),
+            mark: pipeline(&mark, "mark"),
+            compact: pipeline(&mark, "compact"),
+            splat: pipeline(&splat, "splat"),
+            classify: pipeline(&cells, "classify"),
+            totals: pipeline(&cells, "totals"),
+            vertices: pipeline(&emit, "vertices"),
+            triangles: pipeline(&emit, "triangles"),
+        }
+    }
+}
+
+/// What the last reconstruction did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceStats {
+    /// The sampling grid (the CPU reference's).
+    pub grid: Grid,
+    /// Bricks of the grid, and those near particles (the only ones that did work).
+    pub bricks: u32,
+    pub active_bricks: u32,
+    pub vertices: u32,
+    pub triangles: u32,
+}
+
+/// A buffer that is replaced by a larger one when a frame needs more.
+struct Grown {
+    label: &'static str,
+    usage: wgpu::BufferUsages,
+    buffer: Option<wgpu::Buffer>,
+}
+
+impl Grown {
+    fn new(label: &'static str, usage: wgpu::BufferUsages) -> Self {
+        Self {
+            label,
+            usage,
+            buffer: None,
+        }
+    }
+
+    /// The buffer, at least `bytes` long (a quarter more when it grows, so that slowly
+    /// growing frames do not reallocate every time).
+    fn get(&mut self, device: &wgpu::Device, bytes: u64) -> Result<&wgpu::Buffer, GpuError> {
+        let bytes = bytes.max(16).next_multiple_of(16);
+        let limits = device.limits();
+        let limit = if self.usage.contains(wgpu::BufferUsages::STORAGE) {
+            limits
+                .max_storage_buffer_binding_size
+                .min(limits.max_buffer_size)
+        } else {
+            limits.max_buffer_size
+        };
+        if bytes > limit {
+            return Err(GpuError::TooLarge {
+                what: format!("the surface buffer {} ({bytes} bytes)", self.label),
+                needed: bytes,
+                limit,
+                limit_name: if self.usage.contains(wgpu::BufferUsages::STORAGE) {
+                    "max_storage_buffer_binding_size"
+                } else {
+                    "max_buffer_size"
+                },
+            });
+        }
+        if self.buffer.as_ref().is_none_or(|b| b.size() < bytes) {
+            let size = (bytes + bytes / 4)
+                .next_multiple_of(16)
+                .min(limit / 16 * 16);
+            self.buffer = Some(device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(self.label),
+                size: size.max(bytes),
+                usage: self.usage,
+                mapped_at_creation: false,
+            }));
+        }
+        Ok(self.buffer.as_ref().expect("made above"))
+    }
+}
+
+/// The particles to mesh.
+enum Input<'a> {
+    /// Positions uploaded from the CPU (the grid is known).
+    Positions(&'a [Vec3]),
+    /// `count` positions in a GPU buffer, `stride` words apart.
+    Buffer {
+        buffer: &'a wgpu::Buffer,
+        stride: u32,
+        count: u32,
+    },
+}
+
+/// Surface meshes on the GPU, with the buffers they need (grown on demand and reused).
+pub struct GpuSurface {
+    pipelines: SurfacePipelines,
+    uniform: wgpu::Buffer,
+    tables: wgpu::Buffer,
+    bounds: wgpu::Buffer,
+    status: wgpu::Buffer,
+    positions_in: Grown,
+    flags: Grown,
+    offsets: Grown,
+    active: Grown,
+    brick_map: Grown,
+    num_active: wgpu::Buffer,
+    field: Grown,
+    vertex_count: Grown,
+    triangle_count: Grown,
+    vertex_base: Grown,
+    triangle_base: Grown,
+    positions: Grown,
+    normals: Grown,
+    indices: Grown,
+    staging: Grown,
+    last: Option<SurfaceStats>,
+}
+
+const STORAGE: wgpu::BufferUsages = wgpu::BufferUsages::STORAGE
+    .union(wgpu::BufferUsages::COPY_DST)
+    .union(wgpu::BufferUsages::COPY_SRC);
+
+fn small(device: &wgpu::Device, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage,
+        mapped_at_creation: false,
+    })
+}
+
+impl GpuSurface {
+    /// Buffers for meshing on `device` with `pipelines` (made there).
+    pub fn new(device: &wgpu::Device, pipelines: &SurfacePipelines) -> Self {
+        use wgpu::util::DeviceExt;
+        let tables = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("sph.surface.tables"),
+            contents: bytemuck::bytes_of(&GpuTables::new()),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        Self {
+            pipelines: pipelines.clone(),
+            uniform: small(
+                device,
+                "sph.surface.params",
+                std::mem::size_of::<GpuSurfaceParams>() as u64,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            ),
+            tables,
+            bounds: small(device, "sph.surface.bounds", 32, STORAGE),
+            status: small(device, "sph.surface.status", 16, STORAGE),
+            num_active: small(device, "sph.surface.num_active", 16, STORAGE),
+            positions_in: Grown::new("sph.surface.positions_in", STORAGE),
+            flags: Grown::new("sph.surface.brick_flags", STORAGE),
+            offsets: Grown::new("sph.surface.brick_offsets", STORAGE),
+            active: Grown::new("sph.surface.active_bricks", STORAGE),
+            brick_map: Grown::new("sph.surface.brick_map", STORAGE),
+            field: Grown::new("sph.surface.field", STORAGE),
+            vertex_count: Grown::new("sph.surface.vertex_count", STORAGE),
+            triangle_count: Grown::new("sph.surface.triangle_count", STORAGE),
+            vertex_base: Grown::new("sph.surface.vertex_base", STORAGE),
+            triangle_base: Grown::new("sph.surface.triangle_base", STORAGE),
+            positions: Grown::new("sph.surface.positions", STORAGE),
+            normals: Grown::new("sph.surface.normals", STORAGE),
+            indices: Grown::new("sph.surface.indices", STORAGE),
+            staging: Grown::new(
+                "sph.surface.staging",
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            ),
+            last: None,
+        }
+    }
+
+    /// What the last successful reconstruction did (`None` before one, or when it had no
+    /// particle).
+    pub fn last_stats(&self) -> Option<SurfaceStats> {
+        self.last
+    }
+
+    /// The surface of particles at `positions` \[m\] of lattice spacing `spacing` \[m\]: the
+    /// GPU twin of [`sph_core::surface::reconstruct`] (same checks, same errors).
+    pub fn reconstruct(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        positions: &[Vec3],
+        spacing: f32,
+        params: &SurfaceParams,
+    ) -> Result<Mesh, GpuSurfaceError> {
+        self.last = None;
+        let Some(grid) = surface_grid(positions, spacing, params)? else {
+            return Ok(Mesh::default());
+        };
+        self.mesh(
+            device,
+            queue,
+            Input::Positions(positions),
+            grid,
+            spacing,
+            params,
+        )
+    }
+
+    /// The surface of `count` particles whose positions (three f32) lie `stride` bytes apart
+    /// from the start of `buffer` (which needs `STORAGE` usage). The bounding box is reduced
+    /// on the GPU; nothing but sizes and the mesh crosses to the CPU.
+    #[allow(clippy::too_many_arguments)]
+    pub fn reconstruct_buffer(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        buffer: &wgpu::Buffer,
+        stride: u64,
+        count: u32,
+        spacing: f32,
+        params: &SurfaceParams,
+    ) -> Result<Mesh, GpuSurfaceError> {
+        self.last = None;
+        if stride < 12 || !stride.is_multiple_of(4) {
+            return Err(GpuSurfaceError::BadBuffer(format!(
+                "stride {stride} bytes: needs a multiple of 4, at least 12"
+            )));
+        }
+        let need = (count as u64).saturating_sub(1) * stride + 12;
+        if count > 0 && buffer.size() < need {
+            return Err(GpuSurfaceError::BadBuffer(format!(
+                "{count} particles {stride} bytes apart need {need} bytes, the buffer has {}",
+                buffer.size()
+            )));
+        }
+        params.validate()?;
+        if !(spacing.is_finite() && spacing > 0.0) {
+            return Err(SurfaceError::Spacing(spacing).into());
+        }
+        if count == 0 {
+            return Ok(Mesh::default());
+        }
+        let stride = (stride / 4) as u32;
+        let (lo, hi) = self.bounds(device, queue, buffer, stride, count)?;
+        // The grid depends on the positions only through their box, so this is the grid
+        // the CPU reference makes from all of them.
+        let grid = surface_grid(&[lo, hi], spacing, params)?.expect("two positions");
+        self.mesh(
+            device,
+            queue,
+            Input::Buffer {
+                buffer,
+                stride,
+                count,
+            },
+            grid,
+            spacing,
+            params,
+        )
+    }
+
+    /// The surface of a simulation's particles at its current step, at its spacing, read
+    /// straight from [`Simulation::particle_buffer`].
+    pub fn reconstruct_simulation(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        sim: &Simulation,
+        params: &SurfaceParams,
+    ) -> Result<Mesh, GpuSurfaceError> {
+        self.reconstruct_buffer(
+            device,
+            queue,
+            sim.particle_buffer(),
+            std::mem::size_of::<crate::GpuParticle>() as u64,
+            sim.len() as u32,
+            sim.params().spacing,
+            params,
+        )
+    }
+
+    fn groups(device: &wgpu::Device, what: &str, threads: u64) -> Result<[u32; 3], GpuError> {
+        let max = device.limits().max_compute_workgroups_per_dimension;
+        let groups = threads.div_ceil(WORKGROUP as u64);
+        u32::try_from(groups)
+            .ok()
+            .and_then(|g| split_groups(g, max))
+            .ok_or_else(|| GpuError::TooLarge {
+                what: format!("the surface pass {what} ({threads} invocations)"),
+                needed: groups,
+                limit: max as u64 * max as u64,
+                limit_name: "max_compute_workgroups_per_dimension²",
+            })
+    }
+
+    fn bind(
+        device: &wgpu::Device,
+        pipeline: &wgpu::ComputePipeline,
+        label: &str,
+        entries: &[(u32, &wgpu::Buffer)],
+    ) -> wgpu::BindGroup {
+        let entries: Vec<_> = entries.iter().map(|&(b, buf)| entry(b, buf)).collect();
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(label),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &entries,
+        })
+    }
+
+    /// Copies `parts` (buffer, bytes from its start) into the staging buffer, submits `enc`,
+    /// and returns each part's words.
+    fn finish_and_read(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        mut enc: wgpu::CommandEncoder,
+        parts: &[(&wgpu::Buffer, u64)],
+        what: &'static str,
+    ) -> Result<Vec<Vec<u32>>, GpuError> {
+        let total: u64 = parts.iter().map(|p| p.1).sum();
+        let staging = self.staging.get(device, total)?.clone();
+        let mut at = 0;
+        for &(buf, bytes) in parts {
+            if bytes > 0 {
+                enc.copy_buffer_to_buffer(buf, 0, &staging, at, bytes);
+            }
+            at += bytes;
+        }
+        queue.submit([enc.finish()]);
+        let words: Vec<u32> = map_and_read(device, &staging, what)?;
+        let mut out = Vec::with_capacity(parts.len());
+        let mut at = 0usize;
+        for &(_, bytes) in parts {
+            let n = (bytes / 4) as usize;
+            out.push(words[at..at + n].to_vec());
+            at += n;
+        }
+        Ok(out)
+    }
+
+    fn write_params(&self, queue: &wgpu::Queue, p: &GpuSurfaceParams) {
+        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(p));
+    }
+
+    /// The exact bounding box of the positions in `buffer`.
+    fn bounds(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        buffer: &wgpu::Buffer,
+        stride: u32,
+        count: u32,
+    ) -> Result<(Vec3, Vec3), GpuSurfaceError> {
+        self.write_params(
+            queue,
+            &GpuSurfaceParams {
+                num_particles: count,
+                stride,
+                ..Default::default()
+            },
+        );
+        let init: [u32; 8] = [u32::MAX, u32::MAX, u32::MAX, 0, 0, 0, 0, u32::MAX];
+        queue.write_buffer(&self.bounds, 0, bytemuck::cast_slice(&init));
+        let p = &self.pipelines;
+        let groups = Self::groups(device, "bounds", count as u64)?;
+        let bg = Self::bind(
+            device,
+            &p.bounds,
+            "sph.surface.bounds",
+            &[(0, &self.uniform), (1, buffer), (2, &self.bounds)],
+        );
+        let mut enc = device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("sph.surface.bounds"),
+                timestamp_writes: None,
+            });
+            dispatch(&mut pass, &p.bounds, &bg, groups);
+        }
+        let bounds = self.bounds.clone();
+        let w = self.finish_and_read(device, queue, enc, &[(&bounds, 32)], "surface bounds")?;
+        let w = &w[0];
+        if w[6] > 0 {
+            return Err(GpuSurfaceError::NonFiniteParticles {
+                count: w[6],
+                first: w[7],
+            });
+        }
+        let decode = |k: u32| {
+            f32::from_bits(if k & 0x8000_0000 != 0 {
+                k & 0x7fff_ffff
+            } else {
+                !k
+            })
+        };
+        Ok((
+            Vec3::new(decode(w[0]), decode(w[1]), decode(w[2])),
+            Vec3::new(decode(w[3]), decode(w[4]), decode(w[5])),
+        ))
+    }
+
+    fn mesh(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        input: Input<'_>,
+        grid: Grid,
+        spacing: f32,
+        params: &SurfaceParams,
+    ) -> Result<Mesh, GpuSurfaceError> {
+        if grid.dims.min_element() < 2 {
+            return Ok(Mesh::default());
+        }
+        let (particles, stride, count) = match input {
+            Input::Positions(pos) => {
+                let bytes = std::mem::size_of_val(pos) as u64;
+                let buf = self.positions_in.get(device, bytes)?.clone();
+                queue.write_buffer(&buf, 0, bytemuck::cast_slice(pos));
+                (buf, 3, pos.len() as u32)
+            }
+            Input::Buffer {
+                buffer,
+                stride,
+                count,
+            } => (buffer.clone(), stride, count),
+        };
+        let bricks = (grid.dims - UVec3::ONE).map(|c| c.div_ceil(BRICK));
+        let num_bricks = bricks.x as u64 * bricks.y as u64 * bricks.z as u64;
+        let num_bricks = u32::try_from(num_bricks).map_err(|_| GpuError::TooLarge {
+            what: format!("the surface grid's bricks ({bricks})"),
+            needed: num_bricks,
+            limit: u32::MAX as u64,
+            limit_name: "u32 indices",
+        })?;
+        let radius = params.radius * spacing;
+        let plateau = params.plateau();
+        let to_fixed = fixed_point_scale(plateau);
+        // Points within R of a coordinate along one axis: at most floor(2R/cell) + 1; one more
+        // against rounding (an idle invocation costs nothing).
+        let splat_planes = (2.0 * radius as f64 / grid.cell as f64).floor() as u32 + 2;
+        let mut gp = GpuSurfaceParams {
+            origin: grid.origin.to_array(),
+            cell: grid.cell,
+            dims: grid.dims.to_array(),
+            num_particles: count,
+            bricks: bricks.to_array(),
+            stride,
+            radius,
+            inv_cell: 1.0 / grid.cell,
+            inv_radius: 1.0 / radius,
+            iso: params.raw_iso(),
+            to_fixed,
+            from_fixed: 1.0 / to_fixed,
+            num_active: 0,
+            num_bricks,
+            splat_planes,
+            _pad: [0; 3],
+        };
+        self.write_params(queue, &gp);
+        let p = self.pipelines.clone();
+        let particle_groups = Self::groups(device, "mark", count as u64)?;
+        let splat_groups = Self::groups(device, "splat", count as u64 * splat_planes as u64)?;
+
+        // Active bricks.
+        let brick_bytes = 4 * num_bricks as u64;
+        let flags = self.flags.get(device, brick_bytes)?.clone();
+        let offsets = self.offsets.get(device, brick_bytes)?.clone();
+        let active = self.active.get(device, brick_bytes)?.clone();
+        let brick_map = self.brick_map.get(device, brick_bytes)?.clone();
+        let scan = PrefixScan::new(device, &p.scan, &flags, &offsets, num_bricks)?;
+        let mark = Self::bind(
+            device,
+            &p.mark,
+            "sph.surface.mark",
+            &[(0, &self.uniform), (1, &particles), (2, &flags)],
+        );
+        let compact = Self::bind(
+            device,
+            &p.compact,
+            "sph.surface.compact",
+            &[
+                (0, &self.uniform),
+                (2, &flags),
+                (3, &offsets),
+                (4, &active),
+                (5, &brick_map),
+                (6, &self.num_active),
+            ],
+        );
+        let mut enc = device.create_command_encoder(&Default::default());
+        enc.clear_buffer(&flags, 0, Some(brick_bytes.next_multiple_of(4)));
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("sph.surface.bricks"),
+                timestamp_writes: None,
+            });
+            dispatch(&mut pass, &p.mark, &mark, particle_groups);
+            scan.record(&p.scan, &mut pass);
+            let g = Self::groups(device, "compact", num_bricks as u64)?;
+            dispatch(&mut pass, &p.compact, &compact, g);
+        }
+        let num_active_buf = self.num_active.clone();
+        let w = self.finish_and_read(
+            device,
+            queue,
+            enc,
+            &[(&num_active_buf, 4)],
+            "surface active bricks",
+        )?;
+        let num_active = w[0][0];
+        let mut stats = SurfaceStats {
+            grid,
+            bricks: num_bricks,
+            active_bricks: num_active,
+            vertices: 0,
+            triangles: 0,
+        };
+        if num_active == 0 {
+            self.last = Some(stats);
+            return Ok(Mesh::default());
+        }
+
+        // Field, classification, scans.
+        gp.num_active = num_active;
+        self.write_params(queue, &gp);
+        let points = num_active as u64 * BRICK_POINTS as u64;
+        let point_groups = Self::groups(device, "classify", points)?;
+        let points_u32 = u32::try_from(points).map_err(|_| GpuError::TooLarge {
+            what: format!("the surface's active points ({points})"),
+            needed: points,
+            limit: u32::MAX as u64,
+            limit_name: "u32 indices",
+        })?;
+        let point_bytes = 4 * points;
+        let field = self.field.get(device, point_bytes)?.clone();
+        let vcount = self.vertex_count.get(device, point_bytes)?.clone();
+        let tcount = self.triangle_count.get(device, point_bytes)?.clone();
+        let vbase = self.vertex_base.get(device, point_bytes)?.clone();
+        let tbase = self.triangle_base.get(device, point_bytes)?.clone();
+        let vscan = PrefixScan::new(device, &p.scan, &vcount, &vbase, points_u32)?;
+        let tscan = PrefixScan::new(device, &p.scan, &tcount, &tbase, points_u32)?;
+        let splat = Self::bind(
+            device,
+            &p.splat,
+            "sph.surface.splat",
+            &[
+                (0, &self.uniform),
+                (1, &particles),
+                (2, &brick_map),
+                (3, &field),
+                (4, &self.status),
+            ],
+        );
+        let (uniform, tables) = (self.uniform.clone(), self.tables.clone());
+        let field_entries = [
+            (0, &uniform),
+            (1, &brick_map),
+            (2, &active),
+            (3, &field),
+            (4, &tables),
+        ];
+        let mut entries = field_entries.to_vec();
+        entries.extend([(5, &vcount), (6, &tcount)]);
+        let classify = Self::bind(device, &p.classify, "sph.surface.classify", &entries);
+        let totals = Self::bind(
+            device,
+            &p.totals,
+            "sph.surface.totals",
+            &[
+                (0, &self.uniform),
+                (5, &vcount),
+                (6, &tcount),
+                (7, &vbase),
+                (8, &tbase),
+                (9, &self.status),
+            ],
+        );
+        let mut enc = device.create_command_encoder(&Default::default());
+        enc.clear_buffer(&field, 0, Some(point_bytes));
+        enc.clear_buffer(&self.status, 0, None);
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("sph.surface.field"),
+                timestamp_writes: None,
+            });
+            dispatch(&mut pass, &p.splat, &splat, splat_groups);
+            dispatch(&mut pass, &p.classify, &classify, point_groups);
+            vscan.record(&p.scan, &mut pass);
+            tscan.record(&p.scan, &mut pass);
+            dispatch(&mut pass, &p.totals, &totals, [1, 1, 1]);
+        }
+        let status = self.status.clone();
+        let w = self.finish_and_read(device, queue, enc, &[(&status, 16)], "surface totals")?;
+        let [nv, nt, overflow, _] = w[0][..] else {
+            unreachable!("16 bytes read")
+        };
+        if overflow != 0 {
+            return Err(GpuSurfaceError::FieldOverflow {
+                limit: (u32::MAX as f64 / to_fixed as f64) as f32,
+            });
+        }
+        stats.vertices = nv;
+        stats.triangles = nt;
+        if nt == 0 && nv == 0 {
+            self.last = Some(stats);
+            return Ok(Mesh::default());
+        }
+
+        // Emission.
+        let vbytes = 12 * nv as u64;
+        let tbytes = 12 * nt as u64;
+        let positions = self.positions.get(device, vbytes)?.clone();
+        let normals = self.normals.get(device, vbytes)?.clone();
+        let indices = self.indices.get(device, tbytes)?.clone();
+        let mut entries = field_entries.to_vec();
+        entries.extend([(5, &vbase), (7, &positions), (8, &normals)]);
+        entries.retain(|e| e.0 != 4);
+        let vertices = Self::bind(device, &p.vertices, "sph.surface.vertices", &entries);
+        let mut entries = field_entries.to_vec();
+        entries.extend([(5, &vbase), (6, &tbase), (9, &indices)]);
+        let triangles = Self::bind(device, &p.triangles, "sph.surface.triangles", &entries);
+        let mut enc = device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("sph.surface.emit"),
+                timestamp_writes: None,
+            });
+            dispatch(&mut pass, &p.vertices, &vertices, point_groups);
+            dispatch(&mut pass, &p.triangles, &triangles, point_groups);
+        }
+        let w = self.finish_and_read(
+            device,
+            queue,
+            enc,
+            &[(&positions, vbytes), (&normals, vbytes), (&indices, tbytes)],
+            "surface mesh",
+        )?;
+        let vec3s = |words: &[u32]| -> Vec<Vec3> {
+            words
+                .chunks_exact(3)
+                .map(|c| {
+                    Vec3::new(
+                        f32::from_bits(c[0]),
+                        f32::from_bits(c[1]),
+                        f32::from_bits(c[2]),
+                    )
+                })
+                .collect()
+        };
+        let mesh = Mesh {
+            positions: vec3s(&w[0]),
+            normals: vec3s(&w[1]),
+            indices: w[2].chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+        };
+        self.last = Some(stats);
+        Ok(mesh)
+    }
+}

@@ -1,0 +1,429 @@
+//! The GPU surface (`sph_wgpu::surface`) against the CPU reference (`sph_core::surface`) and
+//! the checks of VALIDATION.md, "Surface meshes", on the GPU.
+
+mod common;
+
+use common::{gpu, Rng};
+use glam::Vec3;
+use sph_core::scene::Scene;
+use sph_core::surface::{
+    metaball_field, reconstruct, surface_grid, Mesh, ScalarField, SurfaceParams,
+};
+use sph_wgpu::surface::{GpuSurface, GpuSurfaceError, SurfacePipelines};
+use sph_wgpu::{GpuContext, GpuError, GpuParticle, Pipelines, Simulation};
+use std::collections::HashMap;
+use wgpu::util::DeviceExt;
+
+fn surface(ctx: &GpuContext) -> GpuSurface {
+    let pipelines = Pipelines::new(&ctx.device);
+    GpuSurface::new(&ctx.device, &SurfacePipelines::new(&ctx.device, &pipelines))
+}
+
+/// How far apart two meshes of the same particles are.
+#[derive(Debug)]
+struct Agreement {
+    cpu_vertices: usize,
+    gpu_vertices: usize,
+    cpu_triangles: usize,
+    gpu_triangles: usize,
+    volume_error: f64,
+    /// Largest distance from a GPU vertex to the nearest CPU vertex, in cells.
+    worst_distance: f32,
+    /// Smallest dot product of the normals of matched vertices.
+    worst_normal: f32,
+    /// GPU vertices with no CPU vertex within 1e-3 cells.
+    unmatched: usize,
+}
+
+fn compare(cpu: &Mesh, gpu: &Mesh, cell: f32) -> Agreement {
+    // CPU vertices bucketed by position at half a cell, searched in the 27 buckets around.
+    let key = |p: Vec3| (p / (0.5 * cell)).floor().as_ivec3();
+    let mut buckets: HashMap<glam::IVec3, Vec<usize>> = HashMap::new();
+    for (i, p) in cpu.positions.iter().enumerate() {
+        buckets.entry(key(*p)).or_default().push(i);
+    }
+    let (mut worst_distance, mut worst_normal, mut unmatched) = (0.0f32, 1.0f32, 0);
+    for (p, n) in gpu.positions.iter().zip(&gpu.normals) {
+        let k = key(*p);
+        let mut best: Option<(f32, usize)> = None;
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    for &i in buckets
+                        .get(&(k + glam::IVec3::new(dx, dy, dz)))
+                        .into_iter()
+                        .flatten()
+                    {
+                        let d = cpu.positions[i].distance(*p);
+                        if best.is_none_or(|b| d < b.0) {
+                            best = Some((d, i));
+                        }
+                    }
+                }
+            }
+        }
+        match best {
+            Some((d, i)) if d < 1e-3 * cell => {
+                worst_distance = worst_distance.max(d / cell);
+                worst_normal = worst_normal.min(n.dot(cpu.normals[i]));
+            }
+            _ => unmatched += 1,
+        }
+    }
+    Agreement {
+        cpu_vertices: cpu.positions.len(),
+        gpu_vertices: gpu.positions.len(),
+        cpu_triangles: cpu.triangle_count(),
+        gpu_triangles: gpu.triangle_count(),
+        volume_error: gpu.volume() / cpu.volume() - 1.0,
+        worst_distance,
+        worst_normal,
+        unmatched,
+    }
+}
+
+/// Counts may differ only where a field value lies within rounding of the iso value: a few
+/// vertices in a hundred thousand.
+fn assert_agree(a: &Agreement, what: &str) {
+    println!("{what}: {a:?}");
+    let tol = |n: usize| 4 + n / 20_000;
+    assert!(
+        a.cpu_vertices.abs_diff(a.gpu_vertices) <= tol(a.cpu_vertices),
+        "{what}: vertex counts {a:?}"
+    );
+    assert!(
+        a.cpu_triangles.abs_diff(a.gpu_triangles) <= tol(a.cpu_triangles),
+        "{what}: triangle counts {a:?}"
+    );
+    assert!(a.unmatched <= tol(a.cpu_vertices), "{what}: {a:?}");
+    assert!(a.volume_error.abs() < 0.005, "{what}: {a:?}");
+    assert!(a.worst_distance < 1e-3, "{what}: {a:?}");
+    assert!(a.worst_normal > 0.999, "{what}: {a:?}");
+}
+
+fn assert_closed(m: &Mesh, what: &str) {
+    if let Err(e) = m.check_closed_manifold() {
+        panic!("{what}: {e}");
+    }
+    assert!(m.volume() > 0.0, "{what}: signed volume {}", m.volume());
+}
+
+/// A closed mesh whose every triangle is wound with its vertex normals (outward, since the
+/// normals are −∇f). Thin necks and sharp corners break this on the CPU too, so it is
+/// asserted for smooth shapes only.
+fn assert_closed_outward(m: &Mesh, what: &str) {
+    assert_closed(m, what);
+    let against = m
+        .indices
+        .iter()
+        .filter(|t| {
+            let [a, b, c] = t.map(|i| m.positions[i as usize]);
+            let n: Vec3 = t.iter().map(|&i| m.normals[i as usize]).sum();
+            (b - a).cross(c - a).dot(n) <= 0.0
+        })
+        .count();
+    assert_eq!(against, 0, "{what}: triangles wound against their normals");
+}
+
+/// A jittered lattice block with a few drops beside it (some too small to show).
+fn block_and_drops(rng: &mut Rng, dx: f32, n: u32) -> Vec<Vec3> {
+    let mut pos = Vec::new();
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n + 7 {
+                let p = Vec3::new(i as f32, j as f32, k as f32) * dx;
+                pos.push(p + rng.vec3(Vec3::splat(-0.1 * dx), Vec3::splat(0.1 * dx)));
+            }
+        }
+    }
+    for d in 0..6 {
+        let c = Vec3::new(0.5 + 0.3 * d as f32, 1.6, 0.4) * (n as f32 * dx);
+        let r = (1.0 + d as f32) * dx;
+        for _ in 0..(8 * (d + 1) * (d + 1)) {
+            pos.push(c + rng.vec3(Vec3::splat(-r), Vec3::splat(r)));
+        }
+    }
+    pos
+}
+
+#[test]
+fn gpu_mesh_matches_the_cpu_reference() {
+    let ctx = gpu();
+    let mut surf = surface(&ctx);
+    let mut rng = Rng(7);
+    let dx = 0.01;
+    // Off the origin, so the grid's origin is not 0.
+    let pos: Vec<Vec3> = block_and_drops(&mut rng, dx, 14)
+        .into_iter()
+        .map(|p| p + Vec3::new(-0.3131, 0.2718, 1.4321))
+        .collect();
+    for params in [
+        SurfaceParams::default(),
+        SurfaceParams {
+            radius: 2.0,
+            cell: 1.0,
+            iso: 0.6,
+        },
+        SurfaceParams {
+            radius: 3.0,
+            cell: 0.3,
+            iso: 0.45,
+        },
+    ] {
+        let what = format!("{params:?}");
+        let cpu = reconstruct(&pos, dx, &params).unwrap();
+        let g = surf
+            .reconstruct(&ctx.device, &ctx.queue, &pos, dx, &params)
+            .unwrap();
+        assert!(cpu.triangle_count() > 1000, "{what}");
+        assert_agree(&compare(&cpu, &g, params.cell * dx), &what);
+        assert_closed(&g, &what);
+        assert_eq!(
+            g.euler_characteristic(),
+            cpu.euler_characteristic(),
+            "{what}"
+        );
+        let stats = surf.last_stats().unwrap();
+        assert_eq!(
+            Some(stats.grid),
+            surface_grid(&pos, dx, &params).unwrap(),
+            "{what}"
+        );
+        assert!(stats.active_bricks < stats.bricks, "{what}: {stats:?}");
+        assert_eq!(stats.vertices as usize, g.positions.len());
+        // Integer sums: the same mesh, bit for bit, on a second run and from the particles
+        // in another order.
+        let again = surf
+            .reconstruct(&ctx.device, &ctx.queue, &pos, dx, &params)
+            .unwrap();
+        assert!(again == g, "{what}: a second run differs");
+        let reversed: Vec<Vec3> = pos.iter().rev().copied().collect();
+        let shuffled = surf
+            .reconstruct(&ctx.device, &ctx.queue, &reversed, dx, &params)
+            .unwrap();
+        assert!(shuffled == g, "{what}: the particle order changes the mesh");
+    }
+}
+
+#[test]
+fn one_metaball_on_the_gpu_is_a_closed_outward_sphere() {
+    let ctx = gpu();
+    let mut surf = surface(&ctx);
+    let dx = 0.01;
+    let center = Vec3::new(0.3137, -0.2718, 0.1414);
+    for cells_per_radius in [4u32, 8, 16] {
+        // Raw iso ½ (the CPU test's sphere of radius R/2) is iso ½/P of the normalised field.
+        let base = SurfaceParams::default();
+        let params = SurfaceParams {
+            cell: base.radius / (2 * cells_per_radius) as f32,
+            iso: 0.5 / base.plateau(),
+            ..base
+        };
+        let what = format!("{cells_per_radius} cells per radius");
+        let m = surf
+            .reconstruct(&ctx.device, &ctx.queue, &[center], dx, &params)
+            .unwrap();
+        let cpu = reconstruct(&[center], dx, &params).unwrap();
+        assert_agree(&compare(&cpu, &m, params.cell * dx), &what);
+        assert_closed_outward(&m, &what);
+        assert_eq!(m.euler_characteristic(), 2, "{what}");
+        let r = 0.5 * (base.radius * dx) as f64;
+        let err = m.volume() / (4.0 / 3.0 * std::f64::consts::PI * r.powi(3)) - 1.0;
+        let worst = m
+            .positions
+            .iter()
+            .zip(&m.normals)
+            .map(|(p, n)| n.dot((*p - center).normalize()))
+            .fold(1.0f32, f32::min);
+        println!(
+            "{what}: {} triangles, volume {:+.3}%, worst n·r̂ {worst:.5}",
+            m.triangle_count(),
+            100.0 * err
+        );
+        // VALIDATION.md: −3.7% at 4, −0.9% at 8, −0.2% at 16 cells per radius.
+        let (lo, hi) = match cells_per_radius {
+            4 => (-0.05, -0.025),
+            8 => (-0.012, -0.006),
+            _ => (-0.004, -0.001),
+        };
+        assert!((lo..hi).contains(&err), "{what}: volume error {err}");
+        assert!(worst > 0.99, "{what}: n·r̂ {worst}");
+    }
+}
+
+/// Grid faces normal to z whose corners alternate inside/outside around the face (the
+/// ambiguous case of marching cubes).
+fn ambiguous_xy_faces(f: &ScalarField, iso: f32) -> usize {
+    let d = f.grid.dims;
+    let ins = |x, y, z| f.at(x, y, z) >= iso;
+    let mut n = 0;
+    for z in 0..d.z {
+        for y in 0..d.y - 1 {
+            for x in 0..d.x - 1 {
+                let (a, b) = (ins(x, y, z), ins(x + 1, y, z));
+                let (c, e) = (ins(x + 1, y + 1, z), ins(x, y + 1, z));
+                n += usize::from(a == c && b == e && a != b);
+            }
+        }
+    }
+    n
+}
+
+#[test]
+fn saddle_rich_random_clouds_stay_closed_and_manifold_on_the_gpu() {
+    let ctx = gpu();
+    let mut surf = surface(&ctx);
+    for seed in 1..=3u64 {
+        let mut rng = Rng(100 + seed);
+        let dx = 0.01;
+        let pos: Vec<Vec3> = (0..2500)
+            .map(|_| rng.vec3(Vec3::ZERO, Vec3::new(0.25, 0.18, 0.2)))
+            .collect();
+        for iso in [0.15, 0.25, 0.35] {
+            let params = SurfaceParams {
+                radius: 2.0,
+                cell: 1.0,
+                iso,
+            };
+            let what = format!("seed {seed} iso {iso}");
+            let grid = surface_grid(&pos, dx, &params).unwrap().unwrap();
+            let field = metaball_field(&pos, &grid, params.radius * dx);
+            let saddles = ambiguous_xy_faces(&field, params.raw_iso());
+            assert!(saddles > 30, "{what}: {saddles} ambiguous faces");
+            let m = surf
+                .reconstruct(&ctx.device, &ctx.queue, &pos, dx, &params)
+                .unwrap();
+            assert_closed(&m, &what);
+            assert!(m.triangle_count() > 2000, "{what}");
+            let cpu = reconstruct(&pos, dx, &params).unwrap();
+            assert_eq!(
+                m.euler_characteristic(),
+                cpu.euler_characteristic(),
+                "{what}"
+            );
+            assert_agree(&compare(&cpu, &m, params.cell * dx), &what);
+        }
+    }
+}
+
+#[test]
+fn simulation_buffer_meshes_like_its_read_back_particles() {
+    let ctx = gpu();
+    let pipelines = Pipelines::new(&ctx.device);
+    let mut surf = GpuSurface::new(&ctx.device, &SurfacePipelines::new(&ctx.device, &pipelines));
+    let scene = Scene::builtin("dam_break").unwrap().with_particles(6000);
+    let mut sim = Simulation::new(&ctx.device, &pipelines, &scene).unwrap();
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    sim.step(&mut enc, 200);
+    ctx.queue.submit([enc.finish()]);
+    let params = SurfaceParams::default();
+    let g = surf
+        .reconstruct_simulation(&ctx.device, &ctx.queue, &sim, &params)
+        .unwrap();
+    let snap = sim.read_particles(&ctx.device, &ctx.queue).unwrap();
+    let spacing = sim.params().spacing;
+    assert_eq!(
+        Some(surf.last_stats().unwrap().grid),
+        surface_grid(&snap.pos, spacing, &params).unwrap(),
+        "the box reduced on the GPU gives the CPU's grid"
+    );
+    let cpu = reconstruct(&snap.pos, spacing, &params).unwrap();
+    assert_closed(&g, "dam break");
+    assert_agree(&compare(&cpu, &g, params.cell * spacing), "dam break");
+    // About the fluid's volume N·m/ρ0: a small block (6000 particles, 19 across) loses less
+    // to the rounding of its edges than it gains from the jittered lattice (+5.3% here).
+    let fluid = snap.pos.len() as f64 * (sim.derived().mass / sim.params().rest_density) as f64;
+    assert!(
+        (g.volume() / fluid - 1.0).abs() < 0.1,
+        "{} vs {fluid}",
+        g.volume()
+    );
+}
+
+#[test]
+fn bad_input_gives_clear_errors() {
+    let ctx = gpu();
+    let mut surf = surface(&ctx);
+    let params = SurfaceParams::default();
+    let (dev, q) = (&ctx.device, &ctx.queue);
+    let mut pos: Vec<Vec3> = (0..500)
+        .map(|i| Vec3::new(i as f32 * 0.01, 0.0, 0.0))
+        .collect();
+    // The CPU reference's checks, through the same error.
+    let bad = SurfaceParams { iso: 1.5, ..params };
+    let e = surf.reconstruct(dev, q, &pos, 0.01, &bad).unwrap_err();
+    assert!(e.to_string().contains("`iso` = 1.5"), "{e}");
+    assert!(surf
+        .reconstruct(dev, q, &[], 0.01, &params)
+        .unwrap()
+        .is_empty());
+    // A NaN in a GPU buffer is found by the bounds pass.
+    pos[123].y = f32::NAN;
+    pos[321].z = f32::INFINITY;
+    let particles: Vec<GpuParticle> = pos
+        .iter()
+        .enumerate()
+        .map(|(i, p)| GpuParticle::new(*p, Vec3::ZERO, i as u32))
+        .collect();
+    let buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("test.particles"),
+        contents: bytemuck::cast_slice(&particles),
+        usage: wgpu::BufferUsages::STORAGE,
+    });
+    let e = surf
+        .reconstruct_buffer(dev, q, &buf, 48, 500, 0.01, &params)
+        .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            GpuSurfaceError::NonFiniteParticles {
+                count: 2,
+                first: 123
+            }
+        ),
+        "{e}"
+    );
+    let e = surf
+        .reconstruct_buffer(dev, q, &buf, 48, 501, 0.01, &params)
+        .unwrap_err();
+    assert!(e.to_string().contains("the buffer has 24000"), "{e}");
+    // Particles 100 times closer than the spacing given overflow the fixed-point field.
+    let heap: Vec<Vec3> = (0..20_000).map(|i| Vec3::splat(i as f32 * 1e-7)).collect();
+    let e = surf.reconstruct(dev, q, &heap, 0.01, &params).unwrap_err();
+    assert!(matches!(e, GpuSurfaceError::FieldOverflow { .. }), "{e}");
+    assert!(e.to_string().contains("real spacing"), "{e}");
+}
+
+#[test]
+fn sizes_past_the_device_limits_are_refused_with_the_limit_named() {
+    let ctx = gpu();
+    // A device that allows storage bindings of 256 KiB only.
+    let limits = wgpu::Limits {
+        max_storage_buffer_binding_size: 256 << 10,
+        ..ctx.adapter.limits()
+    };
+    let (device, queue) = pollster::block_on(ctx.adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("test.small"),
+        required_limits: limits,
+        ..Default::default()
+    }))
+    .unwrap();
+    let pipelines = Pipelines::new(&device);
+    let mut surf = GpuSurface::new(&device, &SurfacePipelines::new(&device, &pipelines));
+    let mut rng = Rng(3);
+    let pos = block_and_drops(&mut rng, 0.01, 16);
+    let e = surf
+        .reconstruct(&device, &queue, &pos, 0.01, &SurfaceParams::default())
+        .unwrap_err();
+    let GpuSurfaceError::Gpu(GpuError::TooLarge { limit_name, .. }) = &e else {
+        panic!("{e}")
+    };
+    assert_eq!(*limit_name, "max_storage_buffer_binding_size");
+    assert!(e.to_string().contains("sph.surface."), "{e}");
+    // The same surface still meshes what fits.
+    let small: Vec<Vec3> = pos.iter().take(300).copied().collect();
+    let m = surf
+        .reconstruct(&device, &queue, &small, 0.01, &SurfaceParams::default())
+        .unwrap();
+    assert!(m.is_closed_manifold());
+}

@@ -1,0 +1,134 @@
+//! GPU-free: the surface shaders validate, and the Rust structs they share
+//! (`GpuSurfaceParams`, `GpuTables`) have the WGSL sizes and member offsets (naga's layouter).
+
+use sph_core::surface::tables::{EDGE_KEYS, TRIANGLES};
+use sph_wgpu::layout::GpuLen;
+use sph_wgpu::shaders;
+use sph_wgpu::surface::{fixed_point_scale, GpuSurfaceParams, GpuTables, FIELD_HEADROOM};
+use std::mem::{offset_of, size_of};
+
+fn module(name: &str) -> naga::Module {
+    let src = shaders::source(name);
+    let m = naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{name}.wgsl: {}", e.emit_to_string(src)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::default(),
+    )
+    .validate(&m)
+    .unwrap_or_else(|e| panic!("{name}.wgsl: {}", e.emit_to_string(src)));
+    m
+}
+
+/// (size, [(member, offset)]) of a WGSL struct.
+fn wgsl_layout(m: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(m.to_ctx()).unwrap();
+    let (handle, ty) = m
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("no struct {name}"));
+    let naga::TypeInner::Struct { members, span } = &ty.inner else {
+        panic!("{name} is not a struct")
+    };
+    assert_eq!(layouter[handle].size, *span);
+    (
+        *span,
+        members
+            .iter()
+            .map(|mb| (mb.name.clone().unwrap(), mb.offset))
+            .collect(),
+    )
+}
+
+/// Same size, each named Rust field at its WGSL member's offset, every non-padding member named.
+fn check(shader: &str, wgsl: &str, rust_size: usize, rust: &[(&str, usize)]) {
+    let (size, members) = wgsl_layout(&module(shader), wgsl);
+    assert_eq!(size as usize, rust_size, "{shader}: size of {wgsl}");
+    for (name, off) in &members {
+        if name.starts_with("_pad") {
+            continue;
+        }
+        let r = rust
+            .iter()
+            .find(|(n, _)| n == name)
+            .unwrap_or_else(|| panic!("{wgsl}.{name} has no Rust twin"));
+        assert_eq!(r.1, *off as usize, "{shader}: offset of {wgsl}.{name}");
+    }
+    for (name, _) in rust {
+        assert!(
+            members.iter().any(|(m, _)| m == name),
+            "Rust field {name} is not in {wgsl}"
+        );
+    }
+}
+
+macro_rules! fields {
+    ($t:ty: $($f:ident),*) => { &[$((stringify!($f), offset_of!($t, $f))),*] };
+}
+
+#[test]
+fn surface_shaders_validate_and_share_their_structs() {
+    assert_eq!(shaders::SURFACE.len(), 5);
+    let params = fields!(GpuSurfaceParams: origin, cell, dims, num_particles, bricks, stride,
+        radius, inv_cell, inv_radius, iso, to_fixed, from_fixed, num_active, num_bricks,
+        splat_planes);
+    for (name, src) in shaders::SURFACE {
+        module(name);
+        assert!(!src.contains("#import"), "{name}: unresolved import");
+        assert_eq!(src.matches("---- begin surface.wgsl").count(), 1, "{name}");
+        check(name, "SurfaceParams", size_of::<GpuSurfaceParams>(), params);
+    }
+    let tables = fields!(GpuTables: cases, edges, corners);
+    for name in ["surface_cells", "surface_emit"] {
+        check(name, "Tables", size_of::<GpuTables>(), tables);
+    }
+    // The scan the surface reuses keeps its uniform.
+    check(
+        "scan",
+        "ScanParams",
+        size_of::<GpuLen>(),
+        fields!(GpuLen: len),
+    );
+}
+
+#[test]
+fn packed_tables_unpack_to_the_cpu_tables() {
+    let t = GpuTables::new();
+    for (case, row) in TRIANGLES.iter().enumerate() {
+        let [lo, hi, count, _] = t.cases[case];
+        let edges: Vec<i8> = (0..16)
+            .map(|k| {
+                let w = if k < 8 { lo } else { hi };
+                let e = (w >> (4 * (k % 8))) & 15;
+                if e == 15 {
+                    -1
+                } else {
+                    e as i8
+                }
+            })
+            .collect();
+        assert_eq!(&edges[..], &row[..], "case {case}");
+        assert_eq!(
+            count as usize * 3,
+            row.iter().take_while(|&&e| e >= 0).count()
+        );
+    }
+    for (e, (off, axis)) in EDGE_KEYS.iter().enumerate() {
+        assert_eq!(t.edges[e], [off[0], off[1], off[2], *axis as u32]);
+    }
+}
+
+#[test]
+fn fixed_point_scale_is_a_power_of_two_with_the_headroom() {
+    for plateau in [1.0f32, 11.6, 100.0, 3064.0] {
+        let s = fixed_point_scale(plateau);
+        assert_eq!(s.log2().fract(), 0.0, "{s}");
+        let top = FIELD_HEADROOM as f64 * plateau as f64 * s as f64;
+        assert!(
+            top <= 4294967296.0 && top > 2147483648.0,
+            "{plateau}: {top}"
+        );
+    }
+}

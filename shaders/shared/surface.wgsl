@@ -1,0 +1,72 @@
+// Shared by the surface passes: their parameter block, the brick addressing and the grid
+// conventions of sph-core's `surface` (the CPU reference), kept in the same expression order
+// so the GPU rounds as the CPU does.
+//
+// The sampling grid is cut into bricks of BRICK^3 cells; brick b owns the points whose index
+// divided by BRICK is b (the lowest corner of each of its cells). Only bricks near particles
+// are active; their points are stored densely, slot by slot, in the order of the active list.
+// A point in no active brick has field 0.
+
+const BRICK: u32 = 8u;
+const BRICK_POINTS: u32 = 512u;
+const NONE: u32 = 0xffffffffu;
+
+// Matches `sph_wgpu::surface::GpuSurfaceParams` (a layout test checks size and offsets).
+struct SurfaceParams {
+    // Point (0, 0, 0) [m] and the distance between points [m].
+    origin: vec3<f32>,
+    cell: f32,
+    // Points per axis.
+    dims: vec3<u32>,
+    num_particles: u32,
+    // Bricks per axis: ceil((dims - 1) / BRICK).
+    bricks: vec3<u32>,
+    // Words between two particles' positions in the particle buffer.
+    stride: u32,
+    // Influence radius R [m], 1 / cell, 1 / R, all computed on the CPU as sph-core does.
+    radius: f32,
+    inv_cell: f32,
+    inv_radius: f32,
+    // The raw iso value (iso times the lattice plateau).
+    iso: f32,
+    // Field values are summed as u32 fixed point: value * to_fixed; both powers of two.
+    to_fixed: f32,
+    from_fixed: f32,
+    num_active: u32,
+    num_bricks: u32,
+    // Invocations per particle in the splat: the z-planes its reach can span,
+    // floor(2R / cell) + 1, and one more against rounding.
+    splat_planes: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+@group(0) @binding(0) var<uniform> surf: SurfaceParams;
+
+fn brick_index(b: vec3<u32>) -> u32 {
+    return b.x + surf.bricks.x * (b.y + surf.bricks.y * b.z);
+}
+
+fn brick_coords(b: u32) -> vec3<u32> {
+    let bx = surf.bricks.x;
+    let by = surf.bricks.y;
+    return vec3<u32>(b % bx, (b / bx) % by, b / (bx * by));
+}
+
+fn local_index(g: vec3<u32>) -> u32 {
+    let l = g % BRICK;
+    return l.x + BRICK * (l.y + BRICK * l.z);
+}
+
+fn local_point(l: u32) -> vec3<u32> {
+    return vec3<u32>(l % BRICK, (l / BRICK) % BRICK, l / (BRICK * BRICK));
+}
+
+// sph-core `range_within`: the first and last point index within w of coordinate c along an
+// axis of origin o and n points, clamped to the grid; empty when x > y.
+fn points_within(c: f32, w: f32, o: f32, n: u32) -> vec2<f32> {
+    let lo = max(ceil((c - w - o) * surf.inv_cell), 0.0);
+    let hi = min(floor((c + w - o) * surf.inv_cell), f32(n) - 1.0);
+    return vec2<f32>(lo, hi);
+}

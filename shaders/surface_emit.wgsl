@@ -1,0 +1,115 @@
+// Emission. `vertices`: one vertex per crossed edge at its scanned place, linearly
+// interpolated along the edge, with the normal -grad f from central differences at both ends
+// (sph-core `marching_cubes`). `triangles`: each cell's triangles from the case table, each
+// corner the vertex of its edge, found by the edge's lower point and axis, so cells sharing an
+// edge share its vertex (welded). Triangles run counter-clockwise seen from outside.
+#import common
+#import surface_field
+
+@group(0) @binding(5) var<storage, read> vertex_base: array<u32>;
+@group(0) @binding(6) var<storage, read> triangle_base: array<u32>;
+@group(0) @binding(7) var<storage, read_write> positions: array<f32>;
+@group(0) @binding(8) var<storage, read_write> normals: array<f32>;
+@group(0) @binding(9) var<storage, read_write> indices: array<u32>;
+
+// sph-core `ScalarField::gradient`: central differences, one-sided on the grid's faces.
+fn gradient(g: vec3<u32>) -> vec3<f32> {
+    var grad = vec3<f32>(0.0);
+    for (var a = 0u; a < 3u; a++) {
+        let e = unit(a);
+        let m = select(g - e, g, g[a] == 0u);
+        let p = select(g + e, g, g[a] + 1u >= surf.dims[a]);
+        let steps = p[a] - m[a];
+        if steps != 0u {
+            grad[a] = (field_at(p) - field_at(m)) / (f32(steps) * surf.cell);
+        }
+    }
+    return grad;
+}
+
+@compute @workgroup_size(WG)
+fn vertices(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let i = global_index(wg, nwg, lid);
+    if i >= surf.num_active * BRICK_POINTS {
+        return;
+    }
+    let gp = active_point(i);
+    if gp.w == 0u {
+        return;
+    }
+    let g = gp.xyz;
+    let f0 = field_at(g);
+    let here = f0 >= surf.iso;
+    var v = vertex_base[i];
+    for (var a = 0u; a < 3u; a++) {
+        if !crossed(g, a, here) {
+            continue;
+        }
+        let q = g + unit(a);
+        let f1 = field_at(q);
+        let t = clamp((surf.iso - f0) / (f1 - f0), 0.0, 1.0);
+        var p = surf.origin + vec3<f32>(g) * surf.cell;
+        p[a] += t * surf.cell;
+        let g0 = gradient(g);
+        let grad = g0 + (gradient(q) - g0) * t;
+        let len = length(grad);
+        var n = vec3<f32>(0.0);
+        if len > 0.0 && !non_finite(1.0 / len) {
+            n = -grad * (1.0 / len);
+        } else {
+            // No gradient to go by: from the inside end to the outside end.
+            n[a] = select(-1.0, 1.0, here);
+        }
+        positions[3u * v] = p.x;
+        positions[3u * v + 1u] = p.y;
+        positions[3u * v + 2u] = p.z;
+        normals[3u * v] = n.x;
+        normals[3u * v + 1u] = n.y;
+        normals[3u * v + 2u] = n.z;
+        v += 1u;
+    }
+}
+
+// The vertex on edge (g, axis): the point's first vertex plus its crossed edges of lower axis.
+fn edge_vertex(g: vec3<u32>, axis: u32) -> u32 {
+    var v = vertex_base[point_slot_index(g)];
+    let here = inside_at(g);
+    for (var b = 0u; b < axis; b++) {
+        if crossed(g, b, here) {
+            v += 1u;
+        }
+    }
+    return v;
+}
+
+@compute @workgroup_size(WG)
+fn triangles(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let i = global_index(wg, nwg, lid);
+    if i >= surf.num_active * BRICK_POINTS {
+        return;
+    }
+    let gp = active_point(i);
+    let g = gp.xyz;
+    if gp.w == 0u || any(g + vec3<u32>(1u) >= surf.dims) {
+        return;
+    }
+    let c = tables.cases[cell_case(g)];
+    let base = triangle_base[i];
+    for (var t = 0u; t < c.z; t++) {
+        for (var k = 0u; k < 3u; k++) {
+            let slot = 3u * t + k;
+            let word = select(c.x, c.y, slot >= 8u);
+            let edge = (word >> (4u * (slot % 8u))) & 15u;
+            let e = tables.edges[edge];
+            indices[3u * (base + t) + k] = edge_vertex(g + e.xyz, e.w);
+        }
+    }
+}
