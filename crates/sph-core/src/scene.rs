@@ -345,15 +345,12 @@ impl Scene {
     pub fn particles(&self) -> Result<Vec<InitialParticle>, SceneError> {
         self.check_shapes()?;
         let p = &self.params;
-        if !(p.spacing.is_finite() && p.spacing > 0.0) {
-            return Err(SceneError::Params {
-                scene: self.name.clone(),
-                source: ParamError::NotPositive {
-                    field: "spacing",
-                    value: p.spacing,
-                },
-            });
-        }
+        // Refuse unsound parameters (h ≤ 0, NaN, …) before they shape the lattice; the time
+        // step is checked again for the particles' own speeds in `derive`.
+        p.derive(0.0).map_err(|source| SceneError::Params {
+            scene: self.name.clone(),
+            source,
+        })?;
         let dims = self.lattice_dims();
         let sites = dims.x as u64 * dims.y as u64 * dims.z as u64;
         if sites > 4 * p.max_particles as u64 + 1_000_000 {
