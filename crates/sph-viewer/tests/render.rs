@@ -1,0 +1,296 @@
+//! On the adapter there is (lavapipe on a machine without a GPU): the renderer's pictures mean
+//! something, the binary's headless screenshot is a PNG of the requested size, `o`'s export
+//! writes numbered closed meshes, and the failures without adapter or display say what to do.
+
+use glam::{Mat4, Vec3, Vec4Swizzles};
+use sph_viewer::camera::OrbitCamera;
+use sph_viewer::export::export_surface;
+use sph_viewer::offscreen::{render_image, FORMAT};
+use sph_viewer::{Image, Renderer, Style, ViewUniforms};
+use sph_wgpu::sph_core::scene::Scene;
+use sph_wgpu::{context, GpuContext, GpuParticle, Pipelines, Simulation};
+use std::path::PathBuf;
+use std::process::Command;
+use wgpu::util::DeviceExt;
+
+fn gpu() -> GpuContext {
+    let _ = env_logger::builder().is_test(true).try_init();
+    let ctx = context::create_headless()
+        .unwrap_or_else(|e| panic!("the render tests need an adapter: {e}"));
+    context::panic_on_uncaptured_errors(&ctx.device);
+    ctx
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("sph-viewer-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn decode_png(path: &std::path::Path) -> Image {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgba);
+    assert_eq!(info.bit_depth, png::BitDepth::Eight);
+    buf.truncate(info.buffer_size());
+    Image {
+        width: info.width,
+        height: info.height,
+        rgba: buf,
+    }
+}
+
+/// Water at rest is drawn blue (the slow end of the speed ramp): blue well above red.
+fn is_fluid(p: [u8; 4]) -> bool {
+    p[2] as i32 - p[0] as i32 > 25
+}
+
+/// Fractions of background and of fluid pixels in rows y0..y1, columns x0..x1 (fractions of
+/// the image's size).
+fn fractions(img: &Image, bg: [u8; 4], rows: (f32, f32), cols: (f32, f32)) -> (f64, f64) {
+    let (mut n, mut nbg, mut nfluid) = (0, 0, 0);
+    let ys = (rows.0 * img.height as f32) as u32..(rows.1 * img.height as f32) as u32;
+    for y in ys {
+        for x in (cols.0 * img.width as f32) as u32..(cols.1 * img.width as f32) as u32 {
+            let p = img.pixel(x, y);
+            n += 1;
+            nbg += (p == bg) as u32;
+            nfluid += is_fluid(p) as u32;
+        }
+    }
+    (nbg as f64 / n as f64, nfluid as f64 / n as f64)
+}
+
+#[test]
+fn screenshot_of_settled_still_water_shows_a_shaded_pool_below_empty_space() {
+    let dir = temp_dir("screenshot");
+    let path = dir.join("still_water.png");
+    let out = Command::new(env!("CARGO_BIN_EXE_sph-viewer"))
+        .args([
+            "--scene",
+            "still_water",
+            "--particles",
+            "1500",
+            "--steps",
+            "400",
+        ])
+        .args(["--size", "320x200", "--screenshot"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("400 steps"), "{stdout}");
+    // Written by rename: no temporary file is left beside it.
+    let names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, ["still_water.png"]);
+
+    let img = decode_png(&path);
+    assert_eq!((img.width, img.height), (320, 200));
+    let bg = img.pixel(0, 0);
+    assert!(bg[..3].iter().all(|&c| c < 40), "background {bg:?}");
+    assert_eq!(img.pixel(img.width - 1, img.height - 1), bg);
+
+    // The box is twice as tall as the pool: the top fifth of the picture is empty space (a
+    // few pixels of the box's edges), and none of it water.
+    let (bg_top, fluid_top) = fractions(&img, bg, (0.0, 0.2), (0.0, 1.0));
+    assert!(bg_top > 0.95, "top: {bg_top:.3} background");
+    assert_eq!(fluid_top, 0.0, "top: {fluid_top:.4} fluid");
+    // The middle of the lower part is water.
+    let (bg_low, fluid_low) = fractions(&img, bg, (0.6, 0.85), (0.4, 0.6));
+    assert!(
+        fluid_low > 0.9,
+        "lower part: {fluid_low:.3} fluid, {bg_low:.3} background"
+    );
+
+    // Shaded spheres, not flat discs: many distinct colours among the water's pixels.
+    let mut colours: Vec<[u8; 4]> = img
+        .rgba
+        .chunks_exact(4)
+        .map(|c| [c[0], c[1], c[2], c[3]])
+        .filter(|&p| is_fluid(p))
+        .collect();
+    let fluid_pixels = colours.len();
+    colours.sort_unstable();
+    colours.dedup();
+    assert!(
+        colours.len() > 500,
+        "{} distinct colours in {fluid_pixels} fluid pixels",
+        colours.len()
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The eye ray through pixel (x, y): origin and direction in world space.
+fn pixel_ray(inv: Mat4, w: u32, h: u32, x: u32, y: u32) -> (Vec3, Vec3) {
+    let ndc_x = (x as f32 + 0.5) / w as f32 * 2.0 - 1.0;
+    let ndc_y = 1.0 - (y as f32 + 0.5) / h as f32 * 2.0;
+    let near = inv * glam::Vec4::new(ndc_x, ndc_y, 0.0, 1.0);
+    let far = inv * glam::Vec4::new(ndc_x, ndc_y, 1.0, 1.0);
+    let (a, b) = (near.xyz() / near.w, far.xyz() / far.w);
+    (a, (b - a).normalize())
+}
+
+fn hit(origin: Vec3, dir: Vec3, center: Vec3, r: f32) -> Option<f32> {
+    let oc = center - origin;
+    let b = dir.dot(oc);
+    let disc = b * b - (oc.length_squared() - r * r);
+    (disc >= 0.0).then(|| b - disc.sqrt())
+}
+
+#[test]
+fn overlapping_spheres_cut_each_other_where_their_surfaces_meet() {
+    // A still (blue) sphere and a fast (red) one a little behind it and to the right. A flat
+    // sprite depth would put the blue one in front wherever the two overlap; the true sphere
+    // depth shows the red one beyond the curve where its surface comes nearer.
+    let ctx = gpu();
+    let r = 0.1;
+    let blue = Vec3::new(0.0, 0.0, 0.0);
+    let red = Vec3::new(0.8 * r, 0.0, -0.3 * r);
+    let particles = [
+        GpuParticle::new(blue, Vec3::ZERO, 0),
+        GpuParticle::new(red, Vec3::new(10.0, 0.0, 0.0), 1),
+    ];
+    let buffer = ctx
+        .device
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("test.particles"),
+            contents: bytemuck::cast_slice(&particles),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+    let renderer = Renderer::new(&ctx.device, FORMAT);
+    let binding = renderer.bind(&ctx.device, &buffer, 2).unwrap();
+    let (w, h) = (200, 200);
+    let camera = OrbitCamera {
+        target: Vec3::new(0.4 * r, 0.0, 0.0),
+        distance: 1.0,
+        yaw: 0.0,
+        pitch: 0.0,
+        fov_y: 0.3,
+    };
+    let style = Style {
+        color_mode: sph_viewer::ColorMode::Speed,
+        speed_max: 10.0,
+        density_range: 1.0,
+        radius: r,
+        rest_density: 1000.0,
+    };
+    let box_far = Vec3::splat(-5.0);
+    let uniforms = ViewUniforms::new(&camera, 1.0, box_far, box_far, &style);
+    let img = render_image(
+        &ctx.device,
+        &ctx.queue,
+        &renderer,
+        &binding,
+        &uniforms,
+        w,
+        h,
+    )
+    .unwrap();
+    let inv = (camera.proj(1.0) * camera.view()).inverse();
+    let (mut both, mut agree, mut red_in_front, mut blue_in_front) = (0, 0, 0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let (o, d) = pixel_ray(inv, w, h, x, y);
+            let (Some(tb), Some(tr)) = (hit(o, d, blue, r), hit(o, d, red, r)) else {
+                continue;
+            };
+            // Pixels near the cut or near an outline may go either way.
+            if (tb - tr).abs() < 0.05 * r {
+                continue;
+            }
+            let p = img.pixel(x, y);
+            let seen_red = p[0] > p[2];
+            both += 1;
+            let expect_red = tr < tb;
+            agree += (seen_red == expect_red) as u32;
+            red_in_front += expect_red as u32;
+            blue_in_front += !expect_red as u32;
+        }
+    }
+    assert!(
+        red_in_front > 100 && blue_in_front > 100,
+        "{red_in_front} {blue_in_front}"
+    );
+    assert!(
+        agree as f64 > 0.98 * both as f64,
+        "{agree} of {both} overlap pixels show the nearer surface"
+    );
+}
+
+#[test]
+fn exports_count_up_and_are_closed_meshes_of_the_pool() {
+    let ctx = gpu();
+    let pipelines = Pipelines::new(&ctx.device);
+    let scene = Scene::builtin("still_water").unwrap().with_particles(1000);
+    let mut sim = Simulation::new(&ctx.device, &pipelines, &scene).unwrap();
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    sim.step(&mut enc, 10);
+    ctx.queue.submit([enc.finish()]);
+    let dir = temp_dir("export");
+    let mut lines = Vec::new();
+    let first = export_surface(&ctx.device, &ctx.queue, &sim, &dir, |l| {
+        lines.push(l.to_owned())
+    })
+    .unwrap();
+    let second = export_surface(&ctx.device, &ctx.queue, &sim, &dir, |_| {}).unwrap();
+    assert_eq!(first.path, dir.join("000.obj"));
+    assert_eq!(second.path, dir.join("001.obj"));
+    assert_eq!(first.particles, sim.len());
+    assert_eq!(lines.len(), 3, "{lines:?}");
+    assert!(lines[2].contains("000.obj"));
+    let mesh = sph_wgpu::sph_core::io::read_obj_file(&first.path).unwrap();
+    assert_eq!(mesh.positions.len(), first.vertices);
+    assert!(mesh.is_closed_manifold());
+    // The pool, 0.2 m × 0.1 m × 0.1 m: its free surface at 0.1 m, and its volume less what
+    // the metaballs round off its edges and corners (a fifth for a block only 8 spacings
+    // deep at 1000 particles).
+    let top = mesh.positions.iter().map(|p| p.y).fold(f32::MIN, f32::max);
+    assert!((0.09..0.115).contains(&top), "surface at {top} m");
+    let v = mesh.volume();
+    assert!((0.7..1.05).contains(&(v / 0.002)), "volume {v} m³");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn without_an_adapter_the_screenshot_fails_and_says_what_to_install() {
+    // No DX12 backend exists on this platform, so wgpu finds no adapter.
+    if cfg!(windows) {
+        return;
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_sph-viewer"))
+        .env("WGPU_BACKEND", "dx12")
+        .args(["--screenshot", "unused.png", "--steps", "1"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("no GPU adapter"), "{stderr}");
+    assert!(stderr.contains("mesa-vulkan-drivers"), "{stderr}");
+    assert!(stderr.contains("--backend cpu"), "{stderr}");
+    assert!(!std::path::Path::new("unused.png").exists());
+}
+
+#[test]
+fn without_a_display_the_window_fails_and_names_the_headless_screenshot() {
+    let out = Command::new(env!("CARGO_BIN_EXE_sph-viewer"))
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .args(["--scene", "still_water", "--particles", "500"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("no display"), "{stderr}");
+    assert!(stderr.contains("--screenshot"), "{stderr}");
+}
