@@ -6,11 +6,16 @@
 //!   and a PLY reader (ascii and binary little-endian).
 //! - [`obj`]: surface meshes as Wavefront OBJ (`v`, `vn`, `f a//a`) and an OBJ reader.
 //! - [`ply_mesh`]: surface meshes as binary little-endian PLY (`x y z nx ny nz`, face lists).
+//! - [`vtk`]: particle files as binary legacy VTK (POLYDATA points, velocity, density,
+//!   pressure, id) for ParaView, and a reader.
+//! - [`xyz`]: particle positions as raw little-endian f32 triplets (splashsurf's `.xyz`).
 
 pub mod atomic;
 pub mod obj;
 pub mod ply;
 pub mod ply_mesh;
+pub mod vtk;
+pub mod xyz;
 
 pub use atomic::{atomic_write, WriteError};
 pub use obj::{read_obj, read_obj_file, write_obj, write_obj_file, ObjError};
@@ -19,3 +24,8 @@ pub use ply::{
     PlyError, PlyParticles,
 };
 pub use ply_mesh::{write_mesh_ply, write_mesh_ply_file};
+pub use vtk::{
+    read_vtk_particles, read_vtk_particles_file, write_vtk_particles, write_vtk_particles_file,
+    VtkError,
+};
+pub use xyz::{read_xyz_file, write_xyz, write_xyz_file, XyzError};

@@ -117,11 +117,11 @@ impl From<io::Error> for PlyError {
 /// Borrowed particle arrays of equal length, ready to write.
 #[derive(Clone, Copy, Debug)]
 pub struct ParticleFields<'a> {
-    pos: &'a [Vec3],
-    vel: &'a [Vec3],
-    density: &'a [f32],
-    pressure: &'a [f32],
-    id: Option<&'a [u32]>,
+    pub(crate) pos: &'a [Vec3],
+    pub(crate) vel: &'a [Vec3],
+    pub(crate) density: &'a [f32],
+    pub(crate) pressure: &'a [f32],
+    pub(crate) id: Option<&'a [u32]>,
 }
 
 impl<'a> ParticleFields<'a> {
