@@ -41,8 +41,14 @@ fn compare(
 fn gpu_and_cpu_runs_agree_particle_by_particle() {
     let ctx = gpu();
     let pipelines = Pipelines::new(&ctx.device);
-    for formulation in [Formulation::Consistent, Formulation::Classic] {
-        let mut scene = Scene::builtin("dam_break").unwrap().with_particles(2000);
+    // The quasi-2D dam break in both formulations, and a ball falling into a pool in a cube
+    // (walls, edges and corners on every axis, an initial velocity).
+    for (name, formulation) in [
+        ("dam_break", Formulation::Consistent),
+        ("dam_break", Formulation::Classic),
+        ("drop", Formulation::Consistent),
+    ] {
+        let mut scene = Scene::builtin(name).unwrap().with_particles(2000);
         scene.params.formulation = formulation;
         if formulation == Formulation::Classic {
             scene.params.viscosity = 0.2;
@@ -58,7 +64,7 @@ fn gpu_and_cpu_runs_agree_particle_by_particle() {
         );
         assert!(
             dx == 0.0 && drho <= 1e-6,
-            "{formulation:?} at start: dx {dx} drho {drho}"
+            "{name} {formulation:?} at start: dx {dx} drho {drho}"
         );
         let h = scene.params.h;
         let mut moved = 0.0f32;
@@ -71,19 +77,22 @@ fn gpu_and_cpu_runs_agree_particle_by_particle() {
             );
             let (dx, drho) = compare(&g, &c);
             eprintln!(
-                "{formulation:?}, step {}: max |Δx| {dx:e} m ({:e} h), max |Δρ|/ρ {drho:e}",
+                "{name} {formulation:?}, step {}: max |Δx| {dx:e} m ({:e} h), max |Δρ|/ρ {drho:e}",
                 50 * (block + 1),
                 dx / h
             );
             assert!(
                 dx <= 1e-4 * h,
-                "{formulation:?}, step {}: positions differ by {dx} m",
+                "{name} {formulation:?}, step {}: positions differ by {dx} m",
                 50 * (block + 1)
             );
-            assert!(drho <= 1e-4, "{formulation:?}: densities differ by {drho}");
+            assert!(
+                drho <= 1e-4,
+                "{name} {formulation:?}: densities differ by {drho}"
+            );
             assert_eq!(
                 g.neighbours, c.neighbours,
-                "{formulation:?}: neighbour counts"
+                "{name} {formulation:?}: neighbour counts"
             );
             let v = g
                 .vel
@@ -91,7 +100,10 @@ fn gpu_and_cpu_runs_agree_particle_by_particle() {
                 .zip(&c.vel)
                 .map(|(a, b)| (*a - *b).length())
                 .fold(0.0, f32::max);
-            assert!(v <= 1e-3, "{formulation:?}: velocities differ by {v} m/s");
+            assert!(
+                v <= 1e-3,
+                "{name} {formulation:?}: velocities differ by {v} m/s"
+            );
             moved = g
                 .pos
                 .iter()
@@ -102,14 +114,14 @@ fn gpu_and_cpu_runs_agree_particle_by_particle() {
         // The comparison is only worth something if the fluid moved.
         assert!(
             moved > 0.2 * h,
-            "{formulation:?}: fastest particle moved only {moved} m"
+            "{name} {formulation:?}: fastest particle moved only {moved} m"
         );
         // Storage (sorted) order agrees too: same sort, same ids in each slot.
         let raw = sim
             .read_raw(&ctx.device, &ctx.queue, ParticleBuffer::State)
             .unwrap();
         let ids: Vec<u32> = raw.iter().map(|q| q.id).collect();
-        assert_eq!(ids, cpu.raw().id, "{formulation:?}: sorted order");
+        assert_eq!(ids, cpu.raw().id, "{name} {formulation:?}: sorted order");
     }
 }
 
