@@ -39,6 +39,8 @@ pub struct WindowOptions {
     pub size: (u32, u32),
     /// Quit after this many presented frames (for tests and timing).
     pub frames: Option<u64>,
+    /// Start paused.
+    pub paused: bool,
     /// Where `o` writes its meshes.
     pub out_dir: PathBuf,
     pub color_mode: ColorMode,
@@ -301,7 +303,7 @@ impl State {
             style,
             camera,
             mouse: Mouse::default(),
-            paused: false,
+            paused: opts.paused,
             substeps: opts.substeps.clamp(1, MAX_SUBSTEPS),
             fps: Fps {
                 since: Instant::now(),

@@ -42,6 +42,9 @@ struct Cli {
     /// Quit the window after this many presented frames and print how many were presented.
     #[arg(long, conflicts_with = "screenshot")]
     frames: Option<u64>,
+    /// Start the window paused (space resumes): frames are then drawing only.
+    #[arg(long, conflicts_with = "screenshot")]
+    paused: bool,
     /// Colour the particles by speed or density (`c` toggles in the window).
     #[arg(long, default_value = "speed", value_parser = parse_color)]
     color: ColorMode,
@@ -135,6 +138,7 @@ fn run(cli: Cli) -> Result<()> {
         substeps: cli.substeps,
         size: cli.size,
         frames: cli.frames,
+        paused: cli.paused,
         out_dir: cli.out,
         color_mode: cli.color,
     })
