@@ -10,6 +10,7 @@ use clap::ValueEnum;
 use sph_core::diagnostics::Diagnostics;
 use sph_core::reference::{CpuSolver, ParticleSnapshot};
 use sph_core::scene::Scene;
+use sph_core::surface::{reconstruct, Mesh, SurfaceParams};
 use sph_core::{Derived, SimParams};
 use std::time::Duration;
 
@@ -60,6 +61,11 @@ pub trait Solver {
     fn mean_neighbours(&mut self) -> Result<f64>;
     /// Time spent in each pass since the solver was made, in step order.
     fn pass_times(&self) -> Vec<(String, Duration)>;
+    /// The fluid's surface mesh now; `snap` is the current snapshot. By default the CPU
+    /// reference meshes the snapshot; the GPU backend meshes its own particle buffer.
+    fn surface(&mut self, snap: &ParticleSnapshot, params: &SurfaceParams) -> Result<Mesh> {
+        Ok(reconstruct(&snap.pos, self.params().spacing, params)?)
+    }
 }
 
 /// Makes the solver of `kind` for `scene` (the scene is validated here).

@@ -6,7 +6,9 @@ use anyhow::Result;
 use sph_core::diagnostics::Diagnostics;
 use sph_core::reference::ParticleSnapshot;
 use sph_core::scene::Scene;
+use sph_core::surface::{Mesh, SurfaceParams};
 use sph_core::{Derived, SimParams};
+use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
 use sph_wgpu::{context, GpuContext, Pipelines, Simulation, Stage};
 use std::time::Duration;
 
@@ -16,6 +18,9 @@ const CHUNK: u64 = 256;
 pub struct Gpu {
     ctx: GpuContext,
     sim: Simulation,
+    pipelines: Pipelines,
+    /// Made at the first mesh (its shaders compile only when meshes are asked for).
+    surface: Option<GpuSurface>,
     adapter: String,
     timed: bool,
     times: Vec<(String, Duration)>,
@@ -30,6 +35,8 @@ impl Gpu {
             adapter: context::describe(&ctx.info),
             ctx,
             sim,
+            pipelines,
+            surface: None,
             timed,
             times: Stage::STEP
                 .iter()
@@ -93,5 +100,12 @@ impl Solver for Gpu {
     }
     fn pass_times(&self) -> Vec<(String, Duration)> {
         self.times.clone()
+    }
+    fn surface(&mut self, _snap: &ParticleSnapshot, params: &SurfaceParams) -> Result<Mesh> {
+        let (device, pipelines) = (&self.ctx.device, &self.pipelines);
+        let surface = self.surface.get_or_insert_with(|| {
+            GpuSurface::new(device, &SurfacePipelines::new(device, pipelines))
+        });
+        Ok(surface.reconstruct_simulation(device, &self.ctx.queue, &self.sim, params)?)
     }
 }

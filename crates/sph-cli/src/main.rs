@@ -3,7 +3,9 @@
 mod adapters;
 mod backend;
 mod bench;
+mod frames;
 mod gpu;
+mod mesh;
 mod run;
 mod scenes;
 
@@ -31,6 +33,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// List every adapter wgpu sees: name, backend, type, driver.
     Adapters,
+    /// Write the surface mesh (OBJ or PLY) of a particle file (PLY, VTK or XYZ).
+    Mesh(mesh::MeshArgs),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +44,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run::run(args),
         Command::Bench(args) => bench::bench(args),
         Command::Adapters => adapters::adapters(),
+        Command::Mesh(args) => mesh::mesh(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,12 +1,14 @@
 //! `sph run`: simulate a scene, write one particle file per frame and a summary.
 
 use crate::backend::{self, BackendKind};
+use crate::frames::{self, ParticleFormat};
+use crate::mesh::SurfaceArgs;
 use anyhow::{bail, ensure, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use sph_core::diagnostics::Diagnostics;
-use sph_core::io::{atomic_write, write_particles_file, ParticleFields};
+use sph_core::io::atomic_write;
 use sph_core::reference::ParticleSnapshot;
 use sph_core::scene::Scene;
 use sph_core::{Formulation, SimParams};
@@ -60,6 +62,14 @@ pub struct RunArgs {
     /// SPH equations, instead of the scene's.
     #[arg(long, value_enum)]
     pub formulation: Option<FormulationArg>,
+    /// Format of the particle files.
+    #[arg(long, value_enum, default_value = "ply")]
+    pub format: ParticleFormat,
+    /// Also write each frame's surface mesh, mesh_0000.obj … (on the GPU with --backend gpu).
+    #[arg(long)]
+    pub mesh: bool,
+    #[command(flatten)]
+    pub surface: SurfaceArgs,
 }
 
 /// Loads a scene and applies `--particles`, `--formulation` and `--dt` (in that order, so
@@ -107,8 +117,8 @@ fn prepare_output(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-fn frame_name(k: u32) -> String {
-    format!("particles_{k:04}.ply")
+fn frame_name(k: u32, format: ParticleFormat) -> String {
+    frames::particle_name(k, format)
 }
 
 /// A scene name as a folder name: anything but letters, digits, `-` and `_` becomes `_`.
@@ -219,6 +229,11 @@ struct Summary<'a> {
     frames: u32,
     /// Particle files written (frames + 1).
     particle_files: u32,
+    particle_format: &'static str,
+    /// Surface meshes written (frames + 1 with --mesh, else 0).
+    mesh_files: u32,
+    /// Wall time spent meshing, part of io_s [s].
+    mesh_s: f64,
     fps: f64,
     /// Simulated time between frames: steps_per_frame · dt [s].
     frame_interval_s: f64,
@@ -247,6 +262,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         args.fps
     );
     let scene = load_scene(&args.scene, args.particles, args.formulation, args.dt)?;
+    let surface = args.surface.params()?;
     let out = args
         .out
         .clone()
@@ -297,9 +313,19 @@ pub fn run(args: RunArgs) -> Result<()> {
     println!(
         "  output {}: {} … {}, summary.json",
         out.display(),
-        frame_name(0),
-        frame_name(args.frames)
+        frame_name(0, args.format),
+        frame_name(args.frames, args.format)
     );
+    if args.mesh {
+        println!(
+            "  meshes {} … {} (radius {} Δx, cell {} Δx, iso {})",
+            frames::mesh_name(0),
+            frames::mesh_name(args.frames),
+            surface.radius,
+            surface.cell,
+            surface.iso
+        );
+    }
     std::io::stdout().flush().ok();
 
     let bar = if std::io::stderr().is_terminal() {
@@ -326,9 +352,11 @@ pub fn run(args: RunArgs) -> Result<()> {
             format!("time {time} s"),
             format!("backend {backend_name}"),
             format!("formulation {}", p.formulation.name()),
+            format!("spacing {} m", p.spacing),
         ]
     };
     let mut io_time = Duration::ZERO;
+    let mut mesh_time = Duration::ZERO;
     let mut sim_time = Duration::ZERO;
     let passes_before = solver.pass_times();
     let chunk = steps_per_frame.div_ceil(20);
@@ -362,10 +390,18 @@ pub fn run(args: RunArgs) -> Result<()> {
                 k as f64 * frame_interval
             );
         }
-        let path = out.join(frame_name(k));
+        let path = out.join(frame_name(k, args.format));
         let c = comments(k, k as f64 * frame_interval);
         let c: Vec<&str> = c.iter().map(String::as_str).collect();
-        write_particles_file(&path, &ParticleFields::from(&snap), &c)?;
+        frames::write_particles(args.format, &path, &snap, &c)?;
+        if args.mesh {
+            let tm = Instant::now();
+            let mesh = solver
+                .surface(&snap, &surface)
+                .with_context(|| format!("cannot mesh frame {k}"))?;
+            crate::mesh::write_mesh(&out.join(frames::mesh_name(k)), &mesh, &c)?;
+            mesh_time += tm.elapsed();
+        }
         let d = solver.diagnostics()?;
         frame_log.push(FrameRecord::new(
             k,
@@ -418,6 +454,9 @@ pub fn run(args: RunArgs) -> Result<()> {
         steps_per_frame,
         frames: args.frames,
         particle_files: args.frames + 1,
+        particle_format: args.format.name(),
+        mesh_files: if args.mesh { args.frames + 1 } else { 0 },
+        mesh_s: mesh_time.as_secs_f64(),
         fps: args.fps,
         frame_interval_s: frame_interval,
         simulated_time_s: steps as f64 * dt as f64,

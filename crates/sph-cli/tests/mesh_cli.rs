@@ -1,0 +1,318 @@
+//! `sph mesh` and `sph run --mesh / --format` end to end: the files read back, CPU and GPU
+//! (lavapipe where there is no GPU) agree, bad input fails clearly and leaves earlier files
+//! as they were.
+
+use serde_json::Value;
+use sph_core::io::{read_obj_file, read_particles_file, read_vtk_particles_file, read_xyz_file};
+use sph_core::surface::Mesh;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn sph(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sph"))
+        .args(args)
+        .env("NODEVICE_SELECT", "1")
+        .stdin(Stdio::null())
+        .output()
+        .expect("the sph binary runs")
+}
+
+fn ok(o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "sph failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// The error line of a failed command (exit code 1, nothing on stdout after the error).
+fn fails(o: &Output) -> String {
+    assert_eq!(o.status.code(), Some(1), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(err.starts_with("error: "), "{err}");
+    err
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("mesh-cli-{name}"));
+    let _ = fs::remove_dir_all(&d);
+    fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+fn run(dir: &Path, extra: &[&str]) -> Value {
+    let base = [
+        "run",
+        "dam_break",
+        "--particles",
+        "2000",
+        "--frames",
+        "2",
+        "--fps",
+        "100",
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    ok(&sph(&[&base[..], extra].concat()));
+    serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+fn closed(m: &Mesh, what: &str) {
+    if let Err(e) = m.check_closed_manifold() {
+        panic!("{what}: {e}");
+    }
+    assert!(m.volume() > 0.0 && m.triangle_count() > 1000, "{what}");
+}
+
+#[test]
+fn run_with_mesh_writes_a_closed_mesh_beside_every_vtk_frame() {
+    let dir = scratch("run-vtk");
+    let s = run(&dir, &["--mesh", "--format", "vtk"]);
+    let mut expected = Vec::new();
+    for k in 0..=2 {
+        expected.push(format!("mesh_{k:04}.obj"));
+    }
+    for k in 0..=2 {
+        expected.push(format!("particles_{k:04}.vtk"));
+    }
+    expected.push("summary.json".into());
+    assert_eq!(names(&dir), expected);
+    assert_eq!(s["particle_format"], "vtk");
+    assert_eq!(s["mesh_files"], 3);
+    assert!(s["mesh_s"].as_f64().unwrap() > 0.0);
+    let n = s["particles"].as_u64().unwrap() as usize;
+    for k in 0..=2 {
+        let p = read_vtk_particles_file(&dir.join(format!("particles_{k:04}.vtk"))).unwrap();
+        assert_eq!(p.pos.len(), n);
+        assert_eq!(p.density.unwrap().len(), n);
+        assert!(
+            p.comments[0].contains(&format!("frame {k}")),
+            "{:?}",
+            p.comments
+        );
+        let m = read_obj_file(&dir.join(format!("mesh_{k:04}.obj"))).unwrap();
+        closed(&m, &format!("frame {k}"));
+    }
+}
+
+#[test]
+fn xyz_frames_hold_the_positions_of_the_ply_frames() {
+    let (a, b) = (scratch("run-ply"), scratch("run-xyz"));
+    run(&a, &[]);
+    let s = run(&b, &["--format", "xyz"]);
+    assert_eq!(s["mesh_files"], 0);
+    for k in 0..=2 {
+        let ply = read_particles_file(&a.join(format!("particles_{k:04}.ply"))).unwrap();
+        let xyz = read_xyz_file(&b.join(format!("particles_{k:04}.xyz"))).unwrap();
+        assert_eq!(ply.pos, xyz, "frame {k}");
+    }
+}
+
+#[test]
+fn gpu_run_meshes_on_the_gpu_like_the_cpu_run() {
+    let (c, g) = (scratch("run-cpu-mesh"), scratch("run-gpu-mesh"));
+    run(&c, &["--mesh"]);
+    let s = run(&g, &["--mesh", "--backend", "gpu"]);
+    assert_eq!(s["backend"], "gpu");
+    for k in 0..=2 {
+        let name = format!("mesh_{k:04}.obj");
+        let (mc, mg) = (
+            read_obj_file(&c.join(&name)).unwrap(),
+            read_obj_file(&g.join(&name)).unwrap(),
+        );
+        closed(&mg, &format!("gpu frame {k}"));
+        // The two solvers agree to rounding (1e-5 m), so the meshes agree closely; frame 0 is
+        // the same particles on both.
+        let dv = mg.volume() / mc.volume() - 1.0;
+        assert!(dv.abs() < 0.005, "frame {k}: volume {dv:+e}");
+        if k == 0 {
+            assert_eq!(mg.positions.len(), mc.positions.len());
+            assert_eq!(mg.triangle_count(), mc.triangle_count());
+        }
+    }
+}
+
+#[test]
+fn mesh_subcommand_meshes_frames_and_foreign_files_on_both_backends() {
+    let dir = scratch("mesh");
+    run(&dir, &[]);
+    let frame = dir.join("particles_0002.ply");
+    let frame = frame.to_str().unwrap();
+    let cpu_obj = dir.join("cpu.obj");
+    let out = ok(&sph(&["mesh", frame, cpu_obj.to_str().unwrap()]));
+    assert!(
+        out.contains("(from the file)") && out.contains("closed manifold"),
+        "{out}"
+    );
+    let cpu = read_obj_file(&cpu_obj).unwrap();
+    closed(&cpu, "cpu");
+    for backend in ["gpu", "auto"] {
+        let gpu_obj = dir.join(format!("{backend}.obj"));
+        ok(&sph(&[
+            "mesh",
+            frame,
+            gpu_obj.to_str().unwrap(),
+            "--backend",
+            backend,
+        ]));
+        let gpu = read_obj_file(&gpu_obj).unwrap();
+        assert_eq!(gpu.positions.len(), cpu.positions.len(), "{backend}");
+        assert_eq!(gpu.triangle_count(), cpu.triangle_count(), "{backend}");
+        assert!(
+            (gpu.volume() / cpu.volume() - 1.0).abs() < 1e-5,
+            "{backend}"
+        );
+    }
+    // PLY output, other settings: a finer grid has more triangles.
+    let fine = dir.join("fine.ply");
+    ok(&sph(&[
+        "mesh",
+        frame,
+        fine.to_str().unwrap(),
+        "--cell",
+        "0.25",
+        "--radius",
+        "3",
+        "--iso",
+        "0.55",
+    ]));
+    let bytes = fs::read(&fine).unwrap();
+    let header = String::from_utf8_lossy(&bytes[..bytes.len().min(600)]);
+    let faces: usize = header
+        .lines()
+        .find_map(|l| l.strip_prefix("element face "))
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(faces > 2 * cpu.triangle_count(), "{faces}");
+    assert!(header.contains("radius 3 cell 0.25 iso 0.55"), "{header}");
+
+    // Another tool's ascii PLY with x y z only: the spacing comes from --spacing, or is
+    // estimated from the particles.
+    let foreign = dir.join("foreign.ply");
+    let mut text = String::new();
+    let n = 12 * 12 * 12;
+    text.push_str(&format!(
+        "ply\nformat ascii 1.0\nelement vertex {n}\nproperty double x\nproperty double y\nproperty double z\nend_header\n"
+    ));
+    for i in 0..n {
+        let (x, y, z) = (i % 12, i / 12 % 12, i / 144);
+        text.push_str(&format!(
+            "{} {} {}\n",
+            x as f64 * 0.02,
+            y as f64 * 0.02,
+            z as f64 * 0.02
+        ));
+    }
+    fs::write(&foreign, text).unwrap();
+    let a = dir.join("foreign_given.obj");
+    let b = dir.join("foreign_estimated.obj");
+    ok(&sph(&[
+        "mesh",
+        foreign.to_str().unwrap(),
+        a.to_str().unwrap(),
+        "--spacing",
+        "0.02",
+    ]));
+    let out = ok(&sph(&[
+        "mesh",
+        foreign.to_str().unwrap(),
+        b.to_str().unwrap(),
+    ]));
+    assert!(out.contains("(estimated"), "{out}");
+    let (ma, mb) = (read_obj_file(&a).unwrap(), read_obj_file(&b).unwrap());
+    closed(&ma, "foreign");
+    closed(&mb, "foreign, spacing estimated");
+    assert!((mb.volume() / ma.volume() - 1.0).abs() < 0.01);
+    // A 12³ lattice block of spacing 0.02 m: about (12 · 0.02)³ less its rounded edges.
+    let v = ma.volume() / (0.24f64).powi(3);
+    assert!((0.85..1.0).contains(&v), "{v}");
+}
+
+#[test]
+fn bad_input_fails_clearly_and_leaves_the_earlier_mesh() {
+    let dir = scratch("mesh-bad");
+    run(&dir, &[]);
+    let frame = dir.join("particles_0001.ply");
+    let out = dir.join("out.obj");
+    ok(&sph(&[
+        "mesh",
+        frame.to_str().unwrap(),
+        out.to_str().unwrap(),
+    ]));
+    let before = fs::read(&out).unwrap();
+
+    // A truncated particle file.
+    let bytes = fs::read(&frame).unwrap();
+    let cut = dir.join("cut.ply");
+    fs::write(&cut, &bytes[..bytes.len() - 100]).unwrap();
+    for backend in ["cpu", "gpu"] {
+        let e = fails(&sph(&[
+            "mesh",
+            cut.to_str().unwrap(),
+            out.to_str().unwrap(),
+            "--backend",
+            backend,
+        ]));
+        assert!(e.contains("cut.ply") && e.contains("truncated"), "{e}");
+    }
+    // Not a particle file, a missing one, a bad setting, an unknown output format.
+    let e = fails(&sph(&[
+        "mesh",
+        out.to_str().unwrap(),
+        out.to_str().unwrap(),
+    ]));
+    assert!(e.contains("not a PLY file"), "{e}");
+    let e = fails(&sph(&["mesh", "/no/such.ply", out.to_str().unwrap()]));
+    assert!(e.contains("/no/such.ply"), "{e}");
+    let f = frame.to_str().unwrap();
+    let e = fails(&sph(&["mesh", f, out.to_str().unwrap(), "--iso", "1.5"]));
+    assert!(e.contains("`iso` = 1.5"), "{e}");
+    let e = fails(&sph(&["mesh", f, out.to_str().unwrap(), "--cell", "3"]));
+    assert!(e.contains("radius/2"), "{e}");
+    let e = fails(&sph(&["mesh", f, dir.join("out.stl").to_str().unwrap()]));
+    assert!(e.contains("name it .obj or .ply"), "{e}");
+    let e = fails(&sph(&[
+        "mesh",
+        f,
+        out.to_str().unwrap(),
+        "--spacing",
+        "0.0000001",
+    ]));
+    assert!(e.contains("raise `cell`"), "{e}");
+    assert_eq!(
+        fs::read(&out).unwrap(),
+        before,
+        "the earlier mesh is intact"
+    );
+    assert!(!dir.join("out.stl").exists());
+    assert!(
+        !names(&dir).iter().any(|n| n.ends_with(".tmp")),
+        "{:?}",
+        names(&dir)
+    );
+
+    // `sph run` refuses bad surface settings before it writes anything.
+    let none = dir.join("never");
+    let e = fails(&sph(&[
+        "run",
+        "--mesh",
+        "--iso",
+        "0",
+        "--out",
+        none.to_str().unwrap(),
+    ]));
+    assert!(e.contains("`iso` = 0"), "{e}");
+    assert!(!none.exists());
+}
