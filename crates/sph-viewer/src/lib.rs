@@ -7,7 +7,8 @@
 //!
 //! - [`renderer`]: draws a particle buffer and the box into any colour + depth view.
 //! - [`camera`]: orbit, pan and zoom, with a default framing of the box.
-//! - [`offscreen`]: one frame into a texture, read back, saved as PNG (`--screenshot`).
+//! - [`offscreen`]: one frame into a texture, read back, saved as PNG (`--screenshot`);
+//!   [`FrameWriter`] for a picture per frame of a batch run, from any solver.
 //! - [`export`]: the `o` key's numbered surface meshes.
 //! - `app` (feature `window`, on by default): the live window (winit).
 //!
@@ -38,5 +39,5 @@ pub mod renderer;
 pub mod shaders;
 
 pub use camera::OrbitCamera;
-pub use offscreen::{render_image, snapshot, Image};
+pub use offscreen::{render_image, snapshot, FrameWriter, Image};
 pub use renderer::{ColorMode, ParticleBinding, RenderError, Renderer, Style, ViewUniforms};

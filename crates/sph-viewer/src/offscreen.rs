@@ -4,7 +4,9 @@
 use crate::camera::OrbitCamera;
 use crate::renderer::{depth_view, ParticleBinding, RenderError, Renderer, Style, ViewUniforms};
 use sph_core::io::{atomic_write, WriteError};
-use sph_wgpu::Simulation;
+use sph_core::reference::ParticleSnapshot;
+use sph_core::SimParams;
+use sph_wgpu::{GpuParticle, Simulation};
 use std::path::Path;
 
 /// The offscreen colour format: 8-bit sRGB, as a PNG stores it.
@@ -161,4 +163,128 @@ pub fn snapshot(
     let style = style.copied().unwrap_or_else(|| Style::for_simulation(sim));
     let uniforms = ViewUniforms::for_simulation(&camera, aspect, sim, &style);
     render_image(device, queue, &renderer, &binding, &uniforms, width, height)
+}
+
+/// Pictures of a run frame after frame, from the simulation's own buffer or from particles
+/// any solver holds on the CPU (uploaded into a buffer kept between frames): what a batch run
+/// needs to write one PNG per output frame (`sph run --png`). Same renderer, camera and
+/// colours as the window.
+pub struct FrameWriter {
+    renderer: Renderer,
+    upload: Option<(wgpu::Buffer, usize)>,
+    camera: OrbitCamera,
+    style: Style,
+    params: SimParams,
+    width: u32,
+    height: u32,
+}
+
+impl std::fmt::Debug for FrameWriter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FrameWriter")
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .finish_non_exhaustive()
+    }
+}
+
+impl FrameWriter {
+    /// Frames of `width` × `height` of a scene with parameters `params`, from the default
+    /// camera in the default style.
+    pub fn new(device: &wgpu::Device, params: &SimParams, width: u32, height: u32) -> Self {
+        let aspect = width as f32 / height as f32;
+        Self {
+            renderer: Renderer::new(device, FORMAT),
+            upload: None,
+            camera: OrbitCamera::framing(params.box_min, params.box_max, aspect),
+            style: Style::for_params(params),
+            params: *params,
+            width,
+            height,
+        }
+    }
+
+    /// The camera, to move it between frames.
+    pub fn camera_mut(&mut self) -> &mut OrbitCamera {
+        &mut self.camera
+    }
+
+    /// The style, to change colours between frames.
+    pub fn style_mut(&mut self) -> &mut Style {
+        &mut self.style
+    }
+
+    fn uniforms(&self) -> ViewUniforms {
+        let aspect = self.width as f32 / self.height as f32;
+        ViewUniforms::new(
+            &self.camera,
+            aspect,
+            self.params.box_min,
+            self.params.box_max,
+            &self.style,
+        )
+    }
+
+    /// A frame of the GPU simulation, drawn from its state buffer.
+    pub fn render_simulation(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        sim: &Simulation,
+    ) -> Result<Image, RenderError> {
+        let binding = self.renderer.bind_simulation(device, sim)?;
+        let u = self.uniforms();
+        render_image(
+            device,
+            queue,
+            &self.renderer,
+            &binding,
+            &u,
+            self.width,
+            self.height,
+        )
+    }
+
+    /// A frame of particles held on the CPU (a `CpuSolver::snapshot`, or `read_particles`).
+    pub fn render_snapshot(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        snap: &ParticleSnapshot,
+    ) -> Result<Image, RenderError> {
+        let particles: Vec<GpuParticle> = snap
+            .pos
+            .iter()
+            .zip(&snap.vel)
+            .zip(&snap.density)
+            .enumerate()
+            .map(|(i, ((&p, &v), &rho))| GpuParticle {
+                density: rho,
+                ..GpuParticle::new(p, v, i as u32)
+            })
+            .collect();
+        let n = particles.len().max(1);
+        if self.upload.as_ref().is_none_or(|(_, cap)| *cap < n) {
+            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sph.viewer.frames.particles"),
+                size: (n * std::mem::size_of::<GpuParticle>()) as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            self.upload = Some((buffer, n));
+        }
+        let (buffer, _) = self.upload.as_ref().expect("just made");
+        queue.write_buffer(buffer, 0, bytemuck::cast_slice(&particles));
+        let binding = self.renderer.bind(device, buffer, particles.len() as u32)?;
+        let u = self.uniforms();
+        render_image(
+            device,
+            queue,
+            &self.renderer,
+            &binding,
+            &u,
+            self.width,
+            self.height,
+        )
+    }
 }

@@ -7,6 +7,7 @@ use crate::camera::OrbitCamera;
 use crate::shaders;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
+use sph_core::SimParams;
 use sph_wgpu::{GpuParticle, Simulation};
 
 /// The depth format the renderer draws with.
@@ -66,8 +67,7 @@ impl Style {
     /// Spheres of half the particle spacing (neighbours at rest touch); the speed ramp tops
     /// out at the free-fall speed over the box's height, √(2 g H), so a dam break's surge
     /// reaches the red end; densities ±3% of ρ0 (a weakly compressible fluid's range).
-    pub fn for_simulation(sim: &Simulation) -> Self {
-        let p = sim.params();
+    pub fn for_params(p: &SimParams) -> Self {
         let height = (p.box_max - p.box_min)
             .dot(p.gravity.normalize_or(Vec3::NEG_Y))
             .abs();
@@ -84,6 +84,11 @@ impl Style {
             radius: 0.5 * p.spacing,
             rest_density: p.rest_density,
         }
+    }
+
+    /// [`Style::for_params`] of a simulation's parameters.
+    pub fn for_simulation(sim: &Simulation) -> Self {
+        Self::for_params(sim.params())
     }
 }
 

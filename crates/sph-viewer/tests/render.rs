@@ -294,3 +294,63 @@ fn without_a_display_the_window_fails_and_names_the_headless_screenshot() {
     assert!(stderr.contains("no display"), "{stderr}");
     assert!(stderr.contains("--screenshot"), "{stderr}");
 }
+
+#[test]
+fn frames_from_cpu_particles_match_frames_from_the_gpu_buffer() {
+    // The same particles drawn twice: straight from the simulation's state buffer, and read
+    // back, then uploaded as a CPU solver's snapshot would be. Only velocities differ (v^n
+    // read back against v^{n-1/2} in the buffer), so colours agree up to a shade.
+    let ctx = gpu();
+    let pipelines = Pipelines::new(&ctx.device);
+    let scene = Scene::builtin("still_water").unwrap().with_particles(1500);
+    let mut sim = Simulation::new(&ctx.device, &pipelines, &scene).unwrap();
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    sim.step(&mut enc, 50);
+    ctx.queue.submit([enc.finish()]);
+    let mut frames = sph_viewer::FrameWriter::new(&ctx.device, sim.params(), 240, 160);
+    let direct = frames
+        .render_simulation(&ctx.device, &ctx.queue, &sim)
+        .unwrap();
+    let snap = sim.read_particles(&ctx.device, &ctx.queue).unwrap();
+    let uploaded = frames
+        .render_snapshot(&ctx.device, &ctx.queue, &snap)
+        .unwrap();
+    assert_eq!((uploaded.width, uploaded.height), (240, 160));
+    let close = direct
+        .rgba
+        .chunks_exact(4)
+        .zip(uploaded.rgba.chunks_exact(4))
+        .filter(|(a, b)| a.iter().zip(b.iter()).all(|(x, y)| x.abs_diff(*y) <= 6))
+        .count();
+    let total = (240 * 160) as f64;
+    assert!(
+        close as f64 > 0.99 * total,
+        "{close} of {total} pixels agree"
+    );
+    let fluid = direct
+        .rgba
+        .chunks_exact(4)
+        .filter(|c| is_fluid([c[0], c[1], c[2], c[3]]))
+        .count();
+    assert!(fluid as f64 > 0.1 * total, "{fluid} fluid pixels");
+    // A smaller frame after a larger one reuses the upload buffer.
+    let few = sph_wgpu::sph_core::reference::ParticleSnapshot {
+        pos: snap.pos[..10].to_vec(),
+        vel: snap.vel[..10].to_vec(),
+        density: snap.density[..10].to_vec(),
+        pressure: snap.pressure[..10].to_vec(),
+        neighbours: snap.neighbours[..10].to_vec(),
+    };
+    let sparse = frames
+        .render_snapshot(&ctx.device, &ctx.queue, &few)
+        .unwrap();
+    let sparse_fluid = sparse
+        .rgba
+        .chunks_exact(4)
+        .filter(|c| is_fluid([c[0], c[1], c[2], c[3]]))
+        .count();
+    assert!(
+        sparse_fluid > 0 && sparse_fluid < fluid / 20,
+        "{sparse_fluid}"
+    );
+}
