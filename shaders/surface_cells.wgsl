@@ -11,6 +11,9 @@
 @group(0) @binding(8) var<storage, read> triangle_base: array<u32>;
 // [vertices, triangles, overflow, unused]
 @group(0) @binding(9) var<storage, read_write> status: array<u32, 4>;
+// Per point: its cell's case (bits 0-7, 0 where it has no cell) and which of its edges are
+// crossed (bits 8-10), so that emission reads one word instead of the field at 8 corners.
+@group(0) @binding(10) var<storage, read_write> point_info: array<u32>;
 
 @compute @workgroup_size(WG)
 fn classify(
@@ -25,20 +28,25 @@ fn classify(
     let gp = active_point(i);
     var vertices = 0u;
     var triangles = 0u;
+    var info = 0u;
     if gp.w != 0u {
         let g = gp.xyz;
         let here = inside_at(g);
         for (var a = 0u; a < 3u; a++) {
             if crossed(g, a, here) {
                 vertices += 1u;
+                info |= 1u << (8u + a);
             }
         }
         if all(g + vec3<u32>(1u) < surf.dims) {
-            triangles = tables.cases[cell_case(g)].z;
+            let c = cell_case(g);
+            triangles = tables.cases[c].z;
+            info |= c;
         }
     }
     vertex_count[i] = vertices;
     triangle_count[i] = triangles;
+    point_info[i] = info;
 }
 
 @compute @workgroup_size(1)

@@ -11,6 +11,8 @@
 @group(0) @binding(7) var<storage, read_write> positions: array<f32>;
 @group(0) @binding(8) var<storage, read_write> normals: array<f32>;
 @group(0) @binding(9) var<storage, read_write> indices: array<u32>;
+// From `classify`: case (bits 0-7) and crossed edges (bits 8-10) of each point.
+@group(0) @binding(10) var<storage, read> point_info: array<u32>;
 
 // sph-core `ScalarField::gradient`: central differences, one-sided on the grid's faces.
 fn gradient(g: vec3<u32>) -> vec3<f32> {
@@ -37,16 +39,16 @@ fn vertices(
     if i >= surf.num_active * BRICK_POINTS {
         return;
     }
-    let gp = active_point(i);
-    if gp.w == 0u {
+    let edges = (point_info[i] >> 8u) & 7u;
+    if edges == 0u {
         return;
     }
-    let g = gp.xyz;
+    let g = active_point(i).xyz;
     let f0 = field_at(g);
     let here = f0 >= surf.iso;
     var v = vertex_base[i];
     for (var a = 0u; a < 3u; a++) {
-        if !crossed(g, a, here) {
+        if (edges & (1u << a)) == 0u {
             continue;
         }
         let q = g + unit(a);
@@ -76,14 +78,9 @@ fn vertices(
 
 // The vertex on edge (g, axis): the point's first vertex plus its crossed edges of lower axis.
 fn edge_vertex(g: vec3<u32>, axis: u32) -> u32 {
-    var v = vertex_base[point_slot_index(g)];
-    let here = inside_at(g);
-    for (var b = 0u; b < axis; b++) {
-        if crossed(g, b, here) {
-            v += 1u;
-        }
-    }
-    return v;
+    let k = point_slot_index(g);
+    let lower = (point_info[k] >> 8u) & ((1u << axis) - 1u);
+    return vertex_base[k] + countOneBits(lower);
 }
 
 @compute @workgroup_size(WG)
@@ -96,12 +93,11 @@ fn triangles(
     if i >= surf.num_active * BRICK_POINTS {
         return;
     }
-    let gp = active_point(i);
-    let g = gp.xyz;
-    if gp.w == 0u || any(g + vec3<u32>(1u) >= surf.dims) {
+    let c = tables.cases[point_info[i] & 255u];
+    if c.z == 0u {
         return;
     }
-    let c = tables.cases[cell_case(g)];
+    let g = active_point(i).xyz;
     let base = triangle_base[i];
     for (var t = 0u; t < c.z; t++) {
         for (var k = 0u; k < 3u; k++) {

@@ -52,6 +52,13 @@ fn splat(
             if rx.x > rx.y {
                 continue;
             }
+            // Along the row only x changes: the brick's slot is looked up once per brick
+            // the chord enters, the local index advances by one.
+            let by = y / BRICK;
+            let bz = z / BRICK;
+            let row_local = BRICK * ((y % BRICK) + BRICK * (z % BRICK));
+            var bx = NONE;
+            var base = NONE;
             for (var x = u32(rx.x); x <= u32(rx.y); x++) {
                 let dx = o.x + f32(x) * surf.cell - p.x;
                 let s = min(sqrt(dx * dx + dyz2) * surf.inv_radius, 1.0);
@@ -59,18 +66,22 @@ fn splat(
                 if q == 0u {
                     continue;
                 }
-                let g = vec3<u32>(x, y, z);
-                let b = g / BRICK;
-                // Cannot fail (mark flagged every brick this particle reaches); a guard
-                // against writing another brick's slot all the same.
-                if any(b >= surf.bricks) {
+                if x / BRICK != bx {
+                    bx = x / BRICK;
+                    base = NONE;
+                    // Cannot fail (mark flagged every brick this particle reaches); a guard
+                    // against writing another brick's slot all the same.
+                    if bx < surf.bricks.x && by < surf.bricks.y && bz < surf.bricks.z {
+                        let slot = brick_map[brick_index(vec3<u32>(bx, by, bz))];
+                        if slot != NONE {
+                            base = slot * BRICK_POINTS + row_local;
+                        }
+                    }
+                }
+                if base == NONE {
                     continue;
                 }
-                let slot = brick_map[brick_index(b)];
-                if slot == NONE {
-                    continue;
-                }
-                let old = atomicAdd(&field[slot * BRICK_POINTS + local_index(g)], q);
+                let old = atomicAdd(&field[base + x % BRICK], q);
                 if old > 0xffffffffu - q {
                     atomicStore(&status[2], 1u);
                 }

@@ -63,6 +63,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::{UVec3, Vec3};
 use sph_core::surface::tables::{CORNERS, EDGE_KEYS, TRIANGLES};
 use sph_core::surface::{surface_grid, Grid, Mesh, SurfaceError, SurfaceParams};
+use std::time::Instant;
 use thiserror::Error;
 
 /// Cells along each edge of a brick, the unit of the active-region compaction.
@@ -234,6 +235,10 @@ pub struct SurfaceStats {
     pub active_bricks: u32,
     pub vertices: u32,
     pub triangles: u32,
+    /// Wall time of each stage, each ending in its read-back \[ms\]: bounds (0 for
+    /// positions from the CPU), active bricks, field and counts, emission with the mesh's
+    /// read-back. Includes encoding and the wait, so it is what a caller waits for.
+    pub stage_ms: [f64; 4],
 }
 
 /// A buffer that is replaced by a larger one when a frame needs more.
@@ -321,6 +326,7 @@ pub struct GpuSurface {
     triangle_count: Grown,
     vertex_base: Grown,
     triangle_base: Grown,
+    point_info: Grown,
     positions: Grown,
     normals: Grown,
     indices: Grown,
@@ -372,6 +378,7 @@ impl GpuSurface {
             triangle_count: Grown::new("sph.surface.triangle_count", STORAGE),
             vertex_base: Grown::new("sph.surface.vertex_base", STORAGE),
             triangle_base: Grown::new("sph.surface.triangle_base", STORAGE),
+            point_info: Grown::new("sph.surface.point_info", STORAGE),
             positions: Grown::new("sph.surface.positions", STORAGE),
             normals: Grown::new("sph.surface.normals", STORAGE),
             indices: Grown::new("sph.surface.indices", STORAGE),
@@ -410,6 +417,7 @@ impl GpuSurface {
             grid,
             spacing,
             params,
+            0.0,
         )
     }
 
@@ -448,7 +456,9 @@ impl GpuSurface {
             return Ok(Mesh::default());
         }
         let stride = (stride / 4) as u32;
+        let t = Instant::now();
         let (lo, hi) = self.bounds(device, queue, buffer, stride, count)?;
+        let bounds_ms = t.elapsed().as_secs_f64() * 1e3;
         // The grid depends on the positions only through their box, so this is the grid
         // the CPU reference makes from all of them.
         let grid = surface_grid(&[lo, hi], spacing, params)?.expect("two positions");
@@ -463,6 +473,7 @@ impl GpuSurface {
             grid,
             spacing,
             params,
+            bounds_ms,
         )
     }
 
@@ -606,6 +617,7 @@ impl GpuSurface {
         ))
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn mesh(
         &mut self,
         device: &wgpu::Device,
@@ -614,7 +626,14 @@ impl GpuSurface {
         grid: Grid,
         spacing: f32,
         params: &SurfaceParams,
+        bounds_ms: f64,
     ) -> Result<Mesh, GpuSurfaceError> {
+        let mut clock = Instant::now();
+        let mut lap = || {
+            let ms = clock.elapsed().as_secs_f64() * 1e3;
+            clock = Instant::now();
+            ms
+        };
         if grid.dims.min_element() < 2 {
             return Ok(Mesh::default());
         }
@@ -721,6 +740,7 @@ impl GpuSurface {
             active_bricks: num_active,
             vertices: 0,
             triangles: 0,
+            stage_ms: [bounds_ms, lap(), 0.0, 0.0],
         };
         if num_active == 0 {
             self.last = Some(stats);
@@ -744,6 +764,7 @@ impl GpuSurface {
         let tcount = self.triangle_count.get(device, point_bytes)?.clone();
         let vbase = self.vertex_base.get(device, point_bytes)?.clone();
         let tbase = self.triangle_base.get(device, point_bytes)?.clone();
+        let info = self.point_info.get(device, point_bytes)?.clone();
         let vscan = PrefixScan::new(device, &p.scan, &vcount, &vbase, points_u32)?;
         let tscan = PrefixScan::new(device, &p.scan, &tcount, &tbase, points_u32)?;
         let splat = Self::bind(
@@ -767,7 +788,7 @@ impl GpuSurface {
             (4, &tables),
         ];
         let mut entries = field_entries.to_vec();
-        entries.extend([(5, &vcount), (6, &tcount)]);
+        entries.extend([(5, &vcount), (6, &tcount), (10, &info)]);
         let classify = Self::bind(device, &p.classify, "sph.surface.classify", &entries);
         let totals = Self::bind(
             device,
@@ -808,6 +829,7 @@ impl GpuSurface {
         }
         stats.vertices = nv;
         stats.triangles = nt;
+        stats.stage_ms[2] = lap();
         if nt == 0 && nv == 0 {
             self.last = Some(stats);
             return Ok(Mesh::default());
@@ -820,11 +842,12 @@ impl GpuSurface {
         let normals = self.normals.get(device, vbytes)?.clone();
         let indices = self.indices.get(device, tbytes)?.clone();
         let mut entries = field_entries.to_vec();
-        entries.extend([(5, &vbase), (7, &positions), (8, &normals)]);
+        entries.extend([(5, &vbase), (7, &positions), (8, &normals), (10, &info)]);
         entries.retain(|e| e.0 != 4);
         let vertices = Self::bind(device, &p.vertices, "sph.surface.vertices", &entries);
         let mut entries = field_entries.to_vec();
-        entries.extend([(5, &vbase), (6, &tbase), (9, &indices)]);
+        entries.extend([(5, &vbase), (6, &tbase), (9, &indices), (10, &info)]);
+        entries.retain(|e| e.0 != 3);
         let triangles = Self::bind(device, &p.triangles, "sph.surface.triangles", &entries);
         let mut enc = device.create_command_encoder(&Default::default());
         {
@@ -859,6 +882,7 @@ impl GpuSurface {
             normals: vec3s(&w[1]),
             indices: w[2].chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
         };
+        stats.stage_ms[3] = lap();
         self.last = Some(stats);
         Ok(mesh)
     }

@@ -1,0 +1,137 @@
+//! Mesh time of the fluid's surface, CPU reference against GPU, for the built-in dam break at
+//! several particle counts and grid cells.
+//!
+//! ```text
+//! cargo run --release -p sph-wgpu --example surface_bench -- [PARTICLES,...] [CELLS,...] [REPEATS]
+//! cargo run --release -p sph-wgpu --example surface_bench -- 65536,262144 0.5,0.25 5
+//! ```
+//!
+//! The particles are the scene's initial block, uploaded once into a buffer laid out as the
+//! simulation's (48-byte `GpuParticle`), which is what `sph run --mesh` meshes every frame:
+//! the GPU time is [`GpuSurface::reconstruct_buffer`], bounds reduction, passes and the mesh's
+//! read-back included. The CPU time is `sph_core::surface::reconstruct` on all cores. Each is
+//! the median of the repeats after one untimed run (shader compilation, buffer growth); the
+//! two meshes are checked to agree.
+
+use sph_core::scene::Scene;
+use sph_core::surface::{reconstruct, SurfaceParams};
+use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
+use sph_wgpu::{context, GpuParticle, Pipelines};
+use std::time::Instant;
+use wgpu::util::DeviceExt;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn list<T: std::str::FromStr>(arg: Option<String>, default: &str) -> Vec<T> {
+    arg.as_deref()
+        .unwrap_or(default)
+        .split(',')
+        .map(|s| {
+            s.trim()
+                .parse()
+                .unwrap_or_else(|_| panic!("cannot parse {s:?}"))
+        })
+        .collect()
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let counts: Vec<usize> = list(args.next(), "65536,262144");
+    let cells: Vec<f32> = list(args.next(), "0.5,0.25");
+    let repeats: usize = args.next().map_or(Ok(5), |s| s.parse())?;
+    let gpu = context::create_headless()?;
+    let pipelines = Pipelines::new(&gpu.device);
+    let mut surface = GpuSurface::new(&gpu.device, &SurfacePipelines::new(&gpu.device, &pipelines));
+    println!("GPU: {}", context::describe(&gpu.info));
+    println!(
+        "CPU: {} threads",
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
+    println!(
+        "| particles | cell [Δx] | grid points | active bricks | triangles | CPU ms | GPU ms | GPU stages ms (bounds, bricks, field, emit) | CPU/GPU |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for &n in &counts {
+        let scene = Scene::builtin("dam_break")?.with_particles(n);
+        let initial = scene.particles()?;
+        let pos: Vec<glam::Vec3> = initial.iter().map(|p| p.pos).collect();
+        let spacing = scene.params.spacing;
+        let gpu_particles: Vec<GpuParticle> = pos
+            .iter()
+            .enumerate()
+            .map(|(i, p)| GpuParticle::new(*p, glam::Vec3::ZERO, i as u32))
+            .collect();
+        let buffer = gpu
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("bench.particles"),
+                contents: bytemuck::cast_slice(&gpu_particles),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+        for &cell in &cells {
+            let params = SurfaceParams {
+                cell,
+                ..SurfaceParams::default()
+            };
+            let mut cpu_ms = Vec::new();
+            let mut cpu_mesh = None;
+            for k in 0..=repeats {
+                let t = Instant::now();
+                let m = reconstruct(&pos, spacing, &params)?;
+                if k > 0 {
+                    cpu_ms.push(t.elapsed().as_secs_f64() * 1e3);
+                }
+                cpu_mesh = Some(m);
+            }
+            let cpu_mesh = cpu_mesh.expect("at least one run");
+            let (mut gpu_ms, mut stages) = (Vec::new(), Vec::new());
+            let mut gpu_mesh = None;
+            for k in 0..=repeats {
+                let t = Instant::now();
+                let m = surface.reconstruct_buffer(
+                    &gpu.device,
+                    &gpu.queue,
+                    &buffer,
+                    48,
+                    pos.len() as u32,
+                    spacing,
+                    &params,
+                )?;
+                if k > 0 {
+                    gpu_ms.push(t.elapsed().as_secs_f64() * 1e3);
+                    stages.push(surface.last_stats().expect("a mesh").stage_ms);
+                }
+                gpu_mesh = Some(m);
+            }
+            let gpu_mesh = gpu_mesh.expect("at least one run");
+            let stats = surface.last_stats().expect("a mesh");
+            // Counts differ only where a field value lies within rounding of the iso value.
+            let tol = 4 + cpu_mesh.triangle_count() / 20_000;
+            assert!(
+                gpu_mesh
+                    .triangle_count()
+                    .abs_diff(cpu_mesh.triangle_count())
+                    <= tol
+            );
+            assert!((gpu_mesh.volume() / cpu_mesh.volume() - 1.0).abs() < 1e-4);
+            let stage: Vec<String> = (0..4)
+                .map(|s| format!("{:.1}", median(stages.iter().map(|t| t[s]).collect())))
+                .collect();
+            let (c, g) = (median(cpu_ms), median(gpu_ms));
+            println!(
+                "| {} | {cell} | {} | {} / {} | {} | {c:.1} | {g:.1} | {} | {:.2} |",
+                pos.len(),
+                stats.grid.len(),
+                stats.active_bricks,
+                stats.bricks,
+                gpu_mesh.triangle_count(),
+                stage.join(", "),
+                c / g
+            );
+        }
+    }
+    Ok(())
+}
