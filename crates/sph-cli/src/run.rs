@@ -91,13 +91,13 @@ pub fn load_scene(
     if let Some(dt) = dt {
         scene.params.dt = Some(dt);
     }
-    let initial = scene
-        .particles()
-        .with_context(|| format!("scene '{name}' cannot be built"))?;
-    scene.derive(&initial).with_context(|| match dt {
+    // Scene::particles checks the parameters too (a bad dt may be refused there already).
+    let invalid = || match dt {
         Some(dt) => format!("scene '{name}' with --dt {dt} is not valid"),
         None => format!("scene '{name}' is not valid"),
-    })?;
+    };
+    let initial = scene.particles().with_context(invalid)?;
+    scene.derive(&initial).with_context(invalid)?;
     Ok(scene)
 }
 
