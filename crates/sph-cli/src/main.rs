@@ -6,6 +6,7 @@ mod bench;
 mod frames;
 mod gpu;
 mod mesh;
+mod png;
 mod run;
 mod scenes;
 

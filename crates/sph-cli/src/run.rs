@@ -70,6 +70,12 @@ pub struct RunArgs {
     pub mesh: bool,
     #[command(flatten)]
     pub surface: SurfaceArgs,
+    /// Also write each frame rendered as sph-viewer draws it, frame_0000.png … (needs an adapter).
+    #[arg(long)]
+    pub png: bool,
+    /// Size of the --png pictures, WxH.
+    #[arg(long, default_value = "1280x720", value_parser = crate::png::parse_size)]
+    pub png_size: (u32, u32),
 }
 
 /// Loads a scene and applies `--particles`, `--formulation` and `--dt` (in that order, so
@@ -326,6 +332,18 @@ pub fn run(args: RunArgs) -> Result<()> {
             surface.iso
         );
     }
+    let mut pngs = if args.png {
+        println!(
+            "  pictures {} … {} ({}x{})",
+            crate::png::png_name(0),
+            crate::png::png_name(args.frames),
+            args.png_size.0,
+            args.png_size.1
+        );
+        Some(crate::png::PngFrames::new(&p, args.png_size)?)
+    } else {
+        None
+    };
     std::io::stdout().flush().ok();
 
     let bar = if std::io::stderr().is_terminal() {
@@ -401,6 +419,10 @@ pub fn run(args: RunArgs) -> Result<()> {
                 .with_context(|| format!("cannot mesh frame {k}"))?;
             crate::mesh::write_mesh(&out.join(frames::mesh_name(k)), &mesh, &c)?;
             mesh_time += tm.elapsed();
+        }
+        if let Some(pngs) = pngs.as_mut() {
+            pngs.write(&out.join(crate::png::png_name(k)), &snap)
+                .with_context(|| format!("cannot render frame {k}"))?;
         }
         let d = solver.diagnostics()?;
         frame_log.push(FrameRecord::new(
