@@ -360,13 +360,10 @@ impl State {
 
     /// Steps (unless paused), draws and presents one frame; true when one was presented.
     fn frame(&mut self) -> Result<bool> {
-        let texture = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t) => t,
-            wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
-                // Present this one, then match the surface again.
-                self.surface.configure(&self.gpu.device, &self.config);
-                t
-            }
+        let (texture, suboptimal) = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t) => (t, false),
+            // Presented all the same; the surface is configured anew once it is given back.
+            wgpu::CurrentSurfaceTexture::Suboptimal(t) => (t, true),
             wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
                 return Ok(false)
             }
@@ -401,6 +398,9 @@ impl State {
         self.gpu.queue.submit([encoder.finish()]);
         self.window.pre_present_notify();
         self.gpu.queue.present(texture);
+        if suboptimal {
+            self.surface.configure(&self.gpu.device, &self.config);
+        }
         self.presented += 1;
         self.fps.frames += 1;
         let dt = self.fps.since.elapsed();
