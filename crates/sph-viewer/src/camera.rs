@@ -3,7 +3,7 @@
 
 use glam::{Mat4, Vec3};
 
-/// Vertical field of view of the default camera [rad] (45°).
+/// Vertical field of view of the default camera \[rad\] (45°).
 pub const DEFAULT_FOV_Y: f32 = std::f32::consts::FRAC_PI_4;
 
 /// Pitch stays this far from straight up or down, where the view's up vector degenerates.
@@ -12,15 +12,15 @@ const PITCH_LIMIT: f32 = 89.0 * std::f32::consts::PI / 180.0;
 /// Orbit, pan and zoom around a target point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OrbitCamera {
-    /// The point looked at [m].
+    /// The point looked at \[m\].
     pub target: Vec3,
-    /// Eye to target [m].
+    /// Eye to target \[m\].
     pub distance: f32,
-    /// Turn about +y [rad]; 0 looks along −z.
+    /// Turn about +y \[rad\]; 0 looks along −z.
     pub yaw: f32,
-    /// Tilt [rad]; positive looks down from above.
+    /// Tilt \[rad\]; positive looks down from above.
     pub pitch: f32,
-    /// Vertical field of view [rad].
+    /// Vertical field of view \[rad\].
     pub fov_y: f32,
 }
 
@@ -75,7 +75,7 @@ impl OrbitCamera {
         Vec3::new(-sy * cp, sp, cy * cp)
     }
 
-    /// The eye's position [m].
+    /// The eye's position \[m\].
     pub fn eye(&self) -> Vec3 {
         self.target + self.distance * self.backward()
     }

@@ -21,7 +21,7 @@ pub struct Exported {
     pub particles: usize,
     pub vertices: usize,
     pub triangles: usize,
-    /// Simulated time of the frame [s].
+    /// Simulated time of the frame \[s\].
     pub time: f64,
 }
 

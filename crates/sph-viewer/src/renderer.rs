@@ -53,13 +53,13 @@ impl ColorMode {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Style {
     pub color_mode: ColorMode,
-    /// Speed at the red end of the ramp [m/s].
+    /// Speed at the red end of the ramp \[m/s\].
     pub speed_max: f32,
-    /// Density deviation at either end of the ramp [kg/m³].
+    /// Density deviation at either end of the ramp \[kg/m³\].
     pub density_range: f32,
-    /// Sphere radius [m].
+    /// Sphere radius \[m\].
     pub radius: f32,
-    /// Rest density ρ0 [kg/m³], the middle of the density ramp.
+    /// Rest density ρ0 \[kg/m³\], the middle of the density ramp.
     pub rest_density: f32,
 }
 
