@@ -46,14 +46,14 @@ pub struct RunArgs {
     /// Frames per simulated second: each frame advances round((1/fps)/dt) steps.
     #[arg(long, default_value_t = 60.0)]
     pub fps: f64,
-    /// Output folder [default: output/<scene name>].
+    /// Output folder [default: output/SCENE, SCENE the scene's name].
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Which solver computes the run.
     #[arg(long, value_enum, default_value = "cpu")]
     pub backend: BackendKind,
-    /// Time step [s], instead of the one chosen from the stability limits (a step past those
-    /// limits is refused).
+    /// Time step in seconds, instead of the one chosen from the stability limits (a step past
+    /// those limits is refused).
     #[arg(long)]
     pub dt: Option<f32>,
     /// Rescale the scene's spacing (and h) to hold about this many particles.
@@ -150,20 +150,20 @@ fn folder_name(name: &str) -> String {
 #[derive(Serialize)]
 struct FrameRecord {
     frame: u32,
-    /// [s]
+    /// \[s\]
     time_s: f64,
-    /// [J]
+    /// \[J\]
     kinetic_energy: f64,
-    /// Kinetic + potential + internal [J].
+    /// Kinetic + potential + internal \[J\].
     total_energy: f64,
-    /// [m/s]
+    /// \[m/s\]
     v_max: f32,
-    /// [kg/m³]
+    /// \[kg/m³\]
     density_max: f32,
     /// Surge front: the 99.5th percentile of x − box_min.x over the particles with at least 5
-    /// neighbours (VALIDATION.md's measure, sprays left out) [m].
+    /// neighbours (VALIDATION.md's measure, sprays left out) \[m\].
     front_x: f32,
-    /// Highest y − box_min.y over the particles with at least 5 neighbours [m].
+    /// Highest y − box_min.y over the particles with at least 5 neighbours \[m\].
     height: f32,
 }
 
@@ -212,21 +212,21 @@ struct Summary<'a> {
     adapter: &'a str,
     formulation: &'static str,
     particles: usize,
-    /// [m]
+    /// \[m\]
     h: f32,
-    /// [m]
+    /// \[m\]
     spacing: f32,
-    /// [kg]
+    /// \[kg\]
     mass: f32,
-    /// [kg/m³]
+    /// \[kg/m³\]
     rest_density: f32,
-    /// [m²/s²]
+    /// \[m²/s²\]
     stiffness: f32,
-    /// [m/s]
+    /// \[m/s\]
     sound_speed: f32,
-    /// [Pa·s]
+    /// \[Pa·s\]
     viscosity: f32,
-    /// [s]
+    /// \[s\]
     dt: f32,
     dt_given: bool,
     steps: u64,
@@ -238,21 +238,21 @@ struct Summary<'a> {
     particle_format: &'static str,
     /// Surface meshes written (frames + 1 with --mesh, else 0).
     mesh_files: u32,
-    /// Wall time spent meshing, part of io_s [s].
+    /// Wall time spent meshing, part of io_s \[s\].
     mesh_s: f64,
     fps: f64,
-    /// Simulated time between frames: steps_per_frame · dt [s].
+    /// Simulated time between frames: steps_per_frame · dt \[s\].
     frame_interval_s: f64,
-    /// [s]
+    /// \[s\]
     simulated_time_s: f64,
-    /// Wall time spent stepping [s].
+    /// Wall time spent stepping \[s\].
     wall_s: f64,
-    /// Wall time spent on the frames: read-back, measures, writing the files [s].
+    /// Wall time spent on the frames: read-back, measures, writing the files \[s\].
     io_s: f64,
     /// particles · steps / wall_s.
     psps: f64,
     mean_neighbours: f64,
-    /// Wall time per step of each pass [ms].
+    /// Wall time per step of each pass \[ms\].
     passes_ms_per_step: BTreeMap<String, f64>,
     initial: Diagnostics,
     /// One record per particle file.
