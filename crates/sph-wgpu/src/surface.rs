@@ -18,10 +18,14 @@
 //! 3. **Field** (`surface_splat.wgsl`): each particle adds the metaball falloff to the points
 //!    within R, as u32 fixed point through atomics. Integer sums do not depend on the order
 //!    of the additions, so the field, and the whole mesh, is bitwise the same on every run
-//!    (a splat of f32 atomics would not be; a gather through the simulation's cells would
-//!    need a second sort of the particles at the surface's resolution). The scale is the
-//!    power of two that leaves room for [`FIELD_HEADROOM`] times the fluid's plateau; a sum
-//!    past 2³² is reported ([`GpuSurfaceError::FieldOverflow`]), never wrapped.
+//!    (a splat of f32 atomics would not be). A gather was tried too (each particle listed
+//!    with the bricks it reaches, one workgroup per brick summing its 512 points over the
+//!    list, tiled through workgroup memory, no atomics on the field): the same sums, but on
+//!    lavapipe 1.9× slower at 64k particles and cell 0.5 (705 against 346 ms for the field),
+//!    1.2× at cell 0.25, from testing ~850 listed particles per point where ~65 reach it.
+//!    The scale is the power of two that leaves room for [`FIELD_HEADROOM`] times the
+//!    fluid's plateau; a sum past 2³² is reported ([`GpuSurfaceError::FieldOverflow`]),
+//!    never wrapped.
 //! 4. **Cells** (`surface_cells.wgsl`): every point of the active bricks counts the crossed
 //!    edges it owns (+x, +y, +z) and its cell's triangles; both counts are scanned into first
 //!    vertex and first triangle. The totals come back (12 bytes) to size the mesh.
