@@ -8,11 +8,18 @@ use sph_core::grid::{brute_force_neighbours, counting_sort, for_each_candidate, 
 struct Rng(u64);
 impl Rng {
     fn f(&mut self) -> f32 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (self.0 >> 40) as f32 / (1u64 << 24) as f32
     }
     fn in_box(&mut self, lo: Vec3, hi: Vec3) -> Vec3A {
-        Vec3A::new(lo.x + self.f() * (hi.x - lo.x), lo.y + self.f() * (hi.y - lo.y), lo.z + self.f() * (hi.z - lo.z))
+        Vec3A::new(
+            lo.x + self.f() * (hi.x - lo.x),
+            lo.y + self.f() * (hi.y - lo.y),
+            lo.z + self.f() * (hi.z - lo.z),
+        )
     }
 }
 
@@ -47,15 +54,20 @@ fn grid_search_matches_brute_force_on_random_clouds() {
     let mut rng = Rng(42);
     for (n, lo, hi, h) in [
         (3000, Vec3::ZERO, Vec3::new(0.3, 0.17, 0.11), 0.013f32),
-        (1500, Vec3::new(-1.0, 2.0, 0.5), Vec3::new(-0.2, 2.3, 0.6), 0.041),
+        (
+            1500,
+            Vec3::new(-1.0, 2.0, 0.5),
+            Vec3::new(-0.2, 2.3, 0.6),
+            0.041,
+        ),
         (800, Vec3::ZERO, Vec3::new(0.05, 0.05, 0.05), 0.1), // box smaller than one cell
     ] {
         let pos: Vec<Vec3A> = (0..n).map(|_| rng.in_box(lo, hi)).collect();
         let by_grid = grid_neighbours(&pos, lo, hi, h);
         let mut total = 0;
-        for i in 0..n {
+        for (i, found) in by_grid.iter().enumerate() {
             let brute = brute_force_neighbours(&pos, i, h);
-            assert_eq!(by_grid[i], brute, "particle {i} of {n}");
+            assert_eq!(*found, brute, "particle {i} of {n}");
             total += brute.len();
         }
         assert!(total > n, "the clouds must have neighbours ({total})");
@@ -79,16 +91,22 @@ fn grid_search_is_exact_at_the_support_radius() {
     }
     let by_grid = grid_neighbours(&pos, lo, hi, h);
     let mut near = 0;
-    for i in 0..pos.len() {
+    for (i, found) in by_grid.iter().enumerate() {
         let brute = brute_force_neighbours(&pos, i, h);
-        assert_eq!(by_grid[i], brute, "particle {i}");
+        assert_eq!(*found, brute, "particle {i}");
         if i % 2 == 0 && (i / 2) % 3 == 0 {
             // 0.9999 h: the partner is a neighbour.
-            assert!(brute.contains(&(i as u32 + 1)), "pair {i} at 0.9999 h missed");
+            assert!(
+                brute.contains(&(i as u32 + 1)),
+                "pair {i} at 0.9999 h missed"
+            );
             near += 1;
         }
         if i % 2 == 0 && (i / 2) % 3 == 2 {
-            assert!(!brute.contains(&(i as u32 + 1)), "pair {i} at 1.0001 h counted");
+            assert!(
+                !brute.contains(&(i as u32 + 1)),
+                "pair {i} at 1.0001 h counted"
+            );
         }
     }
     assert_eq!(near, 200);
