@@ -22,7 +22,9 @@ pub enum BackendKind {
     /// The WGSL compute passes of sph-wgpu on the adapter chosen by WGPU_ADAPTER_NAME and
     /// WGPU_BACKEND, else the best GPU, else a CPU adapter (lavapipe).
     Gpu,
-    /// The GPU when wgpu finds an adapter, else the CPU with a warning.
+    /// The default: a hardware GPU when wgpu finds one, else the CPU reference with a note. A
+    /// software adapter (lavapipe) is not taken, as the CPU reference is faster on the same
+    /// cores; `--backend gpu`, or naming it in WGPU_ADAPTER_NAME, takes it.
     Auto,
 }
 
@@ -82,13 +84,30 @@ pub fn create(kind: BackendKind, scene: &Scene) -> Result<Box<dyn Solver>> {
             sph_wgpu::create_headless()?,
             scene,
         )?)),
-        BackendKind::Auto => match sph_wgpu::create_headless() {
-            Ok(ctx) => Ok(Box::new(crate::gpu::Gpu::new(ctx, scene)?)),
-            Err(e) => {
-                eprintln!("warning: {e}; using the CPU backend");
-                cpu()
-            }
+        BackendKind::Auto => match auto_context("solving") {
+            Some(ctx) => Ok(Box::new(crate::gpu::Gpu::new(ctx, scene)?)),
+            None => cpu(),
         },
+    }
+}
+
+/// The device `--backend auto` uses for `what`: a hardware adapter, or one named in
+/// WGPU_ADAPTER_NAME; `None` (with a note on stderr) means the CPU.
+pub fn auto_context(what: &str) -> Option<sph_wgpu::GpuContext> {
+    match sph_wgpu::create_headless() {
+        Ok(ctx) if ctx.info.device_type != sph_wgpu::wgpu::DeviceType::Cpu => Some(ctx),
+        Ok(ctx) if std::env::var_os("WGPU_ADAPTER_NAME").is_some() => Some(ctx),
+        Ok(ctx) => {
+            eprintln!(
+                "note: only the software adapter {} is present; {what} on the CPU, which is faster here (--backend gpu takes it anyway)",
+                ctx.info.name
+            );
+            None
+        }
+        Err(e) => {
+            eprintln!("warning: {e}; {what} on the CPU");
+            None
+        }
     }
 }
 

@@ -13,7 +13,7 @@ pub struct BenchArgs {
     #[arg(default_value = "dam_break")]
     pub scene: String,
     /// Which solver to time.
-    #[arg(long, value_enum, default_value = "cpu")]
+    #[arg(long, value_enum, default_value = "auto")]
     pub backend: BackendKind,
     /// Rescale the scene to about this many particles [default: the scene's own count].
     #[arg(long)]

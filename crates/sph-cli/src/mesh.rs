@@ -56,7 +56,7 @@ pub struct MeshArgs {
     #[arg(long)]
     pub spacing: Option<f32>,
     /// Where to compute the mesh.
-    #[arg(long, value_enum, default_value = "cpu")]
+    #[arg(long, value_enum, default_value = "auto")]
     pub backend: BackendKind,
 }
 
@@ -239,12 +239,9 @@ pub fn mesh(args: MeshArgs) -> Result<()> {
     let (m, adapter, mesh_s) = match args.backend {
         BackendKind::Cpu => cpu()?,
         BackendKind::Gpu => gpu(sph_wgpu::create_headless()?)?,
-        BackendKind::Auto => match sph_wgpu::create_headless() {
-            Ok(ctx) => gpu(ctx)?,
-            Err(e) => {
-                eprintln!("warning: {e}; meshing on the CPU");
-                cpu()?
-            }
+        BackendKind::Auto => match crate::backend::auto_context("meshing") {
+            Some(ctx) => gpu(ctx)?,
+            None => cpu()?,
         },
     };
     let c = [

@@ -50,7 +50,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Which solver computes the run.
-    #[arg(long, value_enum, default_value = "cpu")]
+    #[arg(long, value_enum, default_value = "auto")]
     pub backend: BackendKind,
     /// Time step in seconds, instead of the one chosen from the stability limits (a step past
     /// those limits is refused).

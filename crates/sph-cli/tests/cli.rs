@@ -41,7 +41,16 @@ fn summary(dir: &Path) -> Value {
     serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
-const SHORT: [&str; 6] = ["--particles", "1500", "--frames", "3", "--fps", "200"];
+const SHORT: [&str; 8] = [
+    "--backend",
+    "cpu",
+    "--particles",
+    "1500",
+    "--frames",
+    "3",
+    "--fps",
+    "200",
+];
 
 #[test]
 fn scenes_lists_every_builtin_with_its_description() {

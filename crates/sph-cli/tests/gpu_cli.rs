@@ -37,9 +37,44 @@ fn adapters_lists_what_wgpu_sees() {
     );
 }
 
+/// Whether wgpu sees a hardware adapter (not a software one such as lavapipe).
+fn hardware_adapter() -> bool {
+    ok(&sph(&["adapters"]))
+        .lines()
+        .any(|l| l.contains("driver") && !l.contains(", Cpu, "))
+}
+
+#[test]
+fn auto_takes_a_hardware_gpu_and_otherwise_the_cpu() {
+    let o = sph(&[
+        "bench",
+        "dam_break",
+        "--backend",
+        "auto",
+        "--particles",
+        "2000",
+        "--steps",
+        "2",
+        "--json",
+    ]);
+    let out = ok(&o);
+    let j: Value = serde_json::from_str(out.trim()).unwrap();
+    if hardware_adapter() {
+        assert_eq!(j["backend"], "gpu", "{j}");
+    } else {
+        assert_eq!(j["backend"], "cpu", "{j}");
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            e.contains("software adapter") && e.contains("--backend gpu"),
+            "{e}"
+        );
+    }
+}
+
 #[test]
 fn bench_json_reports_the_adapter_and_gpu_pass_times() {
-    for backend in ["gpu", "auto"] {
+    {
+        let backend = "gpu";
         let out = ok(&sph(&[
             "bench",
             "dam_break",
