@@ -5,67 +5,18 @@ use sph_core::surface::tables::{EDGE_KEYS, TRIANGLES};
 use sph_wgpu::layout::GpuLen;
 use sph_wgpu::shaders;
 use sph_wgpu::surface::{fixed_point_scale, GpuSurfaceParams, GpuTables, FIELD_HEADROOM};
-use std::mem::{offset_of, size_of};
+use std::mem::size_of;
+
+#[macro_use]
+#[path = "../../../shaders/layout_check.rs"]
+mod layout_check;
 
 fn module(name: &str) -> naga::Module {
-    let src = shaders::source(name);
-    let m = naga::front::wgsl::parse_str(src)
-        .unwrap_or_else(|e| panic!("{name}.wgsl: {}", e.emit_to_string(src)));
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::default(),
-    )
-    .validate(&m)
-    .unwrap_or_else(|e| panic!("{name}.wgsl: {}", e.emit_to_string(src)));
-    m
+    layout_check::validated(name, shaders::source(name))
 }
 
-/// (size, [(member, offset)]) of a WGSL struct.
-fn wgsl_layout(m: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
-    let mut layouter = naga::proc::Layouter::default();
-    layouter.update(m.to_ctx()).unwrap();
-    let (handle, ty) = m
-        .types
-        .iter()
-        .find(|(_, t)| t.name.as_deref() == Some(name))
-        .unwrap_or_else(|| panic!("no struct {name}"));
-    let naga::TypeInner::Struct { members, span } = &ty.inner else {
-        panic!("{name} is not a struct")
-    };
-    assert_eq!(layouter[handle].size, *span);
-    (
-        *span,
-        members
-            .iter()
-            .map(|mb| (mb.name.clone().unwrap(), mb.offset))
-            .collect(),
-    )
-}
-
-/// Same size, each named Rust field at its WGSL member's offset, every non-padding member named.
 fn check(shader: &str, wgsl: &str, rust_size: usize, rust: &[(&str, usize)]) {
-    let (size, members) = wgsl_layout(&module(shader), wgsl);
-    assert_eq!(size as usize, rust_size, "{shader}: size of {wgsl}");
-    for (name, off) in &members {
-        if name.starts_with("_pad") {
-            continue;
-        }
-        let r = rust
-            .iter()
-            .find(|(n, _)| n == name)
-            .unwrap_or_else(|| panic!("{wgsl}.{name} has no Rust twin"));
-        assert_eq!(r.1, *off as usize, "{shader}: offset of {wgsl}.{name}");
-    }
-    for (name, _) in rust {
-        assert!(
-            members.iter().any(|(m, _)| m == name),
-            "Rust field {name} is not in {wgsl}"
-        );
-    }
-}
-
-macro_rules! fields {
-    ($t:ty: $($f:ident),*) => { &[$((stringify!($f), offset_of!($t, $f))),*] };
+    layout_check::check_layout(shader, &module(shader), wgsl, rust_size, rust);
 }
 
 #[test]
