@@ -169,6 +169,108 @@ pub fn linear_fit(x: &[f64], y: &[f64]) -> (f64, f64) {
     (slope, my - slope * mx)
 }
 
+/// The resting column of VALIDATION.md "Rest / hydrostatic column", used by the CPU and GPU
+/// tests alike: quasi-2D, 12 × 24 × 6 particles (Δx = 5 mm, H = 0.12 m), in a box twice its height.
+pub mod column {
+    use glam::Vec3;
+    use sph_core::reference::ParticleSnapshot;
+    use sph_core::scene::{Block, Scene, DEFAULT_JITTER};
+    use sph_core::{Formulation, SimParams};
+
+    /// Lattice spacing [m].
+    pub const DX: f32 = 0.005;
+    /// Initial height H of the column [m].
+    pub const HEIGHT: f32 = 0.12;
+    /// Width of the column (and of the box) [m].
+    pub const WIDTH: f32 = 0.06;
+
+    /// The column scene.
+    pub fn scene(formulation: Formulation) -> Scene {
+        let g = Vec3::new(0.0, -9.81, 0.0);
+        let depth = 6.0 * DX;
+        Scene {
+            name: "column".into(),
+            description: "a quasi-2D column settling at rest".into(),
+            params: SimParams {
+                spacing: DX,
+                h: 2.0 * DX,
+                stiffness: SimParams::stiffness_for_height(g, HEIGHT),
+                viscosity: 0.05,
+                gravity: g,
+                box_max: Vec3::new(WIDTH, 2.0 * HEIGHT, depth),
+                formulation,
+                ..SimParams::default()
+            },
+            blocks: vec![Block {
+                min: Vec3::ZERO,
+                max: Vec3::new(WIDTH, HEIGHT, depth),
+                velocity: Vec3::ZERO,
+            }],
+            spheres: vec![],
+            jitter: DEFAULT_JITTER,
+            seed: 7,
+        }
+    }
+
+    /// Time to settle before measuring: 7 √(H/g), at least 1 s.
+    pub fn settle_time() -> f64 {
+        (7.0 * (HEIGHT as f64 / 9.81).sqrt()).max(1.0)
+    }
+
+    /// What a settled column is judged by.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct Hydrostatics {
+        /// Surface height: the highest particle with ≥ 5 neighbours plus half a spacing [m].
+        pub surface: f32,
+        /// Slope of pressure against depth, fitted between 0.2 H and 0.8 H below the surface [Pa/m].
+        pub pressure_slope: f64,
+        /// ρ̄ g over the same particles [Pa/m].
+        pub rho_g: f64,
+        /// Largest |ρ/ρ0 − 1| more than h below the surface.
+        pub interior_density_error: f32,
+    }
+
+    impl Hydrostatics {
+        /// Measures a snapshot of the column.
+        pub fn measure(snap: &ParticleSnapshot, params: &SimParams) -> Self {
+            let surface = snap
+                .pos
+                .iter()
+                .zip(&snap.neighbours)
+                .filter(|(_, &n)| n >= 5)
+                .map(|(p, _)| p.y)
+                .fold(0.0, f32::max)
+                + 0.5 * params.spacing;
+            let (mut depth, mut p, mut rho) = (vec![], vec![], vec![]);
+            for i in 0..snap.pos.len() {
+                let z = surface - snap.pos[i].y;
+                if z > 0.2 * HEIGHT && z < 0.8 * HEIGHT {
+                    depth.push(z as f64);
+                    p.push(snap.pressure[i] as f64);
+                    rho.push(snap.density[i] as f64);
+                }
+            }
+            let rho_bar = rho.iter().sum::<f64>() / rho.len() as f64;
+            let (pressure_slope, _) = super::linear_fit(&depth, &p);
+            let interior_density_error = (0..snap.pos.len())
+                .filter(|&i| surface - snap.pos[i].y > params.h)
+                .map(|i| (snap.density[i] / params.rest_density - 1.0).abs())
+                .fold(0.0f32, f32::max);
+            Hydrostatics {
+                surface,
+                pressure_slope,
+                rho_g: rho_bar * params.gravity.length() as f64,
+                interior_density_error,
+            }
+        }
+
+        /// Relative error of the pressure slope against ρ̄ g.
+        pub fn slope_error(&self) -> f64 {
+            self.pressure_slope / self.rho_g - 1.0
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,11 +3,11 @@
 //! hydrostatic pressure, and the dam break of Martin & Moyce (1952) at a = 20 Δx. The guards
 //! come from the GPU's own diagnostics reduction. On lavapipe they take about a minute together.
 
-use glam::Vec3;
-use sph_core::scene::{Block, Scene};
-use sph_core::{Formulation, SimParams};
+use sph_core::scene::Scene;
+use sph_core::Formulation;
+use sph_suite::validation::column::{self, Hydrostatics, HEIGHT};
 use sph_suite::validation::{
-    column_height, compare_front, linear_fit, surge_front, MARTIN_MOYCE_FRONT, MARTIN_MOYCE_HEIGHT,
+    column_height, compare_front, surge_front, MARTIN_MOYCE_FRONT, MARTIN_MOYCE_HEIGHT,
 };
 use sph_wgpu::{context, GpuContext, Pipelines, Simulation};
 
@@ -25,46 +25,14 @@ fn advance(ctx: &GpuContext, sim: &mut Simulation, steps: u32) {
     ctx.queue.submit([enc.finish()]);
 }
 
-const DX: f32 = 0.005;
-const HEIGHT: f32 = 0.12;
-const WIDTH: f32 = 0.06;
-
-/// The column of `tests/rest_cpu.rs`: 12 × 24 × 6 particles in a box twice its height.
-fn column() -> Scene {
-    let g = Vec3::new(0.0, -9.81, 0.0);
-    let depth = 6.0 * DX;
-    Scene {
-        name: "column".into(),
-        description: String::new(),
-        params: SimParams {
-            spacing: DX,
-            h: 2.0 * DX,
-            stiffness: SimParams::stiffness_for_height(g, HEIGHT),
-            viscosity: 0.05,
-            gravity: g,
-            box_max: Vec3::new(WIDTH, 2.0 * HEIGHT, depth),
-            formulation: Formulation::Consistent,
-            ..SimParams::default()
-        },
-        blocks: vec![Block {
-            min: Vec3::ZERO,
-            max: Vec3::new(WIDTH, HEIGHT, depth),
-            velocity: Vec3::ZERO,
-        }],
-        spheres: vec![],
-        jitter: sph_core::scene::DEFAULT_JITTER,
-        seed: 7,
-    }
-}
-
 #[test]
 fn gpu_resting_column_holds_hydrostatic_pressure() {
     let ctx = gpu();
     let pipelines = Pipelines::new(&ctx.device);
-    let scene = column();
+    let scene = column::scene(Formulation::Consistent);
     let mut sim = Simulation::new(&ctx.device, &pipelines, &scene).unwrap();
     let g = 9.81f32;
-    let settle = (7.0 * (HEIGHT / g).sqrt()).max(1.0) as f64;
+    let settle = column::settle_time();
     let mut ke_peak = 0.0f64;
     while sim.time() < settle {
         advance(&ctx, &mut sim, 100);
@@ -74,16 +42,10 @@ fn gpu_resting_column_holds_hydrostatic_pressure() {
     }
     let d = sim.diagnostics(&ctx.device, &ctx.queue).unwrap();
     let snap = sim.read_particles(&ctx.device, &ctx.queue).unwrap();
-    let surface = snap
-        .pos
-        .iter()
-        .zip(&snap.neighbours)
-        .filter(|(_, &n)| n >= 5)
-        .map(|(p, _)| p.y)
-        .fold(0.0, f32::max)
-        + 0.5 * DX;
+    let m = Hydrostatics::measure(&snap, &scene.params);
+    let surface = m.surface;
     println!(
-        "after {:.2} s ({} steps): KE {:.3e} (peak {ke_peak:.3e}), v_max {:.4}, surface {surface:.4}, on wall {}",
+        "after {:.2} s ({} steps): KE {:.3e} (peak {ke_peak:.3e}), v_max {:.4}, on wall {}; {m:?}",
         sim.time(),
         sim.steps(),
         d.kinetic_energy,
@@ -108,34 +70,19 @@ fn gpu_resting_column_holds_hydrostatic_pressure() {
         d.on_wall
     );
 
-    let (mut depth, mut p, mut rho) = (vec![], vec![], vec![]);
-    for i in 0..sim.len() {
-        let z = surface - snap.pos[i].y;
-        if z > 0.2 * HEIGHT && z < 0.8 * HEIGHT {
-            depth.push(z as f64);
-            p.push(snap.pressure[i] as f64);
-            rho.push(snap.density[i] as f64);
-        }
-    }
-    let rho_bar = rho.iter().sum::<f64>() / rho.len() as f64;
-    let (slope, _) = linear_fit(&depth, &p);
-    let expect = rho_bar * g as f64;
-    println!(
-        "pressure slope {slope:.1} Pa/m, ρ̄g = {expect:.1} ({:+.2}%)",
-        100.0 * (slope / expect - 1.0)
-    );
     assert!(
-        (slope / expect - 1.0).abs() <= 0.05,
-        "pressure slope {slope} vs ρ̄g {expect}"
+        m.slope_error().abs() <= 0.05,
+        "pressure slope {} vs ρ̄g {}",
+        m.pressure_slope,
+        m.rho_g
     );
     let c = scene.params.sound_speed();
     let tol = g * HEIGHT / (c * c) + 0.01;
-    let worst = (0..sim.len())
-        .filter(|&i| surface - snap.pos[i].y > scene.params.h)
-        .map(|i| (snap.density[i] / scene.params.rest_density - 1.0).abs())
-        .fold(0.0f32, f32::max);
-    println!("interior |ρ/ρ0 − 1| ≤ {worst:.4} (tolerance {tol:.4})");
-    assert!(worst <= tol, "interior density off by {worst}");
+    assert!(
+        m.interior_density_error <= tol,
+        "interior density off by {}",
+        m.interior_density_error
+    );
 }
 
 #[test]
