@@ -12,6 +12,7 @@ use crate::renderer::{depth_view, ColorMode, ParticleBinding, Renderer, Style, V
 use anyhow::{anyhow, bail, Context as _, Result};
 use sph_core::scene::{Scene, BUILTIN_NAMES};
 use sph_wgpu::context::{describe, ContextOptions};
+use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
 use sph_wgpu::{Pipelines, Simulation};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -137,6 +138,8 @@ struct State {
     config: wgpu::SurfaceConfiguration,
     gpu: Gpu,
     pipelines: Pipelines,
+    /// The GPU mesher of `o`, made at the first export.
+    mesher: Option<GpuSurface>,
     renderer: Renderer,
     depth: wgpu::TextureView,
     /// The scene `r` resets to.
@@ -295,6 +298,7 @@ impl State {
             config,
             gpu,
             pipelines,
+            mesher: None,
             renderer,
             depth,
             scene: scene.clone(),
@@ -437,9 +441,12 @@ impl App {
             Key::Character(c) => match c.as_str() {
                 "o" | "O" => {
                     let dir = self.opts.out_dir.clone();
-                    if let Err(e) =
-                        export_surface(&st.gpu.device, &st.gpu.queue, &st.sim, &dir, console)
-                    {
+                    let (device, queue) = (&st.gpu.device, &st.gpu.queue);
+                    let pipelines = &st.pipelines;
+                    let mesher = st.mesher.get_or_insert_with(|| {
+                        GpuSurface::new(device, &SurfacePipelines::new(device, pipelines))
+                    });
+                    if let Err(e) = export_surface(device, queue, &st.sim, mesher, &dir, console) {
                         // A failed export is reported and the session goes on.
                         eprintln!("sph-viewer: export failed: {e}");
                     }

@@ -1,7 +1,8 @@
 //! The `o` key: the current frame's surface mesh as `output/000.obj`, `001.obj`, … (the
 //! original program's numbering), never overwriting an earlier export.
 
-use sph_core::surface::{reconstruct, SurfaceParams};
+use sph_core::surface::SurfaceParams;
+use sph_wgpu::surface::GpuSurface;
 use sph_wgpu::Simulation;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -25,27 +26,26 @@ pub struct Exported {
     pub time: f64,
 }
 
-/// Reads the particles back, reconstructs their surface (`sph_core::surface`, default
-/// settings) and writes it to the next free `dir/NNN.obj`. Each stage is reported through
-/// `log_line`, as the original program did on its console.
+/// Reconstructs the surface of the simulation's particles on the GPU, straight from its
+/// particle buffer (`sph_wgpu::surface`, the default settings of `sph_core::surface`), and
+/// writes it to the next free `dir/NNN.obj`. Each stage is reported through `log_line`, as
+/// the original program did on its console.
 pub fn export_surface(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     sim: &Simulation,
+    surface: &mut GpuSurface,
     dir: &Path,
     mut log_line: impl FnMut(&str),
 ) -> Result<Exported, Box<dyn std::error::Error + Send + Sync>> {
-    let t0 = Instant::now();
-    let snap = sim.read_particles(device, queue)?;
     log_line(&format!(
-        "export: read back {} particles at t = {:.4} s ({:.0} ms)",
-        snap.pos.len(),
-        sim.time(),
-        t0.elapsed().as_secs_f64() * 1e3
+        "export: meshing {} particles at t = {:.4} s on the GPU",
+        sim.len(),
+        sim.time()
     ));
     let t1 = Instant::now();
     let params = SurfaceParams::default();
-    let mesh = reconstruct(&snap.pos, sim.params().spacing, &params)?;
+    let mesh = surface.reconstruct_simulation(device, queue, sim, &params)?;
     log_line(&format!(
         "export: surface of {} vertices, {} triangles (radius {} Δx, cell {} Δx, iso {}) in {:.0} ms",
         mesh.positions.len(),
@@ -59,14 +59,14 @@ pub fn export_surface(
     let path = next_free(dir);
     let comment = format!(
         "sph-viewer export: {} particles, t = {} s",
-        snap.pos.len(),
+        sim.len(),
         sim.time()
     );
     sph_core::io::write_obj_file(&path, &mesh, &[&comment])?;
     log_line(&format!("export: wrote {}", path.display()));
     Ok(Exported {
         path,
-        particles: snap.pos.len(),
+        particles: sim.len(),
         vertices: mesh.positions.len(),
         triangles: mesh.indices.len(),
         time: sim.time(),

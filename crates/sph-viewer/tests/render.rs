@@ -8,6 +8,7 @@ use sph_viewer::export::export_surface;
 use sph_viewer::offscreen::{render_image, FORMAT};
 use sph_viewer::{Image, Renderer, Style, ViewUniforms};
 use sph_wgpu::sph_core::scene::Scene;
+use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
 use sph_wgpu::{context, GpuContext, GpuParticle, Pipelines, Simulation};
 use std::path::PathBuf;
 use std::process::Command;
@@ -239,11 +240,12 @@ fn exports_count_up_and_are_closed_meshes_of_the_pool() {
     ctx.queue.submit([enc.finish()]);
     let dir = temp_dir("export");
     let mut lines = Vec::new();
-    let first = export_surface(&ctx.device, &ctx.queue, &sim, &dir, |l| {
+    let mut mesher = GpuSurface::new(&ctx.device, &SurfacePipelines::new(&ctx.device, &pipelines));
+    let first = export_surface(&ctx.device, &ctx.queue, &sim, &mut mesher, &dir, |l| {
         lines.push(l.to_owned())
     })
     .unwrap();
-    let second = export_surface(&ctx.device, &ctx.queue, &sim, &dir, |_| {}).unwrap();
+    let second = export_surface(&ctx.device, &ctx.queue, &sim, &mut mesher, &dir, |_| {}).unwrap();
     assert_eq!(first.path, dir.join("000.obj"));
     assert_eq!(second.path, dir.join("001.obj"));
     assert_eq!(first.particles, sim.len());
