@@ -27,22 +27,8 @@ pub struct Pipelines {
 impl Pipelines {
     /// Compiles every pass for `device`.
     pub fn new(device: &wgpu::Device) -> Self {
-        let module = |name: &str| {
-            device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(&format!("sph.shader.{name}")),
-                source: wgpu::ShaderSource::Wgsl(shaders::source(name).into()),
-            })
-        };
-        let pipeline = |m: &wgpu::ShaderModule, entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(&format!("sph.pipeline.{entry}")),
-                layout: None,
-                module: m,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
+        let module = |name: &str| shader_module(device, name);
+        let pipeline = |m: &wgpu::ShaderModule, entry: &str| compute_pipeline(device, m, "", entry);
         let hash = module("hash");
         let scan = module("scan");
         let scatter = module("scatter");
@@ -95,6 +81,32 @@ pub(crate) fn dispatch(
     pass.set_pipeline(pipeline);
     pass.set_bind_group(0, bind_group, &[]);
     pass.dispatch_workgroups(groups[0], groups[1], groups[2]);
+}
+
+/// The module of one of the crate's resolved shaders (`shaders::source`), labelled by name.
+pub(crate) fn shader_module(device: &wgpu::Device, name: &str) -> wgpu::ShaderModule {
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(&format!("sph.shader.{name}")),
+        source: wgpu::ShaderSource::Wgsl(shaders::source(name).into()),
+    })
+}
+
+/// A compute pipeline of `entry` in `module` with the layout derived from the shader, labelled
+/// `sph.pipeline.{prefix}{entry}`.
+pub(crate) fn compute_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    prefix: &str,
+    entry: &str,
+) -> wgpu::ComputePipeline {
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(&format!("sph.pipeline.{prefix}{entry}")),
+        layout: None,
+        module,
+        entry_point: Some(entry),
+        compilation_options: Default::default(),
+        cache: None,
+    })
 }
 
 #[cfg(test)]

@@ -61,7 +61,6 @@ use crate::error::GpuError;
 use crate::pipelines::{dispatch, split_groups, Pipelines, WORKGROUP};
 use crate::readback::map_and_read;
 use crate::scan::{entry, PrefixScan};
-use crate::shaders;
 use crate::simulation::Simulation;
 use bytemuck::{Pod, Zeroable};
 use glam::{UVec3, Vec3};
@@ -194,22 +193,10 @@ pub struct SurfacePipelines {
 impl SurfacePipelines {
     /// Compiles the surface passes for `device`; `pipelines` gives the prefix scan.
     pub fn new(device: &wgpu::Device, pipelines: &Pipelines) -> Self {
-        let module = |name: &str| {
-            device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(&format!("sph.shader.{name}")),
-                source: wgpu::ShaderSource::Wgsl(shaders::source(name).into()),
-            })
-        };
-        let pipeline = |m: &wgpu::ShaderModule, entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(&format!("sph.pipeline.surface.{entry}")),
-                layout: None,
-                module: m,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
+        use crate::pipelines::{compute_pipeline, shader_module};
+        let module = |name: &str| shader_module(device, name);
+        let pipeline =
+            |m: &wgpu::ShaderModule, entry: &str| compute_pipeline(device, m, "surface.", entry);
         let bounds = module("surface_bounds");
         let mark = module("surface_mark");
         let splat = module("surface_splat");
