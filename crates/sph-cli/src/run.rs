@@ -74,7 +74,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub png: bool,
     /// Size of the --png pictures, WxH.
-    #[arg(long, default_value = "1280x720", value_parser = crate::png::parse_size)]
+    #[arg(long, default_value = "1280x720", value_parser = sph_viewer::parse_size)]
     pub png_size: (u32, u32),
 }
 

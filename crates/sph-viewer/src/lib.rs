@@ -39,5 +39,5 @@ pub mod renderer;
 pub mod shaders;
 
 pub use camera::OrbitCamera;
-pub use offscreen::{render_image, snapshot, FrameWriter, Image};
+pub use offscreen::{parse_size, render_image, snapshot, FrameWriter, Image};
 pub use renderer::{ColorMode, ParticleBinding, RenderError, Renderer, Style, ViewUniforms};

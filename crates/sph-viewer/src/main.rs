@@ -37,7 +37,7 @@ struct Cli {
     #[arg(long)]
     screenshot: Option<PathBuf>,
     /// Window or screenshot size in pixels, WxH.
-    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    #[arg(long, default_value = "1280x720", value_parser = sph_viewer::parse_size)]
     size: (u32, u32),
     /// Quit the window after this many presented frames and print how many were presented.
     #[arg(long, conflicts_with = "screenshot")]
@@ -51,20 +51,6 @@ struct Cli {
     /// Folder of the `o` key's meshes.
     #[arg(long, default_value = "output")]
     out: PathBuf,
-}
-
-fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("{s:?} is not WxH (e.g. 1280x720)"))?;
-    let parse = |v: &str| {
-        v.trim()
-            .parse::<u32>()
-            .ok()
-            .filter(|&n| (1..=16384).contains(&n))
-            .ok_or_else(|| format!("{v:?} is not a size of 1 to 16384 pixels"))
-    };
-    Ok((parse(w)?, parse(h)?))
 }
 
 fn parse_color(s: &str) -> Result<ColorMode, String> {

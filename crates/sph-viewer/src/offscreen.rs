@@ -288,3 +288,18 @@ impl FrameWriter {
         )
     }
 }
+
+/// Parses a picture size `WxH` (as `--size` and `--png-size` take it), 1 to 16384 pixels a side.
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("{s:?} is not WxH (e.g. 1280x720)"))?;
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|&n| (1..=16384).contains(&n))
+            .ok_or_else(|| format!("{v:?} is not a size of 1 to 16384 pixels"))
+    };
+    Ok((parse(w)?, parse(h)?))
+}
