@@ -5,25 +5,9 @@ use serde_json::Value;
 use sph_core::io::read_particles_file;
 use std::fs;
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
 
-fn sph(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sph"))
-        .args(args)
-        .env("NODEVICE_SELECT", "1")
-        .stdin(Stdio::null())
-        .output()
-        .expect("the sph binary runs")
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "sph failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+mod common;
+use common::{ok, sph};
 
 #[test]
 fn adapters_lists_what_wgpu_sees() {

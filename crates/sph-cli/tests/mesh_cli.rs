@@ -7,24 +7,13 @@ use sph_core::io::{read_obj_file, read_particles_file, read_vtk_particles_file, 
 use sph_core::surface::Mesh;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
-fn sph(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sph"))
-        .args(args)
-        .env("NODEVICE_SELECT", "1")
-        .stdin(Stdio::null())
-        .output()
-        .expect("the sph binary runs")
-}
+mod common;
+use common::{names, ok, sph};
 
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "sph failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
+fn scratch(name: &str) -> PathBuf {
+    common::scratch("mesh-cli", name)
 }
 
 /// The error line of a failed command (exit code 1, nothing on stdout after the error).
@@ -33,22 +22,6 @@ fn fails(o: &Output) -> String {
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(err.starts_with("error: "), "{err}");
     err
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("mesh-cli-{name}"));
-    let _ = fs::remove_dir_all(&d);
-    fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn names(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
 }
 
 fn run(dir: &Path, extra: &[&str]) -> Value {
