@@ -2,11 +2,15 @@
 //! several particle counts and grid cells.
 //!
 //! ```text
-//! cargo run --release -p sph-wgpu --example surface_bench -- [PARTICLES,...] [CELLS,...] [REPEATS]
-//! cargo run --release -p sph-wgpu --example surface_bench -- 65536,262144 0.5,0.25 5
+//! cargo run --release -p sph-wgpu --example surface_bench -- [PARTICLES,...] [CELLS,...] [REPEATS] [TIMES,...]
+//! cargo run --release -p sph-wgpu --example surface_bench -- 65536,262144 0.5,0.25 5 0,0.4
 //! ```
 //!
-//! The particles are the scene's initial block, uploaded once into a buffer laid out as the
+//! TIMES (default 0) are the simulated seconds of dam break after which the frame is meshed:
+//! 0 is the scene's initial block, which fills its bounding box; 0.4 s is the surge hitting the
+//! far wall, a splashing frame whose bounding box is partly empty. A later time is simulated on the GPU
+//! first (`Simulation`), and its particle buffer is meshed in place. The particles are
+//! otherwise the scene's initial block, uploaded once into a buffer laid out as the
 //! simulation's (48-byte `GpuParticle`), which is what `sph run --mesh` meshes every frame:
 //! the GPU time is [`GpuSurface::reconstruct_buffer`], bounds reduction, passes and the mesh's
 //! read-back included. The CPU time is `sph_core::surface::reconstruct` on all cores. Each is
@@ -16,7 +20,7 @@
 use sph_core::scene::Scene;
 use sph_core::surface::{reconstruct, SurfaceParams};
 use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
-use sph_wgpu::{context, GpuParticle, Pipelines};
+use sph_wgpu::{context, GpuParticle, Pipelines, Simulation};
 use std::time::Instant;
 use wgpu::util::DeviceExt;
 
@@ -42,6 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let counts: Vec<usize> = list(args.next(), "65536,262144");
     let cells: Vec<f32> = list(args.next(), "0.5,0.25");
     let repeats: usize = args.next().map_or(Ok(5), |s| s.parse())?;
+    let times: Vec<f64> = list(args.next(), "0");
     let gpu = context::create_headless()?;
     let pipelines = Pipelines::new(&gpu.device);
     let mut surface = GpuSurface::new(&gpu.device, &SurfacePipelines::new(&gpu.device, &pipelines));
@@ -51,26 +56,51 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
     println!(
-        "| particles | cell [Δx] | grid points | active bricks | triangles | CPU ms | GPU ms | GPU stages ms (bounds, bricks, field, emit) | CPU/GPU |"
+        "| particles | t [s] | cell [Δx] | grid points | active bricks | triangles | CPU ms | GPU ms | GPU stages ms (bounds, bricks, field, emit) | CPU/GPU |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
-    for &n in &counts {
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for (&n, &time) in counts
+        .iter()
+        .flat_map(|n| times.iter().map(move |t| (n, t)))
+    {
         let scene = Scene::builtin("dam_break")?.with_particles(n);
-        let initial = scene.particles()?;
-        let pos: Vec<glam::Vec3> = initial.iter().map(|p| p.pos).collect();
         let spacing = scene.params.spacing;
-        let gpu_particles: Vec<GpuParticle> = pos
-            .iter()
-            .enumerate()
-            .map(|(i, p)| GpuParticle::new(*p, glam::Vec3::ZERO, i as u32))
-            .collect();
-        let buffer = gpu
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("bench.particles"),
-                contents: bytemuck::cast_slice(&gpu_particles),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
+        // Either the scene's initial block in a buffer of its own, or the simulation's own
+        // buffer after `time` seconds of dam break.
+        let mut sim = None;
+        let mut own = None;
+        let pos: Vec<glam::Vec3> = if time > 0.0 {
+            let mut s = Simulation::new(&gpu.device, &pipelines, &scene)?;
+            while s.time() < time {
+                let mut enc = gpu.device.create_command_encoder(&Default::default());
+                s.step(&mut enc, 20);
+                gpu.queue.submit([enc.finish()]);
+            }
+            let pos = s.read_particles(&gpu.device, &gpu.queue)?.pos;
+            sim = Some(s);
+            pos
+        } else {
+            let pos: Vec<glam::Vec3> = scene.particles()?.iter().map(|p| p.pos).collect();
+            let gpu_particles: Vec<GpuParticle> = pos
+                .iter()
+                .enumerate()
+                .map(|(i, p)| GpuParticle::new(*p, glam::Vec3::ZERO, i as u32))
+                .collect();
+            own = Some(
+                gpu.device
+                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("bench.particles"),
+                        contents: bytemuck::cast_slice(&gpu_particles),
+                        usage: wgpu::BufferUsages::STORAGE,
+                    }),
+            );
+            pos
+        };
+        let buffer = own
+            .as_ref()
+            .or(sim.as_ref().map(Simulation::particle_buffer))
+            .expect("a particle buffer");
+        let t_label = sim.as_ref().map_or(0.0, Simulation::time);
         for &cell in &cells {
             let params = SurfaceParams {
                 cell,
@@ -94,8 +124,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let m = surface.reconstruct_buffer(
                     &gpu.device,
                     &gpu.queue,
-                    &buffer,
-                    48,
+                    buffer,
+                    std::mem::size_of::<GpuParticle>() as u64,
                     pos.len() as u32,
                     spacing,
                     &params,
@@ -122,7 +152,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .collect();
             let (c, g) = (median(cpu_ms), median(gpu_ms));
             println!(
-                "| {} | {cell} | {} | {} / {} | {} | {c:.1} | {g:.1} | {} | {:.2} |",
+                "| {} | {t_label:.3} | {cell} | {} | {} / {} | {} | {c:.1} | {g:.1} | {} | {:.2} |",
                 pos.len(),
                 stats.grid.len(),
                 stats.active_bricks,
