@@ -18,9 +18,9 @@
 //! two meshes are checked to agree.
 
 use sph_core::scene::Scene;
-use sph_core::surface::{reconstruct, SurfaceParams};
-use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
-use sph_wgpu::{context, GpuParticle, Pipelines, Simulation};
+use sph_core::surface::{reconstruct, surface_grid, SurfaceParams};
+use sph_wgpu::surface::{GpuSurface, GpuSurfaceError, SurfacePipelines};
+use sph_wgpu::{context, GpuError, GpuParticle, Pipelines, Simulation};
 use std::time::Instant;
 use wgpu::util::DeviceExt;
 
@@ -129,14 +129,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     pos.len() as u32,
                     spacing,
                     &params,
-                )?;
+                );
+                // A size past this adapter's limits is a row of its own, not the end of the
+                // table: the CPU time still stands.
+                let m = match m {
+                    Err(GpuSurfaceError::Gpu(e @ GpuError::TooLarge { .. })) => {
+                        println!(
+                            "| {} | {t_label:.3} | {cell} | {} | | {} | {:.1} | — | not on this adapter: {e} | |",
+                            pos.len(),
+                            surface_grid(&pos, spacing, &params)?.map_or(0, |g| g.len()),
+                            cpu_mesh.triangle_count(),
+                            median(cpu_ms.clone()),
+                        );
+                        break;
+                    }
+                    m => m?,
+                };
                 if k > 0 {
                     gpu_ms.push(t.elapsed().as_secs_f64() * 1e3);
                     stages.push(surface.last_stats().expect("a mesh").stage_ms);
                 }
                 gpu_mesh = Some(m);
             }
-            let gpu_mesh = gpu_mesh.expect("at least one run");
+            let Some(gpu_mesh) = gpu_mesh else {
+                continue;
+            };
             let stats = surface.last_stats().expect("a mesh");
             // Counts differ only where a field value lies within rounding of the iso value.
             let tol = 4 + cpu_mesh.triangle_count() / 20_000;
