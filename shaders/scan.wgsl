@@ -3,6 +3,7 @@
 // next level); `add_offsets` then adds each block's scanned offset to its elements, top level
 // first. Integer sums, so the result is exact and independent of the block size.
 #import common
+#import tile_scan
 
 struct ScanParams {
     len: u32,
@@ -16,8 +17,6 @@ struct ScanParams {
 @group(0) @binding(2) var<storage, read_write> output: array<u32>;
 @group(0) @binding(3) var<storage, read_write> block_sums: array<u32>;
 
-var<workgroup> tile: array<u32, WG>;
-
 @compute @workgroup_size(WG)
 fn scan_blocks(
     @builtin(workgroup_id) wg: vec3<u32>,
@@ -30,23 +29,12 @@ fn scan_blocks(
     if i < scan.len {
         x = input[i];
     }
-    tile[lid] = x;
-    workgroupBarrier();
-    // Hillis-Steele inclusive scan of the tile.
-    for (var d = 1u; d < WG; d = d << 1u) {
-        var y = 0u;
-        if lid >= d {
-            y = tile[lid - d];
-        }
-        workgroupBarrier();
-        tile[lid] += y;
-        workgroupBarrier();
-    }
+    let s = tile_exclusive_scan(lid, x);
     if i < scan.len {
-        output[i] = tile[lid] - x;
+        output[i] = s.x;
     }
     if lid == WG - 1u && block * WG < scan.len {
-        block_sums[block] = tile[lid];
+        block_sums[block] = s.y;
     }
 }
 

@@ -1,14 +1,19 @@
 // Classification of every point of the active bricks: how many of its three edges (+x, +y,
 // +z) cross the iso value (one vertex each) and how many triangles its cell (the cell whose
-// lowest corner it is) emits. Both counts are scanned (scan.wgsl) into each point's first
-// vertex and first triangle; `totals` then writes the mesh's sizes.
+// lowest corner it is) emits. The counts are summed per workgroup of WG points (a "group"),
+// and the group sums scanned (scan.wgsl) into each group's first vertex and first triangle
+// (over one entry more than there are groups, left 0, so the last entry is the total);
+// emission scans the points of a group again in workgroup memory (surface_emit.wgsl). So no
+// per-point count or offset array is kept, and the long scans run over groups, not points.
+// `totals` then writes the mesh's sizes.
 #import common
 #import surface_field
+#import tile_scan
 
-@group(0) @binding(5) var<storage, read_write> vertex_count: array<u32>;
-@group(0) @binding(6) var<storage, read_write> triangle_count: array<u32>;
-@group(0) @binding(7) var<storage, read> vertex_base: array<u32>;
-@group(0) @binding(8) var<storage, read> triangle_base: array<u32>;
+@group(0) @binding(5) var<storage, read_write> group_vertices: array<u32>;
+@group(0) @binding(6) var<storage, read_write> group_triangles: array<u32>;
+@group(0) @binding(7) var<storage, read> group_vertex_base: array<u32>;
+@group(0) @binding(8) var<storage, read> group_triangle_base: array<u32>;
 // [vertices, triangles, overflow, unused]
 @group(0) @binding(9) var<storage, read_write> status: array<u32, 4>;
 // Per point: its cell's case (bits 0-7, 0 where it has no cell) and which of its edges are
@@ -21,42 +26,46 @@ fn classify(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let i = global_index(wg, nwg, lid);
-    if i >= surf.num_active * BRICK_POINTS {
+    let group = workgroup_number(wg, nwg);
+    let i = group * WG + lid;
+    let points = surf.num_active * BRICK_POINTS;
+    // The whole workgroup returns or none of it (the sums below have barriers).
+    if group * WG >= points {
         return;
     }
-    let gp = active_point(i);
     var vertices = 0u;
     var triangles = 0u;
-    var info = 0u;
-    if gp.w != 0u {
-        let g = gp.xyz;
-        let here = inside_at(g);
-        for (var a = 0u; a < 3u; a++) {
-            if crossed(g, a, here) {
-                vertices += 1u;
-                info |= 1u << (8u + a);
+    if i < points {
+        var info = 0u;
+        let gp = active_point(i);
+        if gp.w != 0u {
+            let g = gp.xyz;
+            let here = inside_at(g);
+            for (var a = 0u; a < 3u; a++) {
+                if crossed(g, a, here) {
+                    vertices += 1u;
+                    info |= 1u << (8u + a);
+                }
+            }
+            if all(g + vec3<u32>(1u) < surf.dims) {
+                let c = cell_case(g);
+                triangles = tables.cases[c].z;
+                info |= c;
             }
         }
-        if all(g + vec3<u32>(1u) < surf.dims) {
-            let c = cell_case(g);
-            triangles = tables.cases[c].z;
-            info |= c;
-        }
+        point_info[i] = info;
     }
-    vertex_count[i] = vertices;
-    triangle_count[i] = triangles;
-    point_info[i] = info;
+    // Both sums in one scan: at most 3 * WG vertices and 5 * WG triangles, 16 bits each.
+    let sums = tile_exclusive_scan(lid, vertices | (triangles << 16u)).y;
+    if lid == 0u {
+        group_vertices[group] = sums & 0xffffu;
+        group_triangles[group] = sums >> 16u;
+    }
 }
 
 @compute @workgroup_size(1)
 fn totals() {
-    let n = surf.num_active * BRICK_POINTS;
-    if n == 0u {
-        status[0] = 0u;
-        status[1] = 0u;
-        return;
-    }
-    status[0] = vertex_base[n - 1u] + vertex_count[n - 1u];
-    status[1] = triangle_base[n - 1u] + triangle_count[n - 1u];
+    let n = (surf.num_active * BRICK_POINTS + WG - 1u) / WG;
+    status[0] = group_vertex_base[n];
+    status[1] = group_triangle_base[n];
 }

@@ -1,13 +1,22 @@
-// Emission. `vertices`: one vertex per crossed edge at its scanned place, linearly
+// Emission. Each workgroup takes one group of WG points (see surface_cells.wgsl) and scans
+// their counts again in workgroup memory, from the group's scanned first vertex or triangle.
+// `vertices`: one vertex per crossed edge at its place, linearly
 // interpolated along the edge, with the normal -grad f from central differences at both ends
 // (sph-core `marching_cubes`). `triangles`: each cell's triangles from the case table, each
 // corner the vertex of its edge, found by the edge's lower point and axis, so cells sharing an
 // edge share its vertex (welded). Triangles run counter-clockwise seen from outside.
 #import common
 #import surface_field
+#import tile_scan
 
-@group(0) @binding(5) var<storage, read> vertex_base: array<u32>;
-@group(0) @binding(6) var<storage, read> triangle_base: array<u32>;
+// Each point's first vertex: written by `vertices`, read by `triangles` for the corners that
+// lie on other points' edges (other groups' too).
+@group(0) @binding(5) var<storage, read_write> vertex_base: array<u32>;
+// Each group's first vertex and first triangle, one entry more than there are groups (the
+// totals), so that a group's count is the difference of two entries: a group with nothing to
+// emit (most, inside or outside the fluid) is skipped whole, before its scan.
+@group(0) @binding(6) var<storage, read> group_vertex_base: array<u32>;
+@group(0) @binding(11) var<storage, read> group_triangle_base: array<u32>;
 @group(0) @binding(7) var<storage, read_write> positions: array<f32>;
 @group(0) @binding(8) var<storage, read_write> normals: array<f32>;
 @group(0) @binding(9) var<storage, read_write> indices: array<u32>;
@@ -35,18 +44,26 @@ fn vertices(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let i = global_index(wg, nwg, lid);
-    if i >= surf.num_active * BRICK_POINTS {
+    let group = workgroup_number(wg, nwg);
+    let i = group * WG + lid;
+    let points = surf.num_active * BRICK_POINTS;
+    // The whole workgroup returns or none of it (the scan has barriers).
+    if group * WG >= points || group_vertex_base[group + 1u] == group_vertex_base[group] {
         return;
     }
-    let edges = (point_info[i] >> 8u) & 7u;
+    var edges = 0u;
+    if i < points {
+        edges = (point_info[i] >> 8u) & 7u;
+    }
+    let first = group_vertex_base[group] + tile_exclusive_scan(lid, countOneBits(edges)).x;
     if edges == 0u {
         return;
     }
+    vertex_base[i] = first;
     let g = active_point(i).xyz;
     let f0 = field_at(g);
     let here = f0 >= surf.iso;
-    var v = vertex_base[i];
+    var v = first;
     for (var a = 0u; a < 3u; a++) {
         if (edges & (1u << a)) == 0u {
             continue;
@@ -89,16 +106,21 @@ fn triangles(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let i = global_index(wg, nwg, lid);
-    if i >= surf.num_active * BRICK_POINTS {
+    let group = workgroup_number(wg, nwg);
+    let i = group * WG + lid;
+    let points = surf.num_active * BRICK_POINTS;
+    if group * WG >= points || group_triangle_base[group + 1u] == group_triangle_base[group] {
         return;
     }
-    let c = tables.cases[point_info[i] & 255u];
+    var c = vec4<u32>(0u);
+    if i < points {
+        c = tables.cases[point_info[i] & 255u];
+    }
+    let base = group_triangle_base[group] + tile_exclusive_scan(lid, c.z).x;
     if c.z == 0u {
         return;
     }
     let g = active_point(i).xyz;
-    let base = triangle_base[i];
     for (var t = 0u; t < c.z; t++) {
         for (var k = 0u; k < 3u; k++) {
             let slot = 3u * t + k;

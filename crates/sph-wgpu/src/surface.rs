@@ -27,11 +27,15 @@
 //!    fluid's plateau; a sum past 2³² is reported ([`GpuSurfaceError::FieldOverflow`]),
 //!    never wrapped.
 //! 4. **Cells** (`surface_cells.wgsl`): every point of the active bricks counts the crossed
-//!    edges it owns (+x, +y, +z) and its cell's triangles; both counts are scanned into first
-//!    vertex and first triangle. The totals come back (12 bytes) to size the mesh.
-//! 5. **Emission** (`surface_emit.wgsl`): vertices with normals at their scanned places;
-//!    triangles whose corners are found by edge (lower point, axis), so shared edges share
-//!    their vertex (welded).
+//!    edges it owns (+x, +y, +z) and its cell's triangles; the counts are summed per group of
+//!    [`WORKGROUP`] points in workgroup memory and only the group sums are scanned, into each
+//!    group's first vertex and first triangle. The totals come back (12 bytes) to size the
+//!    mesh. Per point the passes keep three words (field, case and crossed edges, first
+//!    vertex), and the long scans run over groups, 1/256 of the points.
+//! 5. **Emission** (`surface_emit.wgsl`): each group scans its points' counts again in
+//!    workgroup memory from the group's first vertex or triangle; vertices with normals go to
+//!    their places; triangles find their corners by edge (lower point, axis) through the
+//!    points' first vertices, so shared edges share their vertex (welded).
 //!
 //! Vertices are ordered by active brick (brick index ascending), then by point within the
 //! brick (x fastest), then by axis; triangles by the cell's place in the same order, then as
@@ -313,10 +317,11 @@ pub struct GpuSurface {
     brick_map: Grown,
     num_active: wgpu::Buffer,
     field: Grown,
-    vertex_count: Grown,
-    triangle_count: Grown,
+    group_vertices: Grown,
+    group_triangles: Grown,
+    group_vertex_base: Grown,
+    group_triangle_base: Grown,
     vertex_base: Grown,
-    triangle_base: Grown,
     point_info: Grown,
     positions: Grown,
     normals: Grown,
@@ -365,10 +370,11 @@ impl GpuSurface {
             active: Grown::new("sph.surface.active_bricks", STORAGE),
             brick_map: Grown::new("sph.surface.brick_map", STORAGE),
             field: Grown::new("sph.surface.field", STORAGE),
-            vertex_count: Grown::new("sph.surface.vertex_count", STORAGE),
-            triangle_count: Grown::new("sph.surface.triangle_count", STORAGE),
+            group_vertices: Grown::new("sph.surface.group_vertices", STORAGE),
+            group_triangles: Grown::new("sph.surface.group_triangles", STORAGE),
+            group_vertex_base: Grown::new("sph.surface.group_vertex_base", STORAGE),
+            group_triangle_base: Grown::new("sph.surface.group_triangle_base", STORAGE),
             vertex_base: Grown::new("sph.surface.vertex_base", STORAGE),
-            triangle_base: Grown::new("sph.surface.triangle_base", STORAGE),
             point_info: Grown::new("sph.surface.point_info", STORAGE),
             positions: Grown::new("sph.surface.positions", STORAGE),
             normals: Grown::new("sph.surface.normals", STORAGE),
@@ -751,13 +757,18 @@ impl GpuSurface {
         })?;
         let point_bytes = 4 * points;
         let field = self.field.get(device, point_bytes)?.clone();
-        let vcount = self.vertex_count.get(device, point_bytes)?.clone();
-        let tcount = self.triangle_count.get(device, point_bytes)?.clone();
-        let vbase = self.vertex_base.get(device, point_bytes)?.clone();
-        let tbase = self.triangle_base.get(device, point_bytes)?.clone();
         let info = self.point_info.get(device, point_bytes)?.clone();
-        let vscan = PrefixScan::new(device, &p.scan, &vcount, &vbase, points_u32)?;
-        let tscan = PrefixScan::new(device, &p.scan, &tcount, &tbase, points_u32)?;
+        let vbase = self.vertex_base.get(device, point_bytes)?.clone();
+        // Counts and offsets per group of WORKGROUP points (surface_cells.wgsl), with one
+        // entry more, a 0 count, whose offset is the total.
+        let groups = points_u32.div_ceil(WORKGROUP) + 1;
+        let group_bytes = 4 * groups as u64;
+        let gverts = self.group_vertices.get(device, group_bytes)?.clone();
+        let gtris = self.group_triangles.get(device, group_bytes)?.clone();
+        let gvbase = self.group_vertex_base.get(device, group_bytes)?.clone();
+        let gtbase = self.group_triangle_base.get(device, group_bytes)?.clone();
+        let vscan = PrefixScan::new(device, &p.scan, &gverts, &gvbase, groups)?;
+        let tscan = PrefixScan::new(device, &p.scan, &gtris, &gtbase, groups)?;
         let splat = Self::bind(
             device,
             &p.splat,
@@ -779,7 +790,7 @@ impl GpuSurface {
             (4, &tables),
         ];
         let mut entries = field_entries.to_vec();
-        entries.extend([(5, &vcount), (6, &tcount), (10, &info)]);
+        entries.extend([(5, &gverts), (6, &gtris), (10, &info)]);
         let classify = Self::bind(device, &p.classify, "sph.surface.classify", &entries);
         let totals = Self::bind(
             device,
@@ -787,15 +798,16 @@ impl GpuSurface {
             "sph.surface.totals",
             &[
                 (0, &self.uniform),
-                (5, &vcount),
-                (6, &tcount),
-                (7, &vbase),
-                (8, &tbase),
+                (7, &gvbase),
+                (8, &gtbase),
                 (9, &self.status),
             ],
         );
         let mut enc = device.create_command_encoder(&Default::default());
         enc.clear_buffer(&field, 0, Some(point_bytes));
+        // Classification writes every count but the extra last one.
+        enc.clear_buffer(&gverts, group_bytes - 4, Some(4));
+        enc.clear_buffer(&gtris, group_bytes - 4, Some(4));
         enc.clear_buffer(&self.status, 0, None);
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -833,11 +845,17 @@ impl GpuSurface {
         let normals = self.normals.get(device, vbytes)?.clone();
         let indices = self.indices.get(device, tbytes)?.clone();
         let mut entries = field_entries.to_vec();
-        entries.extend([(5, &vbase), (7, &positions), (8, &normals), (10, &info)]);
+        entries.extend([
+            (5, &vbase),
+            (6, &gvbase),
+            (7, &positions),
+            (8, &normals),
+            (10, &info),
+        ]);
         entries.retain(|e| e.0 != 4);
         let vertices = Self::bind(device, &p.vertices, "sph.surface.vertices", &entries);
         let mut entries = field_entries.to_vec();
-        entries.extend([(5, &vbase), (6, &tbase), (9, &indices), (10, &info)]);
+        entries.extend([(5, &vbase), (9, &indices), (10, &info), (11, &gtbase)]);
         entries.retain(|e| e.0 != 3);
         let triangles = Self::bind(device, &p.triangles, "sph.surface.triangles", &entries);
         let mut enc = device.create_command_encoder(&Default::default());
