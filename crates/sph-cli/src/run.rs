@@ -15,7 +15,60 @@ use sph_core::{Formulation, SimParams};
 use std::collections::BTreeMap;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Once;
 use std::time::{Duration, Instant};
+
+/// Set by the first Ctrl-C (SIGINT) during `sph run`.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Ctrl-C stops a run between two chunks of steps: the frames written so far stay, no file is
+/// left half-written (or as a temporary), and summary.json says where the run stopped. A second
+/// Ctrl-C ends the process at once, the old way.
+fn catch_interrupts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let installed = ctrlc::set_handler(|| {
+            if INTERRUPTED.swap(true, Ordering::SeqCst) {
+                eprintln!("\nsph run: interrupted again, quitting now");
+                std::process::exit(130);
+            }
+            eprintln!(
+                "\nsph run: interrupted: stopping after the steps in flight, then writing summary.json (Ctrl-C again to quit now)"
+            );
+        });
+        if let Err(e) = installed {
+            eprintln!("note: Ctrl-C will end the run without a summary ({e})");
+        }
+    });
+}
+
+fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::SeqCst)
+}
+
+/// The run stopped on Ctrl-C after writing `files` particle files and its summary (the
+/// process then exits with status 130).
+#[derive(Debug)]
+pub struct Interrupted {
+    pub files: u32,
+    pub planned: u32,
+    pub out: PathBuf,
+}
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "interrupted: {} of {} particle files written, and summary.json (\"interrupted\": true) in {}",
+            self.files,
+            self.planned,
+            self.out.display()
+        )
+    }
+}
+
+impl std::error::Error for Interrupted {}
 
 /// `--formulation` values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -231,8 +284,13 @@ struct Summary<'a> {
     dt_given: bool,
     steps: u64,
     steps_per_frame: u64,
-    /// Frames simulated after the initial state.
+    /// Frames simulated and written after the initial state.
     frames: u32,
+    /// Frames asked for (`--frames`); more than `frames` only when interrupted.
+    frames_planned: u32,
+    /// True when Ctrl-C stopped the run: `steps` and the final diagnostics may then lie past
+    /// the last written frame, within its interval.
+    interrupted: bool,
     /// Particle files written (frames + 1).
     particle_files: u32,
     particle_format: &'static str,
@@ -378,10 +436,16 @@ pub fn run(args: RunArgs) -> Result<()> {
     let mut sim_time = Duration::ZERO;
     let passes_before = solver.pass_times();
     let chunk = steps_per_frame.div_ceil(20);
-    for k in 0..=args.frames {
+    catch_interrupts();
+    // Particle files written: frames 0 .. written - 1.
+    let mut written = 0u32;
+    'frames: for k in 0..=args.frames {
         if k > 0 {
             let mut left = steps_per_frame;
             while left > 0 {
+                if interrupted() {
+                    break 'frames;
+                }
                 let m = left.min(chunk);
                 let t = Instant::now();
                 solver.step(m)?;
@@ -433,9 +497,12 @@ pub fn run(args: RunArgs) -> Result<()> {
             &p,
         ));
         io_time += t.elapsed();
+        written = k + 1;
         bar.set_message(format!("frame {k}/{}", args.frames));
     }
     bar.finish_and_clear();
+    // A Ctrl-C after the last frame's files changes nothing.
+    let stopped = interrupted() && written <= args.frames;
 
     let diagnostics = solver.diagnostics()?;
     let mean_neighbours = solver.mean_neighbours()?;
@@ -474,10 +541,12 @@ pub fn run(args: RunArgs) -> Result<()> {
         dt_given: p.dt.is_some(),
         steps,
         steps_per_frame,
-        frames: args.frames,
-        particle_files: args.frames + 1,
+        frames: written.saturating_sub(1),
+        frames_planned: args.frames,
+        interrupted: stopped,
+        particle_files: written,
         particle_format: args.format.name(),
-        mesh_files: if args.mesh { args.frames + 1 } else { 0 },
+        mesh_files: if args.mesh { written } else { 0 },
         mesh_s: mesh_time.as_secs_f64(),
         fps: args.fps,
         frame_interval_s: frame_interval,
@@ -498,9 +567,9 @@ pub fn run(args: RunArgs) -> Result<()> {
     })?;
 
     println!(
-        "done: {steps} steps in {wall_s:.2} s ({psps:.3e} particle·steps/s), writing {:.2} s; {} particle files and {}",
+        "{}: {steps} steps in {wall_s:.2} s ({psps:.3e} particle·steps/s), writing {:.2} s; {written} particle files and {}",
+        if stopped { "interrupted" } else { "done" },
         io_time.as_secs_f64(),
-        args.frames + 1,
         summary_path.display()
     );
     println!(
@@ -519,6 +588,14 @@ pub fn run(args: RunArgs) -> Result<()> {
             out.display(),
             args.frames
         );
+    }
+    if stopped {
+        return Err(Interrupted {
+            files: written,
+            planned: args.frames + 1,
+            out,
+        }
+        .into());
     }
     Ok(())
 }

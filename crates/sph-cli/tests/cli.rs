@@ -343,3 +343,68 @@ fn bench_json_is_one_parseable_line_with_the_fields() {
         assert!(table.contains(word), "{table}");
     }
 }
+
+#[test]
+fn ctrl_c_stops_at_a_frame_boundary_with_a_summary_and_no_temporary() {
+    let dir = scratch("interrupt");
+    let d = dir.to_str().unwrap();
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_sph"))
+        .args([
+            "run",
+            "--backend",
+            "cpu",
+            "--particles",
+            "1500",
+            "--frames",
+            "100000",
+            "--fps",
+            "200",
+            "--out",
+            d,
+        ])
+        .env("NODEVICE_SELECT", "1")
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for a few frames, so that the interrupt lands mid-run.
+    let start = std::time::Instant::now();
+    while !dir.join("particles_0003.ply").exists() {
+        assert!(
+            start.elapsed().as_secs() < 120,
+            "no frame 3 after 120 s: {:?}",
+            names(&dir)
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let killed = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let o = child.wait_with_output().unwrap();
+    let e = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{e}");
+    assert!(
+        e.contains("interrupted:") && e.contains("summary.json"),
+        "{e}"
+    );
+    let s = summary(&dir);
+    assert_eq!(s["interrupted"], true);
+    assert_eq!(s["frames_planned"], 100000);
+    let files = names(&dir);
+    let frames: Vec<&String> = files
+        .iter()
+        .filter(|n| n.starts_with("particles_"))
+        .collect();
+    // Every file is a finished frame or the summary: no temporary, no partial frame.
+    assert_eq!(frames.len() + 1, files.len(), "{files:?}");
+    assert!(frames.len() >= 4, "{files:?}");
+    assert_eq!(s["particle_files"], frames.len() as u64);
+    assert_eq!(s["frames"], frames.len() as u64 - 1);
+    assert_eq!(s["frame_log"].as_array().unwrap().len(), frames.len());
+    let last = read_particles_file(&dir.join(frames.last().unwrap())).unwrap();
+    assert_eq!(last.len(), s["particles"].as_u64().unwrap() as usize);
+    assert!(text(&o.stdout).contains("interrupted:"));
+}
