@@ -26,11 +26,11 @@ fn classify(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let group = workgroup_number(wg, nwg);
-    let i = group * WG + lid;
-    let points = surf.num_active * BRICK_POINTS;
+    let local_group = workgroup_number(wg, nwg);
+    let i = local_group * WG + lid;
+    let points = surf.own_slots * BRICK_POINTS;
     // The whole workgroup returns or none of it (the sums below have barriers).
-    if group * WG >= points {
+    if local_group * WG >= points {
         return;
     }
     var vertices = 0u;
@@ -53,11 +53,12 @@ fn classify(
                 info |= c;
             }
         }
-        point_info[i] = info;
+        point_info[own_index(i)] = info;
     }
     // Both sums in one scan: at most 3 * WG vertices and 5 * WG triangles, 16 bits each.
     let sums = tile_exclusive_scan(lid, vertices | (triangles << 16u)).y;
     if lid == 0u {
+        let group = own_group(i);
         group_vertices[group] = sums & 0xffffu;
         group_triangles[group] = sums >> 16u;
     }

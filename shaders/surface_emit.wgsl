@@ -44,22 +44,26 @@ fn vertices(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let group = workgroup_number(wg, nwg);
-    let i = group * WG + lid;
-    let points = surf.num_active * BRICK_POINTS;
+    let local_group = workgroup_number(wg, nwg);
+    let i = local_group * WG + lid;
+    let points = surf.own_slots * BRICK_POINTS;
     // The whole workgroup returns or none of it (the scan has barriers).
-    if group * WG >= points || group_vertex_base[group + 1u] == group_vertex_base[group] {
+    if local_group * WG >= points {
+        return;
+    }
+    let group = own_group(local_group * WG);
+    if group_vertex_base[group + 1u] == group_vertex_base[group] {
         return;
     }
     var edges = 0u;
     if i < points {
-        edges = (point_info[i] >> 8u) & 7u;
+        edges = (point_info[own_index(i)] >> 8u) & 7u;
     }
     let first = group_vertex_base[group] + tile_exclusive_scan(lid, countOneBits(edges)).x;
     if edges == 0u {
         return;
     }
-    vertex_base[i] = first;
+    vertex_base[own_index(i)] = first;
     let g = active_point(i).xyz;
     let f0 = field_at(g);
     let here = f0 >= surf.iso;
@@ -106,15 +110,19 @@ fn triangles(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let group = workgroup_number(wg, nwg);
-    let i = group * WG + lid;
-    let points = surf.num_active * BRICK_POINTS;
-    if group * WG >= points || group_triangle_base[group + 1u] == group_triangle_base[group] {
+    let local_group = workgroup_number(wg, nwg);
+    let i = local_group * WG + lid;
+    let points = surf.own_slots * BRICK_POINTS;
+    if local_group * WG >= points {
+        return;
+    }
+    let group = own_group(local_group * WG);
+    if group_triangle_base[group + 1u] == group_triangle_base[group] {
         return;
     }
     var c = vec4<u32>(0u);
     if i < points {
-        c = tables.cases[point_info[i] & 255u];
+        c = tables.cases[point_info[own_index(i)] & 255u];
     }
     let base = group_triangle_base[group] + tile_exclusive_scan(lid, c.z).x;
     if c.z == 0u {

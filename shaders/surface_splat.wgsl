@@ -39,7 +39,8 @@ fn splat(
         return;
     }
     let z = u32(rz.x) + t % surf.splat_planes;
-    if z <= u32(rz.y) {
+    // This window adds only to its own bricks, which lie in z-layers own_bz_lo..own_bz_hi.
+    if z <= u32(rz.y) && z / BRICK >= surf.own_bz_lo && z / BRICK <= surf.own_bz_hi {
         let dz = o.z + f32(z) * surf.cell - p.z;
         let dz2 = dz * dz;
         for (var y = u32(ry.x); y <= u32(ry.y); y++) {
@@ -73,8 +74,8 @@ fn splat(
                     // against writing another brick's slot all the same.
                     if bx < surf.bricks.x && by < surf.bricks.y && bz < surf.bricks.z {
                         let slot = brick_map[brick_index(vec3<u32>(bx, by, bz))];
-                        if slot != NONE {
-                            base = slot * BRICK_POINTS + row_local;
+                        if slot != NONE && slot - surf.own_first < surf.own_slots {
+                            base = bound_index(slot, row_local);
                         }
                     }
                 }

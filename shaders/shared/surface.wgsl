@@ -6,6 +6,12 @@
 // divided by BRICK is b (the lowest corner of each of its cells). Only bricks near particles
 // are active; their points are stored densely, slot by slot, in the order of the active list.
 // A point in no active brick has field 0.
+//
+// The per-point arrays may pass one binding's size limit; the passes then run in windows:
+// each window owns a run of slots (own_first, own_slots) and binds the per-point arrays from
+// slot bound_first on for bound_slots slots: its own slots and every active brick next to them
+// (brick index within ±(1 + bricks.x + bricks.x·bricks.y)), so a window reads its neighbours'
+// values but writes only its own. One window binds everything when it fits.
 
 const BRICK: u32 = 8u;
 const BRICK_POINTS: u32 = 512u;
@@ -37,9 +43,15 @@ struct SurfaceParams {
     // Invocations per particle in the splat: the z-planes its reach can span,
     // floor(2R / cell) + 1, and one more against rounding.
     splat_planes: u32,
+    // This window's own slots, and the slots its per-point bindings start at and hold.
+    own_first: u32,
+    own_slots: u32,
+    bound_first: u32,
+    bound_slots: u32,
+    // The brick z-layers of its own slots (the splat skips particles' planes outside).
+    own_bz_lo: u32,
+    own_bz_hi: u32,
     _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> surf: SurfaceParams;
@@ -57,6 +69,25 @@ fn brick_coords(b: u32) -> vec3<u32> {
 fn local_index(g: vec3<u32>) -> u32 {
     let l = g % BRICK;
     return l.x + BRICK * (l.y + BRICK * l.z);
+}
+
+// Index into this window's per-point bindings of point `local` of slot `slot`, or NONE when
+// the slot is not bound.
+fn bound_index(slot: u32, local: u32) -> u32 {
+    if slot < surf.bound_first || slot - surf.bound_first >= surf.bound_slots {
+        return NONE;
+    }
+    return (slot - surf.bound_first) * BRICK_POINTS + local;
+}
+
+// The index into the per-point bindings of this window's own point i (0 ≤ i < own_slots·512),
+// and the number of its group of WG points among all groups.
+fn own_index(i: u32) -> u32 {
+    return (surf.own_first - surf.bound_first) * BRICK_POINTS + i;
+}
+
+fn own_group(i: u32) -> u32 {
+    return (surf.own_first * BRICK_POINTS + i) / WG;
 }
 
 fn local_point(l: u32) -> vec3<u32> {

@@ -6,8 +6,8 @@
 @group(0) @binding(2) var<storage, read> active_bricks: array<u32>;
 @group(0) @binding(3) var<storage, read> field: array<u32>;
 
-// Index of point g in the slot-ordered arrays (field, counts, bases), or NONE when its
-// brick is not active.
+// Index of point g in this window's per-point bindings (field, case, first vertex), or NONE
+// when its brick is not active (or, which the windows rule out, not bound).
 fn point_slot_index(g: vec3<u32>) -> u32 {
     let b = g / BRICK;
     if any(b >= surf.bricks) {
@@ -17,7 +17,7 @@ fn point_slot_index(g: vec3<u32>) -> u32 {
     if slot == NONE {
         return NONE;
     }
-    return slot * BRICK_POINTS + local_index(g);
+    return bound_index(slot, local_index(g));
 }
 
 // The raw field at point g (0 outside the active bricks, where no particle reaches).
@@ -33,10 +33,10 @@ fn inside_at(g: vec3<u32>) -> bool {
     return field_at(g) >= surf.iso;
 }
 
-// The grid point handled by invocation i of a pass over the active points; w = 0 where the
-// point lies past the grid (bricks at the far faces are partly outside).
+// The grid point of this window's own point i; w = 0 where the point lies past the grid
+// (bricks at the far faces are partly outside).
 fn active_point(i: u32) -> vec4<u32> {
-    let b = active_bricks[i / BRICK_POINTS];
+    let b = active_bricks[surf.own_first + i / BRICK_POINTS];
     let g = brick_coords(b) * BRICK + local_point(i % BRICK_POINTS);
     return vec4<u32>(g, select(0u, 1u, all(g < surf.dims)));
 }

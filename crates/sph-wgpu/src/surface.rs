@@ -37,6 +37,15 @@
 //!    their places; triangles find their corners by edge (lower point, axis) through the
 //!    points' first vertices, so shared edges share their vertex (welded).
 //!
+//! **Windows.** The per-point arrays (three u32 per point of the active bricks) may pass the
+//! device's `max_storage_buffer_binding_size` (128 MiB on lavapipe and in WebGPU's defaults:
+//! 10.9M active points) while the buffers themselves fit `max_buffer_size`. The field and
+//! cell passes then run over [`Window`]s, runs of slots planned by [`plan_windows`], each
+//! binding the arrays' range of its own slots and their neighbours'; every window's splat
+//! precedes every classification, every window's vertices every triangle, so the mesh is the
+//! same bit for bit (tested). Only the mesh's own arrays (positions, normals, indices) are
+//! bound whole.
+//!
 //! Vertices are ordered by active brick (brick index ascending), then by point within the
 //! brick (x fastest), then by axis; triangles by the cell's place in the same order, then as
 //! the table lists them. The CPU orders by global point index instead; both are
@@ -125,7 +134,78 @@ pub struct GpuSurfaceParams {
     pub num_bricks: u32,
     /// Invocations of the splat per particle: the z-planes its reach can span.
     pub splat_planes: u32,
-    pub _pad: [u32; 3],
+    /// The window's own slots (see [`Window`]).
+    pub own_first: u32,
+    pub own_slots: u32,
+    /// The slots its per-point bindings start at and hold.
+    pub bound_first: u32,
+    pub bound_slots: u32,
+    /// The brick z-layers of its own slots.
+    pub own_bz_lo: u32,
+    pub own_bz_hi: u32,
+    pub _pad: u32,
+}
+
+/// A run of active-brick slots that the field and cell passes handle in one go, when the
+/// per-point arrays of all slots would pass the device's `max_storage_buffer_binding_size`.
+/// The window binds those arrays from `bound_first` for `bound_slots` slots: its own and
+/// every active brick next to them, so that its passes read their neighbours' values (corners,
+/// gradients, the first vertex of an edge) while writing only their own. Slots are in brick
+/// index order, so the neighbours of a run of slots (brick index within ±halo, halo =
+/// 1 + bx + bx·by) are a run of slots too.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Window {
+    pub own_first: u32,
+    pub own_slots: u32,
+    pub bound_first: u32,
+    pub bound_slots: u32,
+    /// Brick z-layers of the own slots (first and last).
+    pub own_bz: [u32; 2],
+}
+
+/// Cuts the active bricks (`active`: brick indices, ascending, of `bricks` bricks per axis)
+/// into windows whose bound slots are at most `max_slots`, each as long as that allows.
+/// `None` when even one slot's neighbours pass `max_slots`.
+pub fn plan_windows(active: &[u32], bricks: UVec3, max_slots: u32) -> Option<Vec<Window>> {
+    let layer = bricks.x as u64 * bricks.y as u64;
+    let halo = 1 + bricks.x as u64 + layer;
+    let n = active.len();
+    // First slot whose brick index is at least b, and first slot past brick index b.
+    let from = |b: u64| active.partition_point(|&a| (a as u64) < b);
+    let past = |b: u64| active.partition_point(|&a| (a as u64) <= b);
+    let mut windows = Vec::new();
+    let mut s0 = 0;
+    while s0 < n {
+        let lo = from((active[s0] as u64).saturating_sub(halo));
+        let fits = |s1: usize| past(active[s1 - 1] as u64 + halo) - lo <= max_slots as usize;
+        if !fits(s0 + 1) {
+            return None;
+        }
+        // The bound end grows with the own end: the longest run that fits, by bisection.
+        let (mut ok, mut bad) = (s0 + 1, n + 1);
+        while bad - ok > 1 {
+            let mid = (ok + bad) / 2;
+            if fits(mid) {
+                ok = mid;
+            } else {
+                bad = mid;
+            }
+        }
+        let s1 = ok;
+        let hi = past(active[s1 - 1] as u64 + halo);
+        windows.push(Window {
+            own_first: s0 as u32,
+            own_slots: (s1 - s0) as u32,
+            bound_first: lo as u32,
+            bound_slots: (hi - lo) as u32,
+            own_bz: [
+                (active[s0] as u64 / layer) as u32,
+                (active[s1 - 1] as u64 / layer) as u32,
+            ],
+        });
+        s0 = s1;
+    }
+    Some(windows)
 }
 
 /// The marching cubes tables as the shaders read them (WGSL `Tables`).
@@ -230,6 +310,9 @@ pub struct SurfaceStats {
     pub active_bricks: u32,
     pub vertices: u32,
     pub triangles: u32,
+    /// Windows the field and cell passes ran in (1 unless the per-point arrays pass the
+    /// binding size limit, see [`Window`]).
+    pub windows: u32,
     /// Wall time of each stage, each ending in its read-back \[ms\]: bounds (0 for
     /// positions from the CPU), active bricks, field and counts, emission with the mesh's
     /// read-back. Includes encoding and the wait, so it is what a caller waits for.
@@ -240,6 +323,8 @@ pub struct SurfaceStats {
 struct Grown {
     label: &'static str,
     usage: wgpu::BufferUsages,
+    /// Bound in windows (ranges), so only `max_buffer_size` bounds its size.
+    windowed: bool,
     buffer: Option<wgpu::Buffer>,
 }
 
@@ -248,7 +333,15 @@ impl Grown {
         Self {
             label,
             usage,
+            windowed: false,
             buffer: None,
+        }
+    }
+
+    fn windowed(label: &'static str, usage: wgpu::BufferUsages) -> Self {
+        Self {
+            windowed: true,
+            ..Self::new(label, usage)
         }
     }
 
@@ -257,7 +350,8 @@ impl Grown {
     fn get(&mut self, device: &wgpu::Device, bytes: u64) -> Result<&wgpu::Buffer, GpuError> {
         let bytes = bytes.max(16).next_multiple_of(16);
         let limits = device.limits();
-        let limit = if self.usage.contains(wgpu::BufferUsages::STORAGE) {
+        let bound_whole = self.usage.contains(wgpu::BufferUsages::STORAGE) && !self.windowed;
+        let limit = if bound_whole {
             limits
                 .max_storage_buffer_binding_size
                 .min(limits.max_buffer_size)
@@ -269,7 +363,7 @@ impl Grown {
                 what: format!("the surface buffer {} ({bytes} bytes)", self.label),
                 needed: bytes,
                 limit,
-                limit_name: if self.usage.contains(wgpu::BufferUsages::STORAGE) {
+                limit_name: if bound_whole {
                     "max_storage_buffer_binding_size"
                 } else {
                     "max_buffer_size"
@@ -323,6 +417,10 @@ pub struct GpuSurface {
     group_triangle_base: Grown,
     vertex_base: Grown,
     point_info: Grown,
+    /// One uniform block per window of the last mesh that needed several.
+    window_uniforms: Vec<wgpu::Buffer>,
+    /// A binding size limit below the device's, to force windows (see `set_binding_limit`).
+    binding_limit: Option<u64>,
     positions: Grown,
     normals: Grown,
     indices: Grown,
@@ -369,13 +467,15 @@ impl GpuSurface {
             offsets: Grown::new("sph.surface.brick_offsets", STORAGE),
             active: Grown::new("sph.surface.active_bricks", STORAGE),
             brick_map: Grown::new("sph.surface.brick_map", STORAGE),
-            field: Grown::new("sph.surface.field", STORAGE),
+            field: Grown::windowed("sph.surface.field", STORAGE),
             group_vertices: Grown::new("sph.surface.group_vertices", STORAGE),
             group_triangles: Grown::new("sph.surface.group_triangles", STORAGE),
             group_vertex_base: Grown::new("sph.surface.group_vertex_base", STORAGE),
             group_triangle_base: Grown::new("sph.surface.group_triangle_base", STORAGE),
-            vertex_base: Grown::new("sph.surface.vertex_base", STORAGE),
-            point_info: Grown::new("sph.surface.point_info", STORAGE),
+            vertex_base: Grown::windowed("sph.surface.vertex_base", STORAGE),
+            point_info: Grown::windowed("sph.surface.point_info", STORAGE),
+            window_uniforms: Vec::new(),
+            binding_limit: None,
             positions: Grown::new("sph.surface.positions", STORAGE),
             normals: Grown::new("sph.surface.normals", STORAGE),
             indices: Grown::new("sph.surface.indices", STORAGE),
@@ -391,6 +491,20 @@ impl GpuSurface {
     /// particle).
     pub fn last_stats(&self) -> Option<SurfaceStats> {
         self.last
+    }
+
+    /// Treats `bytes` (or the device's limit, if lower) as the largest storage binding, so
+    /// that the per-point arrays are bound in windows sooner; `None` restores the device's
+    /// `max_storage_buffer_binding_size`. The mesh is the same either way (tested); this is
+    /// for tests, and to keep to a limit that another part of a program has to respect.
+    pub fn set_binding_limit(&mut self, bytes: Option<u64>) {
+        self.binding_limit = bytes;
+    }
+
+    fn binding_limit(&self, device: &wgpu::Device) -> u64 {
+        let device_limit = device.limits().max_storage_buffer_binding_size;
+        self.binding_limit
+            .map_or(device_limit, |b| b.min(device_limit))
     }
 
     /// The surface of particles at `positions` \[m\] of lattice spacing `spacing` \[m\]: the
@@ -515,6 +629,35 @@ impl GpuSurface {
         entries: &[(u32, &wgpu::Buffer)],
     ) -> wgpu::BindGroup {
         let entries: Vec<_> = entries.iter().map(|&(b, buf)| entry(b, buf)).collect();
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(label),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &entries,
+        })
+    }
+
+    /// As [`Self::bind`], with the `ranged` buffers bound at (offset, size) bytes.
+    fn bind_ranged(
+        device: &wgpu::Device,
+        pipeline: &wgpu::ComputePipeline,
+        label: &str,
+        whole: &[(u32, &wgpu::Buffer)],
+        ranged: &[(u32, &wgpu::Buffer)],
+        (offset, size): (u64, u64),
+    ) -> wgpu::BindGroup {
+        let mut entries: Vec<_> = whole.iter().map(|&(b, buf)| entry(b, buf)).collect();
+        entries.extend(
+            ranged
+                .iter()
+                .map(|&(binding, buffer)| wgpu::BindGroupEntry {
+                    binding,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer,
+                        offset,
+                        size: std::num::NonZeroU64::new(size),
+                    }),
+                }),
+        );
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some(label),
             layout: &pipeline.get_bind_group_layout(0),
@@ -677,7 +820,7 @@ impl GpuSurface {
             num_active: 0,
             num_bricks,
             splat_planes,
-            _pad: [0; 3],
+            ..Default::default()
         };
         self.write_params(queue, &gp);
         let p = self.pipelines.clone();
@@ -737,6 +880,7 @@ impl GpuSurface {
             active_bricks: num_active,
             vertices: 0,
             triangles: 0,
+            windows: 0,
             stage_ms: [bounds_ms, lap(), 0.0, 0.0],
         };
         if num_active == 0 {
@@ -746,9 +890,11 @@ impl GpuSurface {
 
         // Field, classification, scans.
         gp.num_active = num_active;
+        gp.own_slots = num_active;
+        gp.bound_slots = num_active;
+        gp.own_bz_hi = u32::MAX;
         self.write_params(queue, &gp);
         let points = num_active as u64 * BRICK_POINTS as u64;
-        let point_groups = Self::groups(device, "classify", points)?;
         let points_u32 = u32::try_from(points).map_err(|_| GpuError::TooLarge {
             what: format!("the surface's active points ({points})"),
             needed: points,
@@ -756,6 +902,38 @@ impl GpuSurface {
             limit_name: "u32 indices",
         })?;
         let point_bytes = 4 * points;
+        let slot_bytes = 4 * BRICK_POINTS as u64;
+        let binding_limit = self.binding_limit(device);
+        let windows = if point_bytes <= binding_limit {
+            vec![Window {
+                own_first: 0,
+                own_slots: num_active,
+                bound_first: 0,
+                bound_slots: num_active,
+                own_bz: [0, u32::MAX],
+            }]
+        } else {
+            let enc = device.create_command_encoder(&Default::default());
+            let active_list = self.finish_and_read(
+                device,
+                queue,
+                enc,
+                &[(&active, 4 * num_active as u64)],
+                "surface active list",
+            )?;
+            let max_slots = (binding_limit / slot_bytes).min(u32::MAX as u64) as u32;
+            plan_windows(&active_list[0], bricks, max_slots).ok_or_else(|| {
+                GpuError::TooLarge {
+                    what: format!(
+                        "one window of the surface's active bricks with its neighbours ({bricks} bricks, {num_active} active)"
+                    ),
+                    needed: point_bytes,
+                    limit: binding_limit,
+                    limit_name: "max_storage_buffer_binding_size",
+                }
+            })?
+        };
+        stats.windows = windows.len() as u32;
         let field = self.field.get(device, point_bytes)?.clone();
         let info = self.point_info.get(device, point_bytes)?.clone();
         let vbase = self.vertex_base.get(device, point_bytes)?.clone();
@@ -769,29 +947,70 @@ impl GpuSurface {
         let gtbase = self.group_triangle_base.get(device, group_bytes)?.clone();
         let vscan = PrefixScan::new(device, &p.scan, &gverts, &gvbase, groups)?;
         let tscan = PrefixScan::new(device, &p.scan, &gtris, &gtbase, groups)?;
-        let splat = Self::bind(
-            device,
+        // One uniform block per window; the bind groups of its passes see the per-point
+        // arrays from its first bound slot on.
+        while self.window_uniforms.len() < windows.len() {
+            self.window_uniforms.push(small(
+                device,
+                "sph.surface.window_params",
+                std::mem::size_of::<GpuSurfaceParams>() as u64,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            ));
+        }
+        let uniforms: Vec<wgpu::Buffer> = self.window_uniforms[..windows.len()].to_vec();
+        for (w, u) in windows.iter().zip(&uniforms) {
+            let wp = GpuSurfaceParams {
+                own_first: w.own_first,
+                own_slots: w.own_slots,
+                bound_first: w.bound_first,
+                bound_slots: w.bound_slots,
+                own_bz_lo: w.own_bz[0],
+                own_bz_hi: w.own_bz[1],
+                ..gp
+            };
+            queue.write_buffer(u, 0, bytemuck::bytes_of(&wp));
+        }
+        let ranges: Vec<(u64, u64)> = windows
+            .iter()
+            .map(|w| {
+                (
+                    w.bound_first as u64 * slot_bytes,
+                    w.bound_slots as u64 * slot_bytes,
+                )
+            })
+            .collect();
+        let tables = self.tables.clone();
+        let status = self.status.clone();
+        let per_window = |pipeline: &wgpu::ComputePipeline,
+                          label: &str,
+                          whole: &[(u32, &wgpu::Buffer)],
+                          ranged: &[(u32, &wgpu::Buffer)]|
+         -> Vec<wgpu::BindGroup> {
+            uniforms
+                .iter()
+                .zip(&ranges)
+                .map(|(u, &range)| {
+                    let mut all = vec![(0, u)];
+                    all.extend_from_slice(whole);
+                    Self::bind_ranged(device, pipeline, label, &all, ranged, range)
+                })
+                .collect()
+        };
+        let splat = per_window(
             &p.splat,
             "sph.surface.splat",
-            &[
-                (0, &self.uniform),
-                (1, &particles),
-                (2, &brick_map),
-                (3, &field),
-                (4, &self.status),
-            ],
+            &[(1, &particles), (2, &brick_map), (4, &status)],
+            &[(3, &field)],
         );
-        let (uniform, tables) = (self.uniform.clone(), self.tables.clone());
-        let field_entries = [
-            (0, &uniform),
-            (1, &brick_map),
-            (2, &active),
-            (3, &field),
-            (4, &tables),
-        ];
-        let mut entries = field_entries.to_vec();
-        entries.extend([(5, &gverts), (6, &gtris), (10, &info)]);
-        let classify = Self::bind(device, &p.classify, "sph.surface.classify", &entries);
+        let field_whole = [(1, &brick_map), (2, &active), (4, &tables)];
+        let mut whole = field_whole.to_vec();
+        whole.extend([(5, &gverts), (6, &gtris)]);
+        let classify = per_window(
+            &p.classify,
+            "sph.surface.classify",
+            &whole,
+            &[(3, &field), (10, &info)],
+        );
         let totals = Self::bind(
             device,
             &p.totals,
@@ -803,6 +1022,8 @@ impl GpuSurface {
                 (9, &self.status),
             ],
         );
+        let own_groups =
+            |w: &Window| Self::groups(device, "classify", w.own_slots as u64 * BRICK_POINTS as u64);
         let mut enc = device.create_command_encoder(&Default::default());
         enc.clear_buffer(&field, 0, Some(point_bytes));
         // Classification writes every count but the extra last one.
@@ -814,13 +1035,18 @@ impl GpuSurface {
                 label: Some("sph.surface.field"),
                 timestamp_writes: None,
             });
-            dispatch(&mut pass, &p.splat, &splat, splat_groups);
-            dispatch(&mut pass, &p.classify, &classify, point_groups);
+            // Every window's field before any classification: a window's corners and
+            // gradients reach into its neighbours'.
+            for bg in &splat {
+                dispatch(&mut pass, &p.splat, bg, splat_groups);
+            }
+            for (w, bg) in windows.iter().zip(&classify) {
+                dispatch(&mut pass, &p.classify, bg, own_groups(w)?);
+            }
             vscan.record(&p.scan, &mut pass);
             tscan.record(&p.scan, &mut pass);
             dispatch(&mut pass, &p.totals, &totals, [1, 1, 1]);
         }
-        let status = self.status.clone();
         let w = self.finish_and_read(device, queue, enc, &[(&status, 16)], "surface totals")?;
         let [nv, nt, overflow, _] = w[0][..] else {
             unreachable!("16 bytes read")
@@ -844,28 +1070,46 @@ impl GpuSurface {
         let positions = self.positions.get(device, vbytes)?.clone();
         let normals = self.normals.get(device, vbytes)?.clone();
         let indices = self.indices.get(device, tbytes)?.clone();
-        let mut entries = field_entries.to_vec();
-        entries.extend([
-            (5, &vbase),
+        let vertex_whole = [
+            (1, &brick_map),
+            (2, &active),
             (6, &gvbase),
             (7, &positions),
             (8, &normals),
-            (10, &info),
-        ]);
-        entries.retain(|e| e.0 != 4);
-        let vertices = Self::bind(device, &p.vertices, "sph.surface.vertices", &entries);
-        let mut entries = field_entries.to_vec();
-        entries.extend([(5, &vbase), (9, &indices), (10, &info), (11, &gtbase)]);
-        entries.retain(|e| e.0 != 3);
-        let triangles = Self::bind(device, &p.triangles, "sph.surface.triangles", &entries);
+        ];
+        let vertices = per_window(
+            &p.vertices,
+            "sph.surface.vertices",
+            &vertex_whole,
+            &[(3, &field), (5, &vbase), (10, &info)],
+        );
+        let triangle_whole = [
+            (1, &brick_map),
+            (2, &active),
+            (4, &tables),
+            (9, &indices),
+            (11, &gtbase),
+        ];
+        let triangles = per_window(
+            &p.triangles,
+            "sph.surface.triangles",
+            &triangle_whole,
+            &[(5, &vbase), (10, &info)],
+        );
         let mut enc = device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("sph.surface.emit"),
                 timestamp_writes: None,
             });
-            dispatch(&mut pass, &p.vertices, &vertices, point_groups);
-            dispatch(&mut pass, &p.triangles, &triangles, point_groups);
+            // Every window's first vertices before any triangle: corners on a neighbour's
+            // edges read its first vertex.
+            for (w, bg) in windows.iter().zip(&vertices) {
+                dispatch(&mut pass, &p.vertices, bg, own_groups(w)?);
+            }
+            for (w, bg) in windows.iter().zip(&triangles) {
+                dispatch(&mut pass, &p.triangles, bg, own_groups(w)?);
+            }
         }
         let w = self.finish_and_read(
             device,
@@ -894,5 +1138,61 @@ impl GpuSurface {
         stats.stage_ms[3] = lap();
         self.last = Some(stats);
         Ok(mesh)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Windows cover the slots once, in order, each bound run holding its own slots and every
+    /// active brick within the halo of them, within the limit; too small a limit is `None`.
+    #[test]
+    fn windows_partition_the_slots_and_bind_every_neighbour() {
+        let bricks = UVec3::new(7, 5, 40);
+        let total = bricks.x * bricks.y * bricks.z;
+        let halo = 1 + bricks.x + bricks.x * bricks.y;
+        // A deterministic, uneven set of active bricks: dense layers, sparse layers, gaps.
+        let mut state = 12345u64;
+        let active: Vec<u32> = (0..total)
+            .filter(|&b| {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let layer = b / (bricks.x * bricks.y);
+                let keep = if layer % 9 < 4 { 90 } else { 25 };
+                ((state >> 33) % 100) < keep && layer % 13 != 5
+            })
+            .collect();
+        for max_slots in [40u32, 77, 150, 1000, u32::MAX] {
+            let Some(windows) = plan_windows(&active, bricks, max_slots) else {
+                assert!(max_slots < 150, "{max_slots} slots refused");
+                continue;
+            };
+            let mut next = 0;
+            for w in &windows {
+                assert_eq!(w.own_first, next);
+                assert!(w.own_slots > 0 && w.bound_slots <= max_slots);
+                let own = w.own_first..w.own_first + w.own_slots;
+                let bound = w.bound_first..w.bound_first + w.bound_slots;
+                assert!(bound.start <= own.start && own.end <= bound.end);
+                for s in own.clone() {
+                    for (t, &b) in active.iter().enumerate() {
+                        if b.abs_diff(active[s as usize]) <= halo {
+                            assert!(bound.contains(&(t as u32)), "slot {t} unbound");
+                        }
+                    }
+                }
+                let layer = bricks.x * bricks.y;
+                assert_eq!(w.own_bz[0], active[own.start as usize] / layer);
+                assert_eq!(w.own_bz[1], active[own.end as usize - 1] / layer);
+                next = own.end;
+            }
+            assert_eq!(next as usize, active.len());
+            if max_slots == u32::MAX {
+                assert_eq!(windows.len(), 1);
+            }
+        }
+        assert!(plan_windows(&active, bricks, 10).is_none());
     }
 }

@@ -394,20 +394,82 @@ fn bad_input_gives_clear_errors() {
     assert!(e.to_string().contains("real spacing"), "{e}");
 }
 
-#[test]
-fn sizes_past_the_device_limits_are_refused_with_the_limit_named() {
-    let ctx = gpu();
-    // A device that allows storage bindings of 256 KiB only.
+/// A device of `ctx`'s adapter that allows storage bindings of `bytes` only.
+fn device_with_binding_limit(ctx: &GpuContext, bytes: u64) -> (wgpu::Device, wgpu::Queue) {
     let limits = wgpu::Limits {
-        max_storage_buffer_binding_size: 256 << 10,
+        max_storage_buffer_binding_size: bytes,
         ..ctx.adapter.limits()
     };
-    let (device, queue) = pollster::block_on(ctx.adapter.request_device(&wgpu::DeviceDescriptor {
+    pollster::block_on(ctx.adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("test.small"),
         required_limits: limits,
         ..Default::default()
     }))
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn windows_past_the_binding_limit_give_the_same_mesh_bit_for_bit() {
+    let ctx = gpu();
+    let mut rng = Rng(3);
+    // Windows are runs of brick z-layers, each with a layer of neighbours on either side:
+    // a tall column (with drops beside it) leaves room for several.
+    let dx = 0.01;
+    let mut pos: Vec<Vec3> = block_and_drops(&mut rng, dx, 9)
+        .into_iter()
+        .map(|p| Vec3::new(p.x, p.z, p.y))
+        .collect();
+    for k in 0..90 {
+        for j in 0..7 {
+            for i in 0..8 {
+                let p = Vec3::new(i as f32, j as f32, k as f32 + 9.0) * dx;
+                pos.push(p + rng.vec3(Vec3::splat(-0.1 * dx), Vec3::splat(0.1 * dx)));
+            }
+        }
+    }
+    let params = SurfaceParams::default();
+    let mut surf = surface(&ctx);
+    let whole = surf
+        .reconstruct(&ctx.device, &ctx.queue, &pos, dx, &params)
+        .unwrap();
+    let stats = surf.last_stats().unwrap();
+    assert_eq!(stats.windows, 1);
+    assert!(whole.triangle_count() > 10_000 && whole.is_closed_manifold());
+    let slots = stats.active_bricks as u64;
+    // Limits that leave room for about a half, a third and a fifth of the slots per window:
+    // the same vertices, normals and triangles in the same order, every time.
+    for parts in [2u64, 3, 5] {
+        surf.set_binding_limit(Some(2048 * slots.div_ceil(parts)));
+        let m = surf
+            .reconstruct(&ctx.device, &ctx.queue, &pos, dx, &params)
+            .unwrap();
+        let windows = surf.last_stats().unwrap().windows;
+        assert!(windows as u64 > parts, "1/{parts}: {windows} windows");
+        assert!(m == whole, "{windows} windows: a different mesh");
+    }
+    // A device whose own limit is small windows the same way. (The mesh's own arrays, which
+    // are not windowed, still fit.)
+    let limit = (2048 * slots.div_ceil(2)).max(12 * whole.triangle_count() as u64);
+    assert!(limit < 2048 * slots);
+    let (device, queue) = device_with_binding_limit(&ctx, limit.next_multiple_of(256));
+    let pipelines = Pipelines::new(&device);
+    let mut small = GpuSurface::new(&device, &SurfacePipelines::new(&device, &pipelines));
+    let m = small
+        .reconstruct(&device, &queue, &pos, dx, &params)
+        .unwrap();
+    assert!(small.last_stats().unwrap().windows > 1);
+    assert!(
+        m == whole,
+        "a different mesh on the device of {limit} bytes"
+    );
+}
+
+#[test]
+fn sizes_past_the_device_limits_are_refused_with_the_limit_named() {
+    let ctx = gpu();
+    // Bindings of 128 KiB: 64 bricks' points, fewer than one brick and its neighbours (a
+    // layer of 120 bricks on either side).
+    let (device, queue) = device_with_binding_limit(&ctx, 128 << 10);
     let pipelines = Pipelines::new(&device);
     let mut surf = GpuSurface::new(&device, &SurfacePipelines::new(&device, &pipelines));
     let mut rng = Rng(3);
@@ -419,11 +481,15 @@ fn sizes_past_the_device_limits_are_refused_with_the_limit_named() {
         panic!("{e}")
     };
     assert_eq!(*limit_name, "max_storage_buffer_binding_size");
-    assert!(e.to_string().contains("sph.surface."), "{e}");
-    // The same surface still meshes what fits.
-    let small: Vec<Vec3> = pos.iter().take(300).copied().collect();
+    assert!(e.to_string().contains("neighbours"), "{e}");
+    // The same surface still meshes what fits: a corner of the block.
+    let small: Vec<Vec3> = pos
+        .iter()
+        .filter(|p| p.max_element() < 0.045)
+        .copied()
+        .collect();
     let m = surf
         .reconstruct(&device, &queue, &small, 0.01, &SurfaceParams::default())
         .unwrap();
-    assert!(m.is_closed_manifold());
+    assert!(m.is_closed_manifold() && m.triangle_count() > 0);
 }
