@@ -169,11 +169,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .collect();
             let (c, g) = (median(cpu_ms), median(gpu_ms));
             println!(
-                "| {} | {t_label:.3} | {cell} | {} | {} / {} | {} | {c:.1} | {g:.1} | {} | {:.2} |",
+                "| {} | {t_label:.3} | {cell} | {} | {} / {}{} | {} | {c:.1} | {g:.1} | {} | {:.2} |",
                 pos.len(),
                 stats.grid.len(),
                 stats.active_bricks,
                 stats.bricks,
+                if stats.windows > 1 {
+                    format!(" in {} windows", stats.windows)
+                } else {
+                    String::new()
+                },
                 gpu_mesh.triangle_count(),
                 stage.join(", "),
                 c / g
