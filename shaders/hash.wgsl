@@ -1,7 +1,8 @@
 // Cell hash and histogram: hashes[i] = hash of particle i's cell, counts[hash] += 1.
 // `slot` is the particle's arrival order within its cell (atomic order, not deterministic);
 // the scatter pass only uses it to place particles into a cell's bucket, and ranks them by
-// index there. `counts` must be cleared before this pass.
+// index there. `clear_counts` zeroes `counts` first (a dispatch, so that a whole step can be
+// recorded in one compute pass).
 #import common
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -23,4 +24,16 @@ fn hash_count(
     let h = cell_hash(params, cell_of(params, particles[i].pos));
     hashes[i] = h;
     slot[i] = atomicAdd(&counts[h], 1u);
+}
+
+@compute @workgroup_size(WG)
+fn clear_counts(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let c = global_index(wg, nwg, lid);
+    if c < params.num_cells {
+        atomicStore(&counts[c], 0u);
+    }
 }

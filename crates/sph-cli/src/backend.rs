@@ -63,6 +63,13 @@ pub trait Solver {
     fn mean_neighbours(&mut self) -> Result<f64>;
     /// Time spent in each pass since the solver was made, in step order.
     fn pass_times(&self) -> Vec<(String, Duration)>;
+    /// Stops timing each pass, where that costs time of its own (GPU timestamps split a step
+    /// into one compute pass per stage); later steps then run as they would untimed.
+    fn stop_pass_timing(&mut self) {}
+    /// Whether [`Solver::stop_pass_timing`] changes how steps run.
+    fn pass_timing_costs(&self) -> bool {
+        false
+    }
     /// The fluid's surface mesh now; `snap` is the current snapshot. By default the CPU
     /// reference meshes the snapshot; the GPU backend meshes its own particle buffer.
     fn surface(&mut self, snap: &ParticleSnapshot, params: &SurfaceParams) -> Result<Mesh> {

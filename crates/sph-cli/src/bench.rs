@@ -55,8 +55,13 @@ struct Report<'a> {
     warmup: u64,
     steps: u64,
     dt: f32,
+    /// Wall time per step with every pass timed (GPU: one compute pass per stage).
     ms_per_step: f64,
     psps: f64,
+    /// The same steps again untimed (GPU: each chunk of steps in one compute pass), where
+    /// timing changes how steps run; `null` otherwise.
+    ms_per_step_untimed: Option<f64>,
+    psps_untimed: Option<f64>,
     mean_neighbours: f64,
     passes: Passes,
 }
@@ -92,6 +97,15 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         .map(|((name, a), (_, b))| (name, (a - b).as_secs_f64() * 1e3 / args.steps as f64))
         .collect();
     let ms_per_step = wall * 1e3 / args.steps as f64;
+    let untimed = if solver.pass_timing_costs() {
+        solver.stop_pass_timing();
+        solver.step(args.warmup)?;
+        let t = Instant::now();
+        solver.step(args.steps)?;
+        Some(t.elapsed().as_secs_f64())
+    } else {
+        None
+    };
     let mean_neighbours = solver.mean_neighbours()?;
     let report = Report {
         backend: solver.backend(),
@@ -104,6 +118,8 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         dt: solver.derived().dt,
         ms_per_step,
         psps: n as f64 * args.steps as f64 / wall,
+        ms_per_step_untimed: untimed.map(|w| w * 1e3 / args.steps as f64),
+        psps_untimed: untimed.map(|w| n as f64 * args.steps as f64 / w),
         mean_neighbours,
         passes: Passes(passes),
     };
@@ -122,8 +138,17 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     }
     println!("  {:<14}{sum:>10.3}", "sum of passes");
     println!("  {:<14}{ms_per_step:>10.3}", "total (wall)");
+    if let Some(ms) = report.ms_per_step_untimed {
+        println!(
+            "  {:<14}{ms:>10.3}   (the same steps untimed, one compute pass per chunk)",
+            "untimed (wall)"
+        );
+    }
     println!();
     println!("  particle·steps/s  {:.3e}", report.psps);
+    if let Some(psps) = report.psps_untimed {
+        println!("  untimed           {psps:.3e}");
+    }
     println!("  mean neighbours   {:.1}", report.mean_neighbours);
     Ok(())
 }

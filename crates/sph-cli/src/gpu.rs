@@ -101,6 +101,13 @@ impl Solver for Gpu {
     fn pass_times(&self) -> Vec<(String, Duration)> {
         self.times.clone()
     }
+    fn stop_pass_timing(&mut self) {
+        self.sim.disable_timestamps();
+        self.timed = false;
+    }
+    fn pass_timing_costs(&self) -> bool {
+        self.timed
+    }
     fn surface(&mut self, _snap: &ParticleSnapshot, params: &SurfaceParams) -> Result<Mesh> {
         let (device, pipelines) = (&self.ctx.device, &self.pipelines);
         let surface = self.surface.get_or_insert_with(|| {

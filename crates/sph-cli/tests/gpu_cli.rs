@@ -93,6 +93,12 @@ fn bench_json_reports_the_adapter_and_gpu_pass_times() {
         );
         assert!(passes["density"].as_f64().unwrap() > 0.0, "{j}");
         assert!(j["mean_neighbours"].as_f64().unwrap() > 10.0, "{j}");
+        // The same steps again untimed (one compute pass per chunk), with their own rate.
+        let untimed = j["ms_per_step_untimed"].as_f64().unwrap();
+        let psps = j["psps_untimed"].as_f64().unwrap();
+        assert!(untimed > 0.0, "{j}");
+        let n = j["particles"].as_f64().unwrap();
+        assert!((psps * untimed * 1e-3 / n - 1.0).abs() < 1e-9, "{j}");
     }
 }
 

@@ -9,6 +9,7 @@ pub const WORKGROUP: u32 = 256;
 /// The compiled passes. Bind group layouts are derived from the shaders (`layout: None`).
 #[derive(Clone, Debug)]
 pub struct Pipelines {
+    pub(crate) clear_counts: wgpu::ComputePipeline,
     pub(crate) hash_count: wgpu::ComputePipeline,
     pub(crate) scan_blocks: wgpu::ComputePipeline,
     pub(crate) add_offsets: wgpu::ComputePipeline,
@@ -39,6 +40,7 @@ impl Pipelines {
         let integrate = module("integrate");
         let diagnostics = module("diagnostics");
         Self {
+            clear_counts: pipeline(&hash, "clear_counts"),
             hash_count: pipeline(&hash, "hash_count"),
             scan_blocks: pipeline(&scan, "scan_blocks"),
             add_offsets: pipeline(&scan, "add_offsets"),

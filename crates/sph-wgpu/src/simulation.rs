@@ -139,6 +139,7 @@ struct Buffers {
 }
 
 struct BindGroups {
+    clear_counts: wgpu::BindGroup,
     hash: wgpu::BindGroup,
     fill_buckets: wgpu::BindGroup,
     rank: wgpu::BindGroup,
@@ -353,6 +354,11 @@ impl Simulation {
             })
         };
         let bind = BindGroups {
+            clear_counts: group(
+                "sph.bind.clear_counts",
+                &pipelines.clear_counts,
+                &[(0, &b.params), (3, &b.counts)],
+            ),
             hash: group(
                 "sph.bind.hash",
                 &pipelines.hash_count,
@@ -547,20 +553,36 @@ impl Simulation {
     }
 
     /// Records `substeps` time steps into `encoder` (nothing is submitted). The first call
-    /// also records the initial sort and evaluation.
+    /// also records the initial sort and evaluation. Timed steps (see
+    /// [`Simulation::enable_timestamps`]) give each stage a compute pass of its own, between
+    /// two timestamps; untimed ones are recorded together in one compute pass, which spares
+    /// the per-pass cost (wgpu's pass setup and validation, the driver's pass boundaries) that
+    /// dominates small scenes. Both run the same dispatches, so the results are the same.
     pub fn step(&mut self, encoder: &mut wgpu::CommandEncoder, substeps: u32) {
         self.prime(encoder);
         let mut timed: Vec<Stage> = Vec::new();
-        for _ in 0..substeps {
-            for stage in Stage::STEP {
-                let ts = self.timer.as_ref().and_then(|t| {
-                    let k = 2 * timed.len() as u32;
-                    (k + 2 <= t.capacity).then_some((&t.set, k))
-                });
-                if ts.is_some() {
+        let mut untimed = substeps;
+        if let Some(t) = &self.timer {
+            let per_step = Stage::STEP.len() as u32;
+            let timed_steps = (t.capacity / (2 * per_step)).min(substeps);
+            for _ in 0..timed_steps {
+                for stage in Stage::STEP {
+                    let ts = Some((&t.set, 2 * timed.len() as u32));
                     timed.push(stage);
+                    self.record_stage_timed(encoder, stage, ts);
                 }
-                self.record_stage_timed(encoder, stage, ts);
+            }
+            untimed -= timed_steps;
+        }
+        if untimed > 0 {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("sph.steps"),
+                timestamp_writes: None,
+            });
+            for _ in 0..untimed {
+                for stage in Stage::STEP {
+                    self.record_stage_in(&mut pass, stage);
+                }
             }
         }
         if let Some(t) = &self.timer {
@@ -572,6 +594,11 @@ impl Simulation {
             }
         }
         self.steps += substeps as u64;
+    }
+
+    /// Stops per-stage timing: later steps are recorded in one compute pass each call.
+    pub fn disable_timestamps(&mut self) {
+        self.timer = None;
     }
 
     /// Records the first evaluation if it has not been: sort, density, forces at the initial
@@ -606,9 +633,6 @@ impl Simulation {
         stage: Stage,
         ts: Option<(&wgpu::QuerySet, u32)>,
     ) {
-        if stage == Stage::Hash {
-            encoder.clear_buffer(&self.buffers.counts, 0, None);
-        }
         let label = format!("sph.{}", stage.name());
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(&label),
@@ -618,19 +642,27 @@ impl Simulation {
                 end_of_pass_write_index: Some(k + 1),
             }),
         });
+        self.record_stage_in(&mut pass, stage);
+    }
+
+    /// The dispatches of one stage, into an open compute pass.
+    fn record_stage_in(&self, pass: &mut wgpu::ComputePass<'_>, stage: Stage) {
         let (p, b, g) = (&self.pipelines, &self.bind, self.particle_groups);
         match stage {
-            Stage::Integrate => dispatch(&mut pass, &p.integrate, &b.integrate, g),
-            Stage::Hash => dispatch(&mut pass, &p.hash_count, &b.hash, g),
-            Stage::Scan => self.scan.record(p, &mut pass),
-            Stage::Scatter => {
-                dispatch(&mut pass, &p.fill_buckets, &b.fill_buckets, g);
-                dispatch(&mut pass, &p.rank, &b.rank, g);
+            Stage::Integrate => dispatch(pass, &p.integrate, &b.integrate, g),
+            Stage::Hash => {
+                dispatch(pass, &p.clear_counts, &b.clear_counts, self.cell_groups);
+                dispatch(pass, &p.hash_count, &b.hash, g);
             }
-            Stage::Reorder => dispatch(&mut pass, &p.reorder, &b.reorder, g),
-            Stage::Ranges => dispatch(&mut pass, &p.ranges, &b.ranges, self.cell_groups),
-            Stage::Density => dispatch(&mut pass, &p.density, &b.density, g),
-            Stage::Forces => dispatch(&mut pass, &p.forces, &b.forces, g),
+            Stage::Scan => self.scan.record(p, pass),
+            Stage::Scatter => {
+                dispatch(pass, &p.fill_buckets, &b.fill_buckets, g);
+                dispatch(pass, &p.rank, &b.rank, g);
+            }
+            Stage::Reorder => dispatch(pass, &p.reorder, &b.reorder, g),
+            Stage::Ranges => dispatch(pass, &p.ranges, &b.ranges, self.cell_groups),
+            Stage::Density => dispatch(pass, &p.density, &b.density, g),
+            Stage::Forces => dispatch(pass, &p.forces, &b.forces, g),
         }
     }
 
