@@ -310,8 +310,11 @@ struct Summary<'a> {
     /// particles · steps / wall_s.
     psps: f64,
     mean_neighbours: f64,
-    /// Wall time per step of each pass \[ms\].
+    /// Wall time per step of each pass \[ms\], over the first `passes_steps` steps.
     passes_ms_per_step: BTreeMap<String, f64>,
+    /// Steps the pass times come from: all of them on the CPU; on the GPU the first frame's
+    /// (timing splits a GPU step into a compute pass per stage, so later frames run untimed).
+    passes_steps: u64,
     initial: Diagnostics,
     /// One record per particle file.
     frame_log: Vec<FrameRecord>,
@@ -435,6 +438,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     let mut mesh_time = Duration::ZERO;
     let mut sim_time = Duration::ZERO;
     let passes_before = solver.pass_times();
+    let mut timed_steps: Option<u64> = None;
     let chunk = steps_per_frame.div_ceil(20);
     catch_interrupts();
     // Particle files written: frames 0 .. written - 1.
@@ -452,6 +456,10 @@ pub fn run(args: RunArgs) -> Result<()> {
                 sim_time += t.elapsed();
                 bar.inc(m);
                 left -= m;
+            }
+            if timed_steps.is_none() && solver.pass_timing_costs() {
+                timed_steps = Some(solver.steps());
+                solver.stop_pass_timing();
             }
         }
         let t = Instant::now();
@@ -513,12 +521,13 @@ pub fn run(args: RunArgs) -> Result<()> {
     } else {
         0.0
     };
+    let passes_steps = timed_steps.unwrap_or(steps);
     let passes_ms_per_step = solver
         .pass_times()
         .into_iter()
         .zip(passes_before)
         .map(|((name, after), (_, before))| {
-            let ms = (after - before).as_secs_f64() * 1e3 / steps.max(1) as f64;
+            let ms = (after - before).as_secs_f64() * 1e3 / passes_steps.max(1) as f64;
             (name, ms)
         })
         .collect();
@@ -556,6 +565,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         psps,
         mean_neighbours,
         passes_ms_per_step,
+        passes_steps,
         initial,
         frame_log,
         diagnostics,

@@ -134,6 +134,17 @@ fn gpu_and_cpu_runs_write_the_same_frames() {
         let s: Value =
             serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
         assert_eq!(s["backend"], backend);
+        // Pass times: every step on the CPU, the first frame's on the GPU (later frames run
+        // untimed, in one compute pass per chunk of steps).
+        let per_frame = s["steps_per_frame"].as_u64().unwrap();
+        let steps = s["steps"].as_u64().unwrap();
+        assert_eq!(steps, 2 * per_frame);
+        let timed = if backend == "gpu" { per_frame } else { steps };
+        assert_eq!(s["passes_steps"], timed, "{backend}");
+        assert!(
+            s["passes_ms_per_step"]["forces"].as_f64().unwrap() > 0.0,
+            "{backend}"
+        );
     }
     // The passes agree with their CPU twins to rounding, so the frames agree closely.
     let (c, g) = (&frames[0], &frames[1]);
