@@ -71,9 +71,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut own = None;
         let pos: Vec<glam::Vec3> = if time > 0.0 {
             let mut s = Simulation::new(&gpu.device, &pipelines, &scene)?;
+            // Untimed steps run in one compute pass per submission: the quickest way there.
+            s.disable_timestamps();
             while s.time() < time {
                 let mut enc = gpu.device.create_command_encoder(&Default::default());
-                s.step(&mut enc, 20);
+                s.step(&mut enc, 100);
                 gpu.queue.submit([enc.finish()]);
             }
             let pos = s.read_particles(&gpu.device, &gpu.queue)?.pos;
