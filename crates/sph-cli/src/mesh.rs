@@ -1,5 +1,6 @@
 //! `sph mesh`: the surface mesh of an existing particle file (a frame of `sph run`, or another
-//! tool's PLY with `x y z`), on the CPU reference or the GPU.
+//! tool's PLY with `x y z`), or of a whole sequence of them (`particles_{}.ply`), on the CPU
+//! reference or the GPU (set up once for a sequence, its buffers reused frame to frame).
 
 use crate::backend::BackendKind;
 use anyhow::{bail, Context, Result};
@@ -45,9 +46,12 @@ impl SurfaceArgs {
 #[derive(Args, Debug)]
 pub struct MeshArgs {
     /// Particle file: PLY (a vertex element with x y z), binary legacy VTK, or raw XYZ
-    /// (little-endian f32 triplets), by extension.
+    /// (little-endian f32 triplets), by extension. A `{}` in the file name (as in
+    /// `particles_{}.ply` or splashsurf's `frame_{}.xyz`) meshes every file it matches, a
+    /// number standing for the `{}`, in frame order.
     pub particles: PathBuf,
-    /// Mesh to write: `.obj` (v, vn, f a//a) or `.ply` (binary); written atomically.
+    /// Mesh to write: `.obj` (v, vn, f a//a) or `.ply` (binary); written atomically. For a
+    /// sequence it holds a `{}` too (`mesh_{}.obj`), which gets each frame's number as written.
     pub output: PathBuf,
     #[command(flatten)]
     pub surface: SurfaceArgs,
@@ -181,6 +185,216 @@ pub fn write_mesh(path: &Path, mesh: &Mesh, comments: &[&str]) -> Result<()> {
     Ok(())
 }
 
+/// Where meshes are made: chosen once, the GPU's pipelines and buffers kept across frames.
+enum Mesher {
+    Cpu,
+    Gpu(Box<GpuMesher>),
+}
+
+impl Mesher {
+    fn new(backend: BackendKind) -> Result<Self> {
+        Ok(match backend {
+            BackendKind::Cpu => Self::Cpu,
+            BackendKind::Gpu => Self::Gpu(Box::new(GpuMesher::new(sph_wgpu::create_headless()?))),
+            BackendKind::Auto => match crate::backend::auto_context("meshing") {
+                Some(ctx) => Self::Gpu(Box::new(GpuMesher::new(ctx))),
+                None => Self::Cpu,
+            },
+        })
+    }
+
+    fn adapter(&self) -> String {
+        match self {
+            Self::Cpu => crate::backend::cpu_adapter(),
+            Self::Gpu(g) => g.adapter(),
+        }
+    }
+
+    fn mesh(&mut self, pos: &[Vec3], spacing: f32, params: &SurfaceParams) -> Result<Mesh> {
+        match self {
+            Self::Cpu => Ok(reconstruct(pos, spacing, params)?),
+            Self::Gpu(g) => g.mesh(pos, spacing, params),
+        }
+    }
+}
+
+/// The `{}` that names a sequence of frames, as in splashsurf's `frame_{}.xyz`.
+const FRAME: &str = "{}";
+
+/// The files a pattern with one `{}` in its file name matches, the `{}` standing for a
+/// number: (the number as written, the file), in frame order.
+fn frames_matching(pattern: &Path) -> Result<Vec<(String, PathBuf)>> {
+    let name = pattern
+        .file_name()
+        .and_then(|n| n.to_str())
+        .filter(|n| n.matches(FRAME).count() == 1)
+        .with_context(|| {
+            format!(
+                "{}: a sequence needs one `{FRAME}` in the file name (as in particles_{FRAME}.ply)",
+                pattern.display()
+            )
+        })?;
+    let (prefix, suffix) = name.split_once(FRAME).expect("one `{}`");
+    let dir = match pattern.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if dir.to_string_lossy().contains(FRAME) {
+        bail!(
+            "{}: `{FRAME}` may stand only in the file name, not in a folder",
+            pattern.display()
+        );
+    }
+    let entries =
+        std::fs::read_dir(dir).with_context(|| format!("cannot list {}", dir.display()))?;
+    let mut frames = Vec::new();
+    for entry in entries {
+        let entry = entry.with_context(|| format!("cannot list {}", dir.display()))?;
+        let file = entry.file_name();
+        let Some(file) = file.to_str() else { continue };
+        let number = file
+            .strip_prefix(prefix)
+            .and_then(|rest| rest.strip_suffix(suffix))
+            .filter(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()));
+        if let Some(number) = number {
+            frames.push((number.to_owned(), dir.join(file)));
+        }
+    }
+    if frames.is_empty() {
+        bail!(
+            "no file in {} matches {name} (`{FRAME}` standing for a frame number)",
+            dir.display()
+        );
+    }
+    // By value, then as written: 9 before 10, and 007 beside 7 in a fixed order.
+    frames.sort_by(|a, b| {
+        let value = |n: &str| n.trim_start_matches('0').len();
+        (value(&a.0), a.0.trim_start_matches('0'), &a.0).cmp(&(
+            value(&b.0),
+            b.0.trim_start_matches('0'),
+            &b.0,
+        ))
+    });
+    Ok(frames)
+}
+
+/// The output name of one frame: every `{}` of the pattern replaced by its number.
+fn frame_output(pattern: &Path, number: &str) -> PathBuf {
+    PathBuf::from(pattern.to_string_lossy().replace(FRAME, number))
+}
+
+/// True when `a` and `b` are one existing file.
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
+}
+
+/// What one mesh took, for the sequence's totals.
+#[derive(Default)]
+struct Spent {
+    read_s: f64,
+    mesh_s: f64,
+    write_s: f64,
+}
+
+/// Meshes one particle file into `output`; `verbose` prints the grid and settings first.
+fn mesh_file(
+    particles: &Path,
+    output: &Path,
+    args: &MeshArgs,
+    params: &SurfaceParams,
+    mesher: &mut Option<Mesher>,
+    verbose: bool,
+) -> Result<Spent> {
+    let t = Instant::now();
+    let (pos, comments) = read_positions(particles)
+        .with_context(|| format!("cannot read particles from {}", particles.display()))?;
+    let read_s = t.elapsed().as_secs_f64();
+    let (spacing, how) = match (args.spacing, spacing_comment(&comments)) {
+        (Some(s), _) => (s, "given"),
+        (None, Some(s)) => (s, "from the file"),
+        (None, None) => (
+            estimate_spacing(&pos).with_context(|| {
+                format!(
+                    "{} holds {} particles: too few to estimate their spacing; pass --spacing",
+                    particles.display(),
+                    pos.len()
+                )
+            })?,
+            "estimated: median nearest-neighbour distance",
+        ),
+    };
+    let grid = surface_grid(&pos, spacing, params)
+        .with_context(|| format!("cannot mesh {}", particles.display()))?;
+    if verbose {
+        println!(
+            "sph mesh: {} particles from {} (read in {read_s:.2} s), spacing {spacing} m ({how})",
+            pos.len(),
+            particles.display()
+        );
+        if let Some(g) = grid {
+            println!(
+                "  radius {} Δx, cell {} Δx, iso {}: grid {}×{}×{} points",
+                params.radius, params.cell, params.iso, g.dims.x, g.dims.y, g.dims.z
+            );
+        }
+    }
+    // The backend is set up after the first file reads, so a bad file fails before any GPU.
+    let mesher = match mesher {
+        Some(m) => m,
+        None => mesher.insert(Mesher::new(args.backend)?),
+    };
+    let t = Instant::now();
+    let m = mesher
+        .mesh(&pos, spacing, params)
+        .with_context(|| format!("cannot mesh {}", particles.display()))?;
+    let mesh_s = t.elapsed().as_secs_f64();
+    let adapter = mesher.adapter();
+    let c = [
+        format!("surface of {}", particles.display()),
+        format!("spacing {spacing} m"),
+        format!(
+            "radius {} cell {} iso {} (spacings)",
+            params.radius, params.cell, params.iso
+        ),
+        format!("adapter {adapter}"),
+    ];
+    let c: Vec<&str> = c.iter().map(String::as_str).collect();
+    let t = Instant::now();
+    write_mesh(output, &m, &c)?;
+    let write_s = t.elapsed().as_secs_f64();
+    let closed = match m.check_closed_manifold() {
+        Ok(()) => "closed manifold".to_owned(),
+        Err(e) => format!("NOT closed: {e}"),
+    };
+    if verbose {
+        println!(
+            "  {} vertices, {} triangles, volume {:.6e} m³, {closed} ({mesh_s:.3} s on {adapter})",
+            m.positions.len(),
+            m.triangle_count(),
+            m.volume(),
+        );
+        println!("  wrote {}", output.display());
+    } else {
+        println!(
+            "  {} -> {}: {} particles, {} vertices, {} triangles, volume {:.6e} m³, {closed} ({mesh_s:.3} s)",
+            particles.display(),
+            output.display(),
+            pos.len(),
+            m.positions.len(),
+            m.triangle_count(),
+            m.volume(),
+        );
+    }
+    Ok(Spent {
+        read_s,
+        mesh_s,
+        write_s,
+    })
+}
+
 pub fn mesh(args: MeshArgs) -> Result<()> {
     let params = args.surface.params()?;
     // Refuse a bad output name before any work.
@@ -194,78 +408,78 @@ pub fn mesh(args: MeshArgs) -> Result<()> {
             args.output.display()
         );
     }
-    let t = Instant::now();
-    let (pos, comments) = read_positions(&args.particles)
-        .with_context(|| format!("cannot read particles from {}", args.particles.display()))?;
-    let read_s = t.elapsed().as_secs_f64();
-    let (spacing, how) = match (args.spacing, spacing_comment(&comments)) {
-        (Some(s), _) => (s, "given"),
-        (None, Some(s)) => (s, "from the file"),
-        (None, None) => (
-            estimate_spacing(&pos).with_context(|| {
-                format!(
-                    "{} holds {} particles: too few to estimate their spacing; pass --spacing",
-                    args.particles.display(),
-                    pos.len()
-                )
-            })?,
-            "estimated: median nearest-neighbour distance",
-        ),
-    };
-    let grid = surface_grid(&pos, spacing, &params)
-        .with_context(|| format!("cannot mesh {}", args.particles.display()))?;
-    println!(
-        "sph mesh: {} particles from {} (read in {read_s:.2} s), spacing {spacing} m ({how})",
-        pos.len(),
-        args.particles.display()
-    );
-    if let Some(g) = grid {
-        println!(
-            "  radius {} Δx, cell {} Δx, iso {}: grid {}×{}×{} points",
-            params.radius, params.cell, params.iso, g.dims.x, g.dims.y, g.dims.z
+    let sequence = args.particles.to_string_lossy().contains(FRAME);
+    let numbered = args.output.to_string_lossy().contains(FRAME);
+    let mut mesher = None;
+    if !sequence {
+        if numbered {
+            bail!(
+                "{} numbers its frames with `{FRAME}` but {} is one file: give the particles as a sequence too (particles_{FRAME}.ply)",
+                args.output.display(),
+                args.particles.display()
+            );
+        }
+        if same_file(&args.particles, &args.output) {
+            bail!(
+                "{}: the mesh would overwrite its own particle file",
+                args.output.display()
+            );
+        }
+        mesh_file(
+            &args.particles,
+            &args.output,
+            &args,
+            &params,
+            &mut mesher,
+            true,
+        )?;
+        return Ok(());
+    }
+    if !numbered {
+        bail!(
+            "{} is a sequence: the output needs a `{FRAME}` too, for each frame's number (mesh_{FRAME}.obj)",
+            args.particles.display()
         );
     }
-    let cpu = || -> Result<(Mesh, String, f64)> {
-        let t = Instant::now();
-        let m = reconstruct(&pos, spacing, &params)?;
-        Ok((m, crate::backend::cpu_adapter(), t.elapsed().as_secs_f64()))
-    };
-    let gpu = |ctx| -> Result<(Mesh, String, f64)> {
-        let mut g = GpuMesher::new(ctx);
-        let t = Instant::now();
-        let m = g.mesh(&pos, spacing, &params)?;
-        Ok((m, g.adapter(), t.elapsed().as_secs_f64()))
-    };
-    let (m, adapter, mesh_s) = match args.backend {
-        BackendKind::Cpu => cpu()?,
-        BackendKind::Gpu => gpu(sph_wgpu::create_headless()?)?,
-        BackendKind::Auto => match crate::backend::auto_context("meshing") {
-            Some(ctx) => gpu(ctx)?,
-            None => cpu()?,
-        },
-    };
-    let c = [
-        format!("surface of {}", args.particles.display()),
-        format!("spacing {spacing} m"),
-        format!(
-            "radius {} cell {} iso {} (spacings)",
-            params.radius, params.cell, params.iso
-        ),
-        format!("adapter {adapter}"),
-    ];
-    let c: Vec<&str> = c.iter().map(String::as_str).collect();
-    write_mesh(&args.output, &m, &c)?;
-    println!(
-        "  {} vertices, {} triangles, volume {:.6e} m³, {} ({mesh_s:.3} s on {adapter})",
-        m.positions.len(),
-        m.triangle_count(),
-        m.volume(),
-        match m.check_closed_manifold() {
-            Ok(()) => "closed manifold".to_owned(),
-            Err(e) => format!("NOT closed: {e}"),
+    let frames = frames_matching(&args.particles)?;
+    let jobs: Vec<(PathBuf, PathBuf)> = frames
+        .iter()
+        .map(|(number, input)| (input.clone(), frame_output(&args.output, number)))
+        .collect();
+    // Every name checked before the first mesh, so a clash costs no work and no file.
+    for (input, output) in &jobs {
+        if same_file(input, output) {
+            bail!(
+                "{}: the mesh would overwrite its own particle file",
+                output.display()
+            );
         }
+    }
+    println!(
+        "sph mesh: {} frames matching {}, radius {} Δx, cell {} Δx, iso {}",
+        jobs.len(),
+        args.particles.display(),
+        params.radius,
+        params.cell,
+        params.iso
     );
-    println!("  wrote {}", args.output.display());
+    let t = Instant::now();
+    let mut total = Spent::default();
+    for (input, output) in &jobs {
+        let s = mesh_file(input, output, &args, &params, &mut mesher, false)?;
+        total.read_s += s.read_s;
+        total.mesh_s += s.mesh_s;
+        total.write_s += s.write_s;
+    }
+    println!(
+        "  {} meshes in {:.2} s on {}: read {:.2} s, mesh {:.2} s, write {:.2} s",
+        jobs.len(),
+        t.elapsed().as_secs_f64(),
+        mesher.as_ref().map_or_else(String::new, Mesher::adapter),
+        total.read_s,
+        total.mesh_s,
+        total.write_s
+    );
     Ok(())
 }
 

@@ -289,3 +289,130 @@ fn bad_input_fails_clearly_and_leaves_the_earlier_mesh() {
     assert!(e.contains("`iso` = 0"), "{e}");
     assert!(!none.exists());
 }
+
+#[test]
+fn mesh_subcommand_meshes_a_whole_sequence_in_frame_order() {
+    let dir = scratch("sequence");
+    let frames = dir.join("frames");
+    run(&frames, &["--format", "xyz"]);
+    // Files the pattern must pass over: another extension, a name that is not a number.
+    fs::write(frames.join("particles_0001.ply"), b"not this one").unwrap();
+    fs::write(frames.join("particles_last.xyz"), b"nor this").unwrap();
+    let meshes = dir.join("meshes");
+    fs::create_dir_all(&meshes).unwrap();
+    let pattern = frames.join("particles_{}.xyz");
+    let pattern = pattern.to_str().unwrap();
+    let out_pattern = meshes.join("surface_{}.ply");
+    let out = ok(&sph(&[
+        "mesh",
+        pattern,
+        out_pattern.to_str().unwrap(),
+        "--backend",
+        "gpu",
+        "--spacing",
+        "0.02",
+    ]));
+    assert!(out.contains("3 frames matching"), "{out}");
+    assert_eq!(
+        names(&meshes),
+        ["surface_0000.ply", "surface_0001.ply", "surface_0002.ply"]
+    );
+    // In frame order, each as `sph mesh` makes it alone (on the CPU: same mesh counts).
+    let order: Vec<usize> = (0..=2)
+        .map(|k| out.find(&format!("particles_{k:04}.xyz ->")).unwrap())
+        .collect();
+    assert!(order.windows(2).all(|w| w[0] < w[1]), "{out}");
+    for k in 0..=2 {
+        let one = dir.join(format!("one_{k}.ply"));
+        let frame = frames.join(format!("particles_{k:04}.xyz"));
+        ok(&sph(&[
+            "mesh",
+            frame.to_str().unwrap(),
+            one.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--spacing",
+            "0.02",
+        ]));
+        let faces = |p: &Path| -> usize {
+            let bytes = fs::read(p).unwrap();
+            String::from_utf8_lossy(&bytes[..bytes.len().min(600)])
+                .lines()
+                .find_map(|l| l.strip_prefix("element face "))
+                .unwrap()
+                .parse()
+                .unwrap()
+        };
+        let seq = meshes.join(format!("surface_{k:04}.ply"));
+        assert_eq!(faces(&seq), faces(&one), "frame {k}");
+        assert!(faces(&seq) > 1000);
+    }
+
+    // Frame numbers sort by value: 9 before 10.
+    let loose = dir.join("loose");
+    fs::create_dir_all(&loose).unwrap();
+    for k in [10, 9] {
+        fs::copy(
+            frames.join("particles_0001.xyz"),
+            loose.join(format!("f{k}.xyz")),
+        )
+        .unwrap();
+    }
+    let out = ok(&sph(&[
+        "mesh",
+        loose.join("f{}.xyz").to_str().unwrap(),
+        loose.join("m{}.obj").to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--spacing",
+        "0.02",
+    ]));
+    assert!(
+        out.find("f9.xyz").unwrap() < out.find("f10.xyz").unwrap(),
+        "{out}"
+    );
+    closed(&read_obj_file(&loose.join("m9.obj")).unwrap(), "m9");
+    closed(&read_obj_file(&loose.join("m10.obj")).unwrap(), "m10");
+
+    // Mismatched patterns, no match, a `{}` in a folder, a mesh over its own particles:
+    // refused before any file is written.
+    let before = names(&meshes);
+    let one_out = meshes.join("single.obj");
+    let e = fails(&sph(&["mesh", pattern, one_out.to_str().unwrap()]));
+    assert!(e.contains("needs a `{}` too"), "{e}");
+    let frame = frames.join("particles_0000.xyz");
+    let e = fails(&sph(&[
+        "mesh",
+        frame.to_str().unwrap(),
+        out_pattern.to_str().unwrap(),
+    ]));
+    assert!(e.contains("is one file"), "{e}");
+    let e = fails(&sph(&[
+        "mesh",
+        frames.join("nothing_{}.xyz").to_str().unwrap(),
+        out_pattern.to_str().unwrap(),
+    ]));
+    assert!(
+        e.contains("no file in") && e.contains("nothing_{}.xyz"),
+        "{e}"
+    );
+    let e = fails(&sph(&[
+        "mesh",
+        dir.join("{}").join("particles_{}.xyz").to_str().unwrap(),
+        out_pattern.to_str().unwrap(),
+    ]));
+    assert!(e.contains("only in the file name"), "{e}");
+    let ply_frames = dir.join("ply");
+    run(&ply_frames, &[]);
+    let own = ply_frames.join("particles_{}.ply");
+    let e = fails(&sph(&[
+        "mesh",
+        own.to_str().unwrap(),
+        own.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]));
+    assert!(e.contains("overwrite its own particle file"), "{e}");
+    assert!(read_particles_file(&ply_frames.join("particles_0000.ply")).is_ok());
+    assert_eq!(names(&meshes), before);
+}
