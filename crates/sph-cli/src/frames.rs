@@ -1,5 +1,5 @@
 //! The files `sph run` writes per frame: particles as PLY, VTK or XYZ (`--format`), and with
-//! `--mesh` the surface as `mesh_0000.obj`.
+//! `--mesh` the surface as `mesh_0000.obj` (or binary `mesh_0000.ply`, `--mesh-format`).
 
 use anyhow::Result;
 use clap::ValueEnum;
@@ -35,9 +35,27 @@ pub fn particle_name(k: u32, format: ParticleFormat) -> String {
     format!("particles_{k:04}.{}", format.name())
 }
 
-/// `mesh_0007.obj`.
-pub fn mesh_name(k: u32) -> String {
-    format!("mesh_{k:04}.obj")
+/// `--mesh-format` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MeshFormat {
+    /// Wavefront OBJ text: v, vn, f a//a (Blender, ParaView, MeshLab, any mesh tool).
+    Obj,
+    /// Binary PLY with normals: about a quarter of the OBJ's bytes, and quicker to write.
+    Ply,
+}
+
+impl MeshFormat {
+    pub fn name(self) -> &'static str {
+        match self {
+            MeshFormat::Obj => "obj",
+            MeshFormat::Ply => "ply",
+        }
+    }
+}
+
+/// `mesh_0007.obj` and the like.
+pub fn mesh_name(k: u32, format: MeshFormat) -> String {
+    format!("mesh_{k:04}.{}", format.name())
 }
 
 /// Writes one frame's particles atomically in `format` (XYZ holds no comments).

@@ -1,7 +1,7 @@
 //! `sph run`: simulate a scene, write one particle file per frame and a summary.
 
 use crate::backend::{self, BackendKind};
-use crate::frames::{self, ParticleFormat};
+use crate::frames::{self, MeshFormat, ParticleFormat};
 use crate::mesh::SurfaceArgs;
 use anyhow::{bail, ensure, Context, Result};
 use clap::{Args, ValueEnum};
@@ -121,6 +121,9 @@ pub struct RunArgs {
     /// Also write each frame's surface mesh, mesh_0000.obj … (on the GPU with --backend gpu).
     #[arg(long)]
     pub mesh: bool,
+    /// Format of the --mesh files.
+    #[arg(long, value_enum, default_value = "obj", requires = "mesh")]
+    pub mesh_format: MeshFormat,
     #[command(flatten)]
     pub surface: SurfaceArgs,
     /// Also write each frame rendered as sph-viewer draws it, frame_0000.png … (needs an adapter).
@@ -296,6 +299,8 @@ struct Summary<'a> {
     particle_format: &'static str,
     /// Surface meshes written (frames + 1 with --mesh, else 0).
     mesh_files: u32,
+    /// Their format, "obj" or "ply" (null without --mesh).
+    mesh_format: Option<&'static str>,
     /// Wall time spent meshing, part of io_s \[s\].
     mesh_s: f64,
     fps: f64,
@@ -386,8 +391,8 @@ pub fn run(args: RunArgs) -> Result<()> {
     if args.mesh {
         println!(
             "  meshes {} … {} (radius {} Δx, cell {} Δx, iso {})",
-            frames::mesh_name(0),
-            frames::mesh_name(args.frames),
+            frames::mesh_name(0, args.mesh_format),
+            frames::mesh_name(args.frames, args.mesh_format),
             surface.radius,
             surface.cell,
             surface.iso
@@ -489,7 +494,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             let mesh = solver
                 .surface(&snap, &surface)
                 .with_context(|| format!("cannot mesh frame {k}"))?;
-            crate::mesh::write_mesh(&out.join(frames::mesh_name(k)), &mesh, &c)?;
+            crate::mesh::write_mesh(&out.join(frames::mesh_name(k, args.mesh_format)), &mesh, &c)?;
             mesh_time += tm.elapsed();
         }
         if let Some(pngs) = pngs.as_mut() {
@@ -556,6 +561,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         particle_files: written,
         particle_format: args.format.name(),
         mesh_files: if args.mesh { written } else { 0 },
+        mesh_format: args.mesh.then(|| args.mesh_format.name()),
         mesh_s: mesh_time.as_secs_f64(),
         fps: args.fps,
         frame_interval_s: frame_interval,

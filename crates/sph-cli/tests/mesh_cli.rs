@@ -416,3 +416,37 @@ fn mesh_subcommand_meshes_a_whole_sequence_in_frame_order() {
     assert!(read_particles_file(&ply_frames.join("particles_0000.ply")).is_ok());
     assert_eq!(names(&meshes), before);
 }
+
+#[test]
+fn run_writes_binary_ply_meshes_with_mesh_format_ply() {
+    let (o, p) = (scratch("run-mesh-obj"), scratch("run-mesh-ply"));
+    let so = run(&o, &["--mesh"]);
+    let sp = run(&p, &["--mesh", "--mesh-format", "ply"]);
+    assert_eq!(so["mesh_format"], "obj");
+    assert_eq!(sp["mesh_format"], "ply");
+    assert_eq!(sp["mesh_files"], 3);
+    for k in 0..=2 {
+        let obj = read_obj_file(&o.join(format!("mesh_{k:04}.obj"))).unwrap();
+        let path = p.join(format!("mesh_{k:04}.ply"));
+        assert!(!p.join(format!("mesh_{k:04}.obj")).exists());
+        // Same run, same mesh: the PLY's vertices are the OBJ's, its face count the OBJ's.
+        let ply = read_particles_file(&path).unwrap();
+        assert_eq!(ply.pos, obj.positions, "frame {k}");
+        let bytes = fs::read(&path).unwrap();
+        let faces: usize = String::from_utf8_lossy(&bytes[..bytes.len().min(600)])
+            .lines()
+            .find_map(|l| l.strip_prefix("element face "))
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert_eq!(faces, obj.triangle_count(), "frame {k}");
+        let obj_bytes = fs::metadata(o.join(format!("mesh_{k:04}.obj")))
+            .unwrap()
+            .len();
+        assert!((bytes.len() as u64) < obj_bytes / 2, "frame {k}");
+    }
+    // The format alone, without --mesh, is a mistake worth saying.
+    let e = sph(&["run", "--mesh-format", "ply", "--frames", "1"]);
+    assert!(!e.status.success());
+    assert!(String::from_utf8_lossy(&e.stderr).contains("--mesh"));
+}
