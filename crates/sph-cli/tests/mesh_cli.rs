@@ -240,13 +240,20 @@ fn bad_input_fails_clearly_and_leaves_the_earlier_mesh() {
         ]));
         assert!(e.contains("cut.ply") && e.contains("truncated"), "{e}");
     }
-    // Not a particle file, a missing one, a bad setting, an unknown output format.
+    // Not a particle file, a missing one, a bad setting, an unknown output format, a mesh
+    // over its own particles.
+    let e = fails(&sph(&[
+        "mesh",
+        out.to_str().unwrap(),
+        dir.join("other.obj").to_str().unwrap(),
+    ]));
+    assert!(e.contains("not a PLY file"), "{e}");
     let e = fails(&sph(&[
         "mesh",
         out.to_str().unwrap(),
         out.to_str().unwrap(),
     ]));
-    assert!(e.contains("not a PLY file"), "{e}");
+    assert!(e.contains("overwrite its own particle file"), "{e}");
     let e = fails(&sph(&["mesh", "/no/such.ply", out.to_str().unwrap()]));
     assert!(e.contains("/no/such.ply"), "{e}");
     let f = frame.to_str().unwrap();
@@ -269,7 +276,7 @@ fn bad_input_fails_clearly_and_leaves_the_earlier_mesh() {
         before,
         "the earlier mesh is intact"
     );
-    assert!(!dir.join("out.stl").exists());
+    assert!(!dir.join("out.stl").exists() && !dir.join("other.obj").exists());
     assert!(
         !names(&dir).iter().any(|n| n.ends_with(".tmp")),
         "{:?}",
