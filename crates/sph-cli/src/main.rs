@@ -9,6 +9,7 @@ mod mesh;
 mod png;
 mod run;
 mod scenes;
+mod writer;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

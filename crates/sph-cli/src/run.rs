@@ -3,6 +3,7 @@
 use crate::backend::{self, BackendKind};
 use crate::frames::{self, MeshFormat, ParticleFormat};
 use crate::mesh::SurfaceArgs;
+use crate::writer::FrameWriter;
 use anyhow::{bail, ensure, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -303,6 +304,9 @@ struct Summary<'a> {
     mesh_format: Option<&'static str>,
     /// Wall time spent meshing, part of io_s \[s\].
     mesh_s: f64,
+    /// Wall time the writer thread spent writing the particle and mesh files, while the
+    /// solver stepped on (only the part it had to wait for is in io_s) \[s\].
+    write_s: f64,
     fps: f64,
     /// Simulated time between frames: steps_per_frame · dt \[s\].
     frame_interval_s: f64,
@@ -310,7 +314,8 @@ struct Summary<'a> {
     simulated_time_s: f64,
     /// Wall time spent stepping \[s\].
     wall_s: f64,
-    /// Wall time spent on the frames: read-back, measures, writing the files \[s\].
+    /// Wall time spent on the frames: read-back, meshing, measures, pictures, and waiting
+    /// for the writer thread \[s\].
     io_s: f64,
     /// particles · steps / wall_s.
     psps: f64,
@@ -446,8 +451,9 @@ pub fn run(args: RunArgs) -> Result<()> {
     let mut timed_steps: Option<u64> = None;
     let chunk = steps_per_frame.div_ceil(20);
     catch_interrupts();
-    // Particle files written: frames 0 .. written - 1.
-    let mut written = 0u32;
+    // Frames handed to the writer thread: 0 .. submitted - 1.
+    let mut submitted = 0u32;
+    let mut writer = FrameWriter::new()?;
     'frames: for k in 0..=args.frames {
         if k > 0 {
             let mut left = steps_per_frame;
@@ -485,18 +491,16 @@ pub fn run(args: RunArgs) -> Result<()> {
                 k as f64 * frame_interval
             );
         }
-        let path = out.join(frame_name(k, args.format));
-        let c = comments(k, k as f64 * frame_interval);
-        let c: Vec<&str> = c.iter().map(String::as_str).collect();
-        frames::write_particles(args.format, &path, &snap, &c)?;
-        if args.mesh {
+        let mesh = if args.mesh {
             let tm = Instant::now();
             let mesh = solver
                 .surface(&snap, &surface)
                 .with_context(|| format!("cannot mesh frame {k}"))?;
-            crate::mesh::write_mesh(&out.join(frames::mesh_name(k, args.mesh_format)), &mesh, &c)?;
             mesh_time += tm.elapsed();
-        }
+            Some((out.join(frames::mesh_name(k, args.mesh_format)), mesh))
+        } else {
+            None
+        };
         if let Some(pngs) = pngs.as_mut() {
             pngs.write(&out.join(crate::png::png_name(k)), &snap)
                 .with_context(|| format!("cannot render frame {k}"))?;
@@ -509,11 +513,32 @@ pub fn run(args: RunArgs) -> Result<()> {
             &d,
             &p,
         ));
+        // The files go to disk while the solver steps on to the next frame.
+        let path = out.join(frame_name(k, args.format));
+        let c = comments(k, k as f64 * frame_interval);
+        let format = args.format;
+        writer.write(move || {
+            let c: Vec<&str> = c.iter().map(String::as_str).collect();
+            frames::write_particles(format, &path, &snap, &c)?;
+            if let Some((path, mesh)) = mesh {
+                crate::mesh::write_mesh(&path, &mesh, &c)?;
+            }
+            Ok(())
+        })?;
         io_time += t.elapsed();
-        written = k + 1;
+        submitted = k + 1;
         bar.set_message(format!("frame {k}/{}", args.frames));
     }
+    let t = Instant::now();
+    let files = writer.finish();
+    io_time += t.elapsed();
     bar.finish_and_clear();
+    if let Some(e) = files.error {
+        return Err(e);
+    }
+    // Particle files written: frames 0 .. written - 1.
+    let written = files.frames;
+    debug_assert_eq!(written, submitted);
     // A Ctrl-C after the last frame's files changes nothing.
     let stopped = interrupted() && written <= args.frames;
 
@@ -563,6 +588,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         mesh_files: if args.mesh { written } else { 0 },
         mesh_format: args.mesh.then(|| args.mesh_format.name()),
         mesh_s: mesh_time.as_secs_f64(),
+        write_s: files.busy.as_secs_f64(),
         fps: args.fps,
         frame_interval_s: frame_interval,
         simulated_time_s: steps as f64 * dt as f64,
@@ -583,9 +609,10 @@ pub fn run(args: RunArgs) -> Result<()> {
     })?;
 
     println!(
-        "{}: {steps} steps in {wall_s:.2} s ({psps:.3e} particle·steps/s), writing {:.2} s; {written} particle files and {}",
+        "{}: {steps} steps in {wall_s:.2} s ({psps:.3e} particle·steps/s), frames {:.2} s (files {:.2} s, beside the steps); {written} particle files and {}",
         if stopped { "interrupted" } else { "done" },
         io_time.as_secs_f64(),
+        files.busy.as_secs_f64(),
         summary_path.display()
     );
     println!(
