@@ -87,12 +87,12 @@ fn vertices(
             // No gradient to go by: from the inside end to the outside end.
             n[a] = select(-1.0, 1.0, here);
         }
-        positions[3u * v] = p.x;
-        positions[3u * v + 1u] = p.y;
-        positions[3u * v + 2u] = p.z;
-        normals[3u * v] = n.x;
-        normals[3u * v + 1u] = n.y;
-        normals[3u * v + 2u] = n.z;
+        positions[3u * (v - surf.vertex_offset)] = p.x;
+        positions[3u * (v - surf.vertex_offset) + 1u] = p.y;
+        positions[3u * (v - surf.vertex_offset) + 2u] = p.z;
+        normals[3u * (v - surf.vertex_offset)] = n.x;
+        normals[3u * (v - surf.vertex_offset) + 1u] = n.y;
+        normals[3u * (v - surf.vertex_offset) + 2u] = n.z;
         v += 1u;
     }
 }
@@ -135,7 +135,7 @@ fn triangles(
             let word = select(c.x, c.y, slot >= 8u);
             let edge = (word >> (4u * (slot % 8u))) & 15u;
             let e = tables.edges[edge];
-            indices[3u * (base + t) + k] = edge_vertex(g + e.xyz, e.w);
+            indices[3u * (base + t - surf.triangle_offset) + k] = edge_vertex(g + e.xyz, e.w);
         }
     }
 }

@@ -11,7 +11,8 @@
 // each window owns a run of slots (own_first, own_slots) and binds the per-point arrays from
 // slot bound_first on for bound_slots slots: its own slots and every active brick next to them
 // (brick index within ±(1 + bricks.x + bricks.x·bricks.y)), so a window reads its neighbours'
-// values but writes only its own. One window binds everything when it fits.
+// values but writes only its own. One window binds everything when it fits. Emission may cut
+// a window further, by the mesh's own arrays (vertex_offset, triangle_offset).
 
 const BRICK: u32 = 8u;
 const BRICK_POINTS: u32 = 512u;
@@ -51,7 +52,14 @@ struct SurfaceParams {
     // The brick z-layers of its own slots (the splat skips particles' planes outside).
     own_bz_lo: u32,
     own_bz_hi: u32,
+    // The first vertex and the first triangle that the mesh's own bindings (positions,
+    // normals, indices) start at: 0 unless those pass the size limit too, and emission runs
+    // in windows of its own.
+    vertex_offset: u32,
+    triangle_offset: u32,
     _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> surf: SurfaceParams;

@@ -176,10 +176,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 stats.grid.len(),
                 stats.active_bricks,
                 stats.bricks,
-                if stats.windows > 1 {
-                    format!(" in {} windows", stats.windows)
-                } else {
-                    String::new()
+                match (stats.windows, stats.mesh_windows) {
+                    (1, 0 | 1) => String::new(),
+                    (w, m) if m == w => format!(" in {w} windows"),
+                    (w, m) => format!(" in {w} windows ({m} for the mesh)"),
                 },
                 gpu_mesh.triangle_count(),
                 stage.join(", "),

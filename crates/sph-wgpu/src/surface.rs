@@ -43,8 +43,10 @@
 //! cell passes then run over [`Window`]s, runs of slots planned by [`plan_windows`], each
 //! binding the arrays' range of its own slots and their neighbours'; every window's splat
 //! precedes every classification, every window's vertices every triangle, so the mesh is the
-//! same bit for bit (tested). Only the mesh's own arrays (positions, normals, indices) are
-//! bound whole.
+//! same bit for bit (tested). The mesh's own arrays (positions, normals, indices: 11M
+//! vertices or triangles in 128 MiB) likewise: when they pass the limit, emission cuts each
+//! window's slots into [`MeshWindow`]s ([`plan_mesh_windows`], from each slot's first vertex
+//! and triangle, read back), each binding the arrays from its own first vertex and triangle.
 //!
 //! Vertices are ordered by active brick (brick index ascending), then by point within the
 //! brick (x fastest), then by axis; triangles by the cell's place in the same order, then as
@@ -143,7 +145,10 @@ pub struct GpuSurfaceParams {
     /// The brick z-layers of its own slots.
     pub own_bz_lo: u32,
     pub own_bz_hi: u32,
-    pub _pad: u32,
+    /// The first vertex and the first triangle of the mesh's bindings (see [`MeshWindow`]).
+    pub vertex_offset: u32,
+    pub triangle_offset: u32,
+    pub _pad: [u32; 3],
 }
 
 /// A run of active-brick slots that the field and cell passes handle in one go, when the
@@ -206,6 +211,72 @@ pub fn plan_windows(active: &[u32], bricks: UVec3, max_slots: u32) -> Option<Vec
         s0 = s1;
     }
     Some(windows)
+}
+
+/// A run of slots whose vertices and triangles emission writes in one go. Unless the mesh's
+/// own arrays (12 bytes a vertex in positions and in normals, 12 a triangle in indices) pass
+/// the binding size limit, it is a whole [`Window`]; else each window's own slots are cut
+/// into runs whose vertices and triangles fit, bound from `vertex_offset` and
+/// `triangle_offset` (multiples of the entries that keep binding offsets aligned) for
+/// `vertices` and `triangles` entries. Vertex numbers stay global, so the mesh is the same.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MeshWindow {
+    /// The [`Window`] it lies in (its per-point bindings are that window's).
+    pub window: usize,
+    pub own_first: u32,
+    pub own_slots: u32,
+    pub vertex_offset: u32,
+    pub vertices: u32,
+    pub triangle_offset: u32,
+    pub triangles: u32,
+}
+
+/// Cuts every window's own slots into [`MeshWindow`]s binding at most `max_entries` vertices
+/// and as many triangles, offsets multiples of `step`; `vertex_base[s]` and
+/// `triangle_base[s]` are slot s's first vertex and triangle, with one entry more (the
+/// totals). `None` when one slot alone, with the rounding of its offsets, does not fit.
+pub fn plan_mesh_windows(
+    windows: &[Window],
+    vertex_base: &[u32],
+    triangle_base: &[u32],
+    max_entries: u32,
+    step: u32,
+) -> Option<Vec<MeshWindow>> {
+    let mut out = Vec::new();
+    for (i, w) in windows.iter().enumerate() {
+        let end = (w.own_first + w.own_slots) as usize;
+        let mut a = w.own_first as usize;
+        while a < end {
+            let v0 = vertex_base[a] / step * step;
+            let t0 = triangle_base[a] / step * step;
+            let fits = |b: usize| {
+                vertex_base[b] - v0 <= max_entries && triangle_base[b] - t0 <= max_entries
+            };
+            if !fits(a + 1) {
+                return None;
+            }
+            let (mut ok, mut bad) = (a + 1, end + 1);
+            while bad - ok > 1 {
+                let mid = (ok + bad) / 2;
+                if fits(mid) {
+                    ok = mid;
+                } else {
+                    bad = mid;
+                }
+            }
+            out.push(MeshWindow {
+                window: i,
+                own_first: a as u32,
+                own_slots: (ok - a) as u32,
+                vertex_offset: v0,
+                vertices: vertex_base[ok] - v0,
+                triangle_offset: t0,
+                triangles: triangle_base[ok] - t0,
+            });
+            a = ok;
+        }
+    }
+    Some(out)
 }
 
 /// The marching cubes tables as the shaders read them (WGSL `Tables`).
@@ -313,6 +384,9 @@ pub struct SurfaceStats {
     /// Windows the field and cell passes ran in (1 unless the per-point arrays pass the
     /// binding size limit, see [`Window`]).
     pub windows: u32,
+    /// Windows emission ran in: `windows`, unless the mesh's own arrays pass the limit too
+    /// (see [`MeshWindow`]); 0 when there was nothing to emit.
+    pub mesh_windows: u32,
     /// Wall time of each stage, each ending in its read-back \[ms\]: bounds (0 for
     /// positions from the CPU), active bricks, field and counts, emission with the mesh's
     /// read-back. Includes encoding and the wait, so it is what a caller waits for.
@@ -419,6 +493,8 @@ pub struct GpuSurface {
     point_info: Grown,
     /// One uniform block per window of the last mesh that needed several.
     window_uniforms: Vec<wgpu::Buffer>,
+    /// One uniform block per mesh window (emission), likewise.
+    mesh_uniforms: Vec<wgpu::Buffer>,
     /// A binding size limit below the device's, to force windows (see `set_binding_limit`).
     binding_limit: Option<u64>,
     positions: Grown,
@@ -431,6 +507,14 @@ pub struct GpuSurface {
 const STORAGE: wgpu::BufferUsages = wgpu::BufferUsages::STORAGE
     .union(wgpu::BufferUsages::COPY_DST)
     .union(wgpu::BufferUsages::COPY_SRC);
+
+fn gcd(a: u32, b: u32) -> u32 {
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
+    }
+}
 
 fn small(device: &wgpu::Device, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
@@ -475,10 +559,11 @@ impl GpuSurface {
             vertex_base: Grown::windowed("sph.surface.vertex_base", STORAGE),
             point_info: Grown::windowed("sph.surface.point_info", STORAGE),
             window_uniforms: Vec::new(),
+            mesh_uniforms: Vec::new(),
             binding_limit: None,
-            positions: Grown::new("sph.surface.positions", STORAGE),
-            normals: Grown::new("sph.surface.normals", STORAGE),
-            indices: Grown::new("sph.surface.indices", STORAGE),
+            positions: Grown::windowed("sph.surface.positions", STORAGE),
+            normals: Grown::windowed("sph.surface.normals", STORAGE),
+            indices: Grown::windowed("sph.surface.indices", STORAGE),
             staging: Grown::new(
                 "sph.surface.staging",
                 wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
@@ -658,6 +743,31 @@ impl GpuSurface {
                     }),
                 }),
         );
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(label),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &entries,
+        })
+    }
+
+    /// A bind group of (binding, buffer, offset, size) parts, each bound at its range.
+    fn bind_parts(
+        device: &wgpu::Device,
+        pipeline: &wgpu::ComputePipeline,
+        label: &str,
+        parts: &[(u32, wgpu::Buffer, u64, u64)],
+    ) -> wgpu::BindGroup {
+        let entries: Vec<_> = parts
+            .iter()
+            .map(|(binding, buffer, offset, size)| wgpu::BindGroupEntry {
+                binding: *binding,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer,
+                    offset: *offset,
+                    size: std::num::NonZeroU64::new(*size),
+                }),
+            })
+            .collect();
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some(label),
             layout: &pipeline.get_bind_group_layout(0),
@@ -881,6 +991,7 @@ impl GpuSurface {
             vertices: 0,
             triangles: 0,
             windows: 0,
+            mesh_windows: 0,
             stage_ms: [bounds_ms, lap(), 0.0, 0.0],
         };
         if num_active == 0 {
@@ -1070,32 +1181,134 @@ impl GpuSurface {
         let positions = self.positions.get(device, vbytes)?.clone();
         let normals = self.normals.get(device, vbytes)?.clone();
         let indices = self.indices.get(device, tbytes)?.clone();
-        let vertex_whole = [
-            (1, &brick_map),
-            (2, &active),
-            (6, &gvbase),
-            (7, &positions),
-            (8, &normals),
-        ];
-        let vertices = per_window(
-            &p.vertices,
-            "sph.surface.vertices",
-            &vertex_whole,
-            &[(3, &field), (5, &vbase), (10, &info)],
-        );
-        let triangle_whole = [
-            (1, &brick_map),
-            (2, &active),
-            (4, &tables),
-            (9, &indices),
-            (11, &gtbase),
-        ];
-        let triangles = per_window(
-            &p.triangles,
-            "sph.surface.triangles",
-            &triangle_whole,
-            &[(5, &vbase), (10, &info)],
-        );
+        let mesh_windows: Vec<MeshWindow> = if vbytes.max(tbytes) <= binding_limit {
+            windows
+                .iter()
+                .enumerate()
+                .map(|(i, w)| MeshWindow {
+                    window: i,
+                    own_first: w.own_first,
+                    own_slots: w.own_slots,
+                    vertex_offset: 0,
+                    vertices: nv,
+                    triangle_offset: 0,
+                    triangles: nt,
+                })
+                .collect()
+        } else {
+            // Each slot's first vertex and triangle, from the group scans.
+            let enc = device.create_command_encoder(&Default::default());
+            let bases = self.finish_and_read(
+                device,
+                queue,
+                enc,
+                &[(&gvbase, group_bytes), (&gtbase, group_bytes)],
+                "surface group bases",
+            )?;
+            let per_slot = (BRICK_POINTS / WORKGROUP) as usize;
+            let by_slot = |g: &[u32]| -> Vec<u32> {
+                (0..=num_active as usize).map(|s| g[s * per_slot]).collect()
+            };
+            let align = device.limits().min_storage_buffer_offset_alignment;
+            let step = align / gcd(12, align);
+            let max_entries = (binding_limit / 12).min(u32::MAX as u64) as u32;
+            plan_mesh_windows(
+                &windows,
+                &by_slot(&bases[0]),
+                &by_slot(&bases[1]),
+                max_entries,
+                step,
+            )
+            .ok_or_else(|| GpuError::TooLarge {
+                what: format!(
+                    "one brick's share of the surface mesh's vertices or triangles ({nv} vertices, {nt} triangles in all)"
+                ),
+                needed: vbytes.max(tbytes),
+                limit: binding_limit,
+                limit_name: "max_storage_buffer_binding_size",
+            })?
+        };
+        stats.mesh_windows = mesh_windows.len() as u32;
+        while self.mesh_uniforms.len() < mesh_windows.len() {
+            self.mesh_uniforms.push(small(
+                device,
+                "sph.surface.mesh_window_params",
+                std::mem::size_of::<GpuSurfaceParams>() as u64,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            ));
+        }
+        let mesh_uniforms: Vec<wgpu::Buffer> = self.mesh_uniforms[..mesh_windows.len()].to_vec();
+        for (mw, u) in mesh_windows.iter().zip(&mesh_uniforms) {
+            let w = &windows[mw.window];
+            let wp = GpuSurfaceParams {
+                own_first: mw.own_first,
+                own_slots: mw.own_slots,
+                bound_first: w.bound_first,
+                bound_slots: w.bound_slots,
+                own_bz_lo: w.own_bz[0],
+                own_bz_hi: w.own_bz[1],
+                vertex_offset: mw.vertex_offset,
+                triangle_offset: mw.triangle_offset,
+                ..gp
+            };
+            queue.write_buffer(u, 0, bytemuck::bytes_of(&wp));
+        }
+        // Per mesh window: the per-point arrays of its window, the mesh's arrays from its
+        // offsets; none when it has nothing to write.
+        let part = |binding: u32, buffer: &wgpu::Buffer, (offset, size): (u64, u64)| {
+            (binding, buffer.clone(), offset, size)
+        };
+        let whole =
+            |binding: u32, buffer: &wgpu::Buffer| (binding, buffer.clone(), 0, buffer.size());
+        let mut vertices = Vec::new();
+        let mut triangles = Vec::new();
+        for (mw, u) in mesh_windows.iter().zip(&mesh_uniforms) {
+            let range = ranges[mw.window];
+            vertices.push((mw.vertices > 0).then(|| {
+                let out = (12 * mw.vertex_offset as u64, 12 * mw.vertices as u64);
+                Self::bind_parts(
+                    device,
+                    &p.vertices,
+                    "sph.surface.vertices",
+                    &[
+                        whole(0, u),
+                        whole(1, &brick_map),
+                        whole(2, &active),
+                        whole(6, &gvbase),
+                        part(3, &field, range),
+                        part(5, &vbase, range),
+                        part(10, &info, range),
+                        part(7, &positions, out),
+                        part(8, &normals, out),
+                    ],
+                )
+            }));
+            triangles.push((mw.triangles > 0).then(|| {
+                let out = (12 * mw.triangle_offset as u64, 12 * mw.triangles as u64);
+                Self::bind_parts(
+                    device,
+                    &p.triangles,
+                    "sph.surface.triangles",
+                    &[
+                        whole(0, u),
+                        whole(1, &brick_map),
+                        whole(2, &active),
+                        whole(4, &tables),
+                        whole(11, &gtbase),
+                        part(5, &vbase, range),
+                        part(10, &info, range),
+                        part(9, &indices, out),
+                    ],
+                )
+            }));
+        }
+        let mesh_groups = |mw: &MeshWindow| {
+            Self::groups(
+                device,
+                "emission",
+                mw.own_slots as u64 * BRICK_POINTS as u64,
+            )
+        };
         let mut enc = device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -1104,11 +1317,15 @@ impl GpuSurface {
             });
             // Every window's first vertices before any triangle: corners on a neighbour's
             // edges read its first vertex.
-            for (w, bg) in windows.iter().zip(&vertices) {
-                dispatch(&mut pass, &p.vertices, bg, own_groups(w)?);
+            for (mw, bg) in mesh_windows.iter().zip(&vertices) {
+                if let Some(bg) = bg {
+                    dispatch(&mut pass, &p.vertices, bg, mesh_groups(mw)?);
+                }
             }
-            for (w, bg) in windows.iter().zip(&triangles) {
-                dispatch(&mut pass, &p.triangles, bg, own_groups(w)?);
+            for (mw, bg) in mesh_windows.iter().zip(&triangles) {
+                if let Some(bg) = bg {
+                    dispatch(&mut pass, &p.triangles, bg, mesh_groups(mw)?);
+                }
             }
         }
         let w = self.finish_and_read(
@@ -1194,5 +1411,80 @@ mod tests {
             }
         }
         assert!(plan_windows(&active, bricks, 10).is_none());
+    }
+
+    /// Mesh windows cover each window's own slots in order, bind every vertex and triangle of
+    /// their slots from aligned offsets, within the limit, each as long as the limit allows.
+    #[test]
+    fn mesh_windows_cover_every_vertex_and_triangle_within_the_limit() {
+        // Uneven counts per slot: empty runs (inside or outside the fluid), dense surfaces.
+        let slots = 300usize;
+        let mut state = 99u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as u32
+        };
+        let (mut vb, mut tb) = (vec![0u32], vec![0u32]);
+        for s in 0..slots {
+            let (v, t) = if s % 37 < 9 {
+                (0, 0)
+            } else {
+                let v = next() % 700;
+                (v, 2 * v + next() % 50)
+            };
+            vb.push(vb[s] + v);
+            tb.push(tb[s] + t);
+        }
+        let windows: Vec<Window> = [(0u32, 120u32), (120, 1), (121, 179)]
+            .iter()
+            .map(|&(f, n)| Window {
+                own_first: f,
+                own_slots: n,
+                bound_first: f.saturating_sub(3),
+                bound_slots: n + 6,
+                own_bz: [0, 0],
+            })
+            .collect();
+        for (max, step) in [(3000u32, 64u32), (5000, 64), (20_000, 1), (u32::MAX, 64)] {
+            let mws = plan_mesh_windows(&windows, &vb, &tb, max, step).unwrap();
+            let mut slot = 0;
+            for (i, mw) in mws.iter().enumerate() {
+                assert_eq!(mw.own_first, slot, "{max}: in order");
+                let w = &windows[mw.window];
+                let (a, b) = (
+                    mw.own_first as usize,
+                    (mw.own_first + mw.own_slots) as usize,
+                );
+                assert!(w.own_first as usize <= a && b <= (w.own_first + w.own_slots) as usize);
+                assert_eq!(mw.vertex_offset % step, 0);
+                assert_eq!(mw.triangle_offset % step, 0);
+                assert!(mw.vertex_offset <= vb[a] && vb[b] == mw.vertex_offset + mw.vertices);
+                assert!(mw.triangle_offset <= tb[a] && tb[b] == mw.triangle_offset + mw.triangles);
+                assert!(mw.vertices <= max && mw.triangles <= max);
+                // As long as it can be: one slot more would pass the limit or the window.
+                let last_of_window = mws.get(i + 1).is_none_or(|n| n.window != mw.window);
+                if !last_of_window {
+                    assert!(
+                        vb[b + 1] - mw.vertex_offset > max || tb[b + 1] - mw.triangle_offset > max,
+                        "{max}: mesh window {i} could hold one slot more"
+                    );
+                }
+                slot = b as u32;
+            }
+            assert_eq!(slot as usize, slots);
+            if max == u32::MAX {
+                assert_eq!(mws.len(), windows.len());
+            } else {
+                assert!(
+                    mws.len() > windows.len(),
+                    "{max}: {} mesh windows",
+                    mws.len()
+                );
+            }
+        }
+        // A slot of 1 400 triangles does not fit 1 000.
+        assert!(plan_mesh_windows(&windows, &vb, &tb, 1000, 64).is_none());
     }
 }

@@ -436,28 +436,36 @@ fn windows_past_the_binding_limit_give_the_same_mesh_bit_for_bit() {
     assert_eq!(stats.windows, 1);
     assert!(whole.triangle_count() > 10_000 && whole.is_closed_manifold());
     let slots = stats.active_bricks as u64;
-    // Limits that leave room for about a half, a third and a fifth of the slots per window:
+    assert_eq!(stats.mesh_windows, 1);
+    let mesh_bytes = 12 * stats.vertices.max(stats.triangles) as u64;
+    // Limits that leave room for about a half, a third and a fifth of the slots per window
+    // (from a third on, less than the mesh's arrays, but each window's share of them fits):
     // the same vertices, normals and triangles in the same order, every time.
     for parts in [2u64, 3, 5] {
-        surf.set_binding_limit(Some(2048 * slots.div_ceil(parts)));
+        let limit = 2048 * slots.div_ceil(parts);
+        surf.set_binding_limit(Some(limit));
         let m = surf
             .reconstruct(&ctx.device, &ctx.queue, &pos, dx, &params)
             .unwrap();
-        let windows = surf.last_stats().unwrap().windows;
-        assert!(windows as u64 > parts, "1/{parts}: {windows} windows");
-        assert!(m == whole, "{windows} windows: a different mesh");
+        let s = surf.last_stats().unwrap();
+        assert!(s.windows as u64 > parts, "1/{parts}: {} windows", s.windows);
+        assert!(
+            s.mesh_windows >= s.windows && s.mesh_windows as u64 >= mesh_bytes.div_ceil(limit),
+            "1/{parts}: {s:?}"
+        );
+        assert!(m == whole, "{} windows: a different mesh", s.windows);
     }
-    // A device whose own limit is small windows the same way. (The mesh's own arrays, which
-    // are not windowed, still fit.)
-    let limit = (2048 * slots.div_ceil(2)).max(12 * whole.triangle_count() as u64);
-    assert!(limit < 2048 * slots);
+    // A device whose own limit is small windows the same way.
+    let limit = 2048 * slots.div_ceil(3);
+    assert!(limit < mesh_bytes);
     let (device, queue) = device_with_binding_limit(&ctx, limit.next_multiple_of(256));
     let pipelines = Pipelines::new(&device);
     let mut small = GpuSurface::new(&device, &SurfacePipelines::new(&device, &pipelines));
     let m = small
         .reconstruct(&device, &queue, &pos, dx, &params)
         .unwrap();
-    assert!(small.last_stats().unwrap().windows > 1);
+    let s = small.last_stats().unwrap();
+    assert!(s.windows > 1, "{s:?}");
     assert!(
         m == whole,
         "a different mesh on the device of {limit} bytes"
@@ -492,4 +500,73 @@ fn sizes_past_the_device_limits_are_refused_with_the_limit_named() {
         .reconstruct(&device, &queue, &small, 0.01, &SurfaceParams::default())
         .unwrap();
     assert!(m.is_closed_manifold() && m.triangle_count() > 0);
+}
+
+#[test]
+fn thin_sheets_past_the_limit_emit_in_mesh_windows_bit_for_bit() {
+    let ctx = gpu();
+    let mut rng = Rng(11);
+    // Slabs three particles thick, close together: more triangles per brick than the field
+    // has points, so the mesh's own arrays pass a limit that the per-point arrays keep to.
+    let dx = 0.01;
+    let mut pos = Vec::new();
+    for slab in 0..12 {
+        for k in 0..3 {
+            for j in 0..16 {
+                for i in 0..16 {
+                    let p = Vec3::new(i as f32, j as f32, (slab * 6 + k) as f32) * dx;
+                    pos.push(p + rng.vec3(Vec3::splat(-0.1 * dx), Vec3::splat(0.1 * dx)));
+                }
+            }
+        }
+    }
+    let params = SurfaceParams {
+        cell: 1.0,
+        ..SurfaceParams::default()
+    };
+    let mut surf = surface(&ctx);
+    let whole = surf
+        .reconstruct(&ctx.device, &ctx.queue, &pos, dx, &params)
+        .unwrap();
+    let s = surf.last_stats().unwrap();
+    assert!(whole.is_closed_manifold() && s.triangles > 10_000, "{s:?}");
+    // A limit that holds the per-point arrays (one window) but not the triangles.
+    let limit = 2048 * s.active_bricks as u64;
+    assert!(12 * s.triangles as u64 > limit, "{s:?}");
+    surf.set_binding_limit(Some(limit));
+    let m = surf
+        .reconstruct(&ctx.device, &ctx.queue, &pos, dx, &params)
+        .unwrap();
+    let w = surf.last_stats().unwrap();
+    assert!(w.windows == 1 && w.mesh_windows >= 2, "{w:?}");
+    assert!(
+        m == whole,
+        "{} mesh windows: a different mesh",
+        w.mesh_windows
+    );
+    // Down to a third of it: the field in windows, emission in as many or more, each
+    // binding the mesh's arrays from its own first vertex and triangle.
+    surf.set_binding_limit(Some(limit / 3));
+    let m = surf
+        .reconstruct(&ctx.device, &ctx.queue, &pos, dx, &params)
+        .unwrap();
+    let q = surf.last_stats().unwrap();
+    assert!(q.windows > 1 && q.mesh_windows >= q.windows, "{q:?}");
+    assert!(
+        m == whole,
+        "{} mesh windows: a different mesh",
+        q.mesh_windows
+    );
+    // The same on a device of that limit.
+    let (device, queue) = device_with_binding_limit(&ctx, limit);
+    let pipelines = Pipelines::new(&device);
+    let mut small = GpuSurface::new(&device, &SurfacePipelines::new(&device, &pipelines));
+    let m = small
+        .reconstruct(&device, &queue, &pos, dx, &params)
+        .unwrap();
+    assert!(small.last_stats().unwrap().mesh_windows >= 2);
+    assert!(
+        m == whole,
+        "a different mesh on the device of {limit} bytes"
+    );
 }

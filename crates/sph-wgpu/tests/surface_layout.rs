@@ -24,7 +24,8 @@ fn surface_shaders_validate_and_share_their_structs() {
     assert_eq!(shaders::SURFACE.len(), 5);
     let params = fields!(GpuSurfaceParams: origin, cell, dims, num_particles, bricks, stride,
         radius, inv_cell, inv_radius, iso, to_fixed, from_fixed, num_active, num_bricks,
-        splat_planes, own_first, own_slots, bound_first, bound_slots, own_bz_lo, own_bz_hi);
+        splat_planes, own_first, own_slots, bound_first, bound_slots, own_bz_lo, own_bz_hi,
+        vertex_offset, triangle_offset);
     for (name, src) in shaders::SURFACE {
         module(name);
         assert!(!src.contains("#import"), "{name}: unresolved import");
