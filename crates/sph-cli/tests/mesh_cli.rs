@@ -48,6 +48,19 @@ fn closed(m: &Mesh, what: &str) {
     assert!(m.volume() > 0.0 && m.triangle_count() > 1000, "{what}");
 }
 
+/// The header (first 600 bytes, as text) and the face count of a binary PLY mesh.
+fn ply_header_and_faces(path: &Path) -> (String, usize) {
+    let bytes = fs::read(path).unwrap();
+    let header = String::from_utf8_lossy(&bytes[..bytes.len().min(600)]).into_owned();
+    let faces = header
+        .lines()
+        .find_map(|l| l.strip_prefix("element face "))
+        .unwrap()
+        .parse()
+        .unwrap();
+    (header, faces)
+}
+
 #[test]
 fn run_with_mesh_writes_a_closed_mesh_beside_every_vtk_frame() {
     let dir = scratch("run-vtk");
@@ -160,14 +173,7 @@ fn mesh_subcommand_meshes_frames_and_foreign_files_on_both_backends() {
         "--iso",
         "0.55",
     ]));
-    let bytes = fs::read(&fine).unwrap();
-    let header = String::from_utf8_lossy(&bytes[..bytes.len().min(600)]);
-    let faces: usize = header
-        .lines()
-        .find_map(|l| l.strip_prefix("element face "))
-        .unwrap()
-        .parse()
-        .unwrap();
+    let (header, faces) = ply_header_and_faces(&fine);
     assert!(faces > 2 * cpu.triangle_count(), "{faces}");
     assert!(header.contains("radius 3 cell 0.25 iso 0.55"), "{header}");
 
@@ -341,15 +347,7 @@ fn mesh_subcommand_meshes_a_whole_sequence_in_frame_order() {
             "--spacing",
             "0.02",
         ]));
-        let faces = |p: &Path| -> usize {
-            let bytes = fs::read(p).unwrap();
-            String::from_utf8_lossy(&bytes[..bytes.len().min(600)])
-                .lines()
-                .find_map(|l| l.strip_prefix("element face "))
-                .unwrap()
-                .parse()
-                .unwrap()
-        };
+        let faces = |p: &Path| ply_header_and_faces(p).1;
         let seq = meshes.join(format!("surface_{k:04}.ply"));
         assert_eq!(faces(&seq), faces(&one), "frame {k}");
         assert!(faces(&seq) > 1000);
@@ -439,18 +437,15 @@ fn run_writes_binary_ply_meshes_with_mesh_format_ply() {
         // Same run, same mesh: the PLY's vertices are the OBJ's, its face count the OBJ's.
         let ply = read_particles_file(&path).unwrap();
         assert_eq!(ply.pos, obj.positions, "frame {k}");
-        let bytes = fs::read(&path).unwrap();
-        let faces: usize = String::from_utf8_lossy(&bytes[..bytes.len().min(600)])
-            .lines()
-            .find_map(|l| l.strip_prefix("element face "))
-            .unwrap()
-            .parse()
-            .unwrap();
+        let (_, faces) = ply_header_and_faces(&path);
         assert_eq!(faces, obj.triangle_count(), "frame {k}");
         let obj_bytes = fs::metadata(o.join(format!("mesh_{k:04}.obj")))
             .unwrap()
             .len();
-        assert!((bytes.len() as u64) < obj_bytes / 2, "frame {k}");
+        assert!(
+            fs::metadata(&path).unwrap().len() < obj_bytes / 2,
+            "frame {k}"
+        );
     }
     // The format alone, without --mesh, is a mistake worth saying.
     let e = sph(&["run", "--mesh-format", "ply", "--frames", "1"]);
