@@ -50,6 +50,6 @@ pub use layout::{GpuDiagnostics, GpuParams, GpuParticle};
 pub use pipelines::Pipelines;
 pub use simulation::{IndexBuffer, ParticleBuffer, PassTimes, Simulation, Stage};
 pub use sph_core;
-pub use surface::{GpuSurface, GpuSurfaceError, SurfacePipelines};
+pub use surface::{GpuMesh, GpuSurface, GpuSurfaceError, SurfacePipelines};
 /// The wgpu this crate is built on (30.x), for callers that need its types.
 pub use wgpu;

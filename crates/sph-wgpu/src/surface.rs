@@ -35,7 +35,9 @@
 //! 5. **Emission** (`surface_emit.wgsl`): each group scans its points' counts again in
 //!    workgroup memory from the group's first vertex or triangle; vertices with normals go to
 //!    their places; triangles find their corners by edge (lower point, axis) through the
-//!    points' first vertices, so shared edges share their vertex (welded).
+//!    points' first vertices, so shared edges share their vertex (welded). The mesh is read
+//!    back into a [`Mesh`], or left in the GPU buffers as a [`GpuMesh`] (the viewer draws it
+//!    from there).
 //!
 //! **Windows.** The per-point arrays (three u32 per point of the active bricks) may pass the
 //! device's `max_storage_buffer_binding_size` (128 MiB on lavapipe and in WebGPU's defaults:
@@ -211,6 +213,19 @@ pub fn plan_windows(active: &[u32], bricks: UVec3, max_slots: u32) -> Option<Vec
         s0 = s1;
     }
     Some(windows)
+}
+
+/// A surface mesh in GPU buffers ([`GpuSurface::reconstruct_simulation_on_gpu`]), laid out
+/// as [`Mesh`]: three f32 a vertex in `positions` \[m\] and in `normals` (outward, unit),
+/// three u32 vertex numbers a triangle in `indices`, counter-clockwise seen from outside.
+/// The buffers may be longer than the mesh; they have `STORAGE` usage.
+#[derive(Clone, Copy, Debug)]
+pub struct GpuMesh<'a> {
+    pub positions: &'a wgpu::Buffer,
+    pub normals: &'a wgpu::Buffer,
+    pub indices: &'a wgpu::Buffer,
+    pub vertices: u32,
+    pub triangles: u32,
 }
 
 /// A run of slots whose vertices and triangles emission writes in one go. Unless the mesh's
@@ -614,6 +629,7 @@ impl GpuSurface {
             spacing,
             params,
             0.0,
+            true,
         )
     }
 
@@ -630,6 +646,74 @@ impl GpuSurface {
         count: u32,
         spacing: f32,
         params: &SurfaceParams,
+    ) -> Result<Mesh, GpuSurfaceError> {
+        self.from_buffer(device, queue, buffer, stride, count, spacing, params, true)
+    }
+
+    /// As [`Self::reconstruct_buffer`], but the mesh stays in GPU buffers (for drawing, or
+    /// for further passes): nothing but sizes crosses to the CPU. `None` when the surface is
+    /// empty. The buffers are this surface's own, valid until its next reconstruction.
+    #[allow(clippy::too_many_arguments)]
+    pub fn reconstruct_buffer_on_gpu(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        buffer: &wgpu::Buffer,
+        stride: u64,
+        count: u32,
+        spacing: f32,
+        params: &SurfaceParams,
+    ) -> Result<Option<GpuMesh<'_>>, GpuSurfaceError> {
+        self.from_buffer(device, queue, buffer, stride, count, spacing, params, false)?;
+        let Some(stats) = self.last.filter(|s| s.triangles > 0) else {
+            return Ok(None);
+        };
+        let (Some(positions), Some(normals), Some(indices)) = (
+            self.positions.buffer.as_ref(),
+            self.normals.buffer.as_ref(),
+            self.indices.buffer.as_ref(),
+        ) else {
+            unreachable!("a mesh with triangles was emitted into these buffers")
+        };
+        Ok(Some(GpuMesh {
+            positions,
+            normals,
+            indices,
+            vertices: stats.vertices,
+            triangles: stats.triangles,
+        }))
+    }
+
+    /// [`Self::reconstruct_buffer_on_gpu`] of a simulation's particles, at its spacing.
+    pub fn reconstruct_simulation_on_gpu(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        sim: &Simulation,
+        params: &SurfaceParams,
+    ) -> Result<Option<GpuMesh<'_>>, GpuSurfaceError> {
+        self.reconstruct_buffer_on_gpu(
+            device,
+            queue,
+            sim.particle_buffer(),
+            std::mem::size_of::<crate::GpuParticle>() as u64,
+            sim.len() as u32,
+            sim.params().spacing,
+            params,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn from_buffer(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        buffer: &wgpu::Buffer,
+        stride: u64,
+        count: u32,
+        spacing: f32,
+        params: &SurfaceParams,
+        read_back: bool,
     ) -> Result<Mesh, GpuSurfaceError> {
         self.last = None;
         if stride < 12 || !stride.is_multiple_of(4) {
@@ -670,6 +754,7 @@ impl GpuSurface {
             spacing,
             params,
             bounds_ms,
+            read_back,
         )
     }
 
@@ -868,6 +953,9 @@ impl GpuSurface {
     }
 
     #[allow(clippy::too_many_arguments)]
+    /// The passes, and the mesh read back unless `read_back` is false (then it stays in
+    /// `positions`, `normals`, `indices`, and an empty mesh is returned).
+    #[allow(clippy::too_many_arguments)]
     fn mesh(
         &mut self,
         device: &wgpu::Device,
@@ -877,6 +965,7 @@ impl GpuSurface {
         spacing: f32,
         params: &SurfaceParams,
         bounds_ms: f64,
+        read_back: bool,
     ) -> Result<Mesh, GpuSurfaceError> {
         let mut clock = Instant::now();
         let mut lap = || {
@@ -1327,6 +1416,12 @@ impl GpuSurface {
                     dispatch(&mut pass, &p.triangles, bg, mesh_groups(mw)?);
                 }
             }
+        }
+        if !read_back {
+            queue.submit([enc.finish()]);
+            stats.stage_ms[3] = lap();
+            self.last = Some(stats);
+            return Ok(Mesh::default());
         }
         let w = self.finish_and_read(
             device,
