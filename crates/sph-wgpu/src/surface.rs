@@ -647,7 +647,7 @@ impl GpuSurface {
         spacing: f32,
         params: &SurfaceParams,
     ) -> Result<Mesh, GpuSurfaceError> {
-        self.from_buffer(device, queue, buffer, stride, count, spacing, params, true)
+        self.mesh_buffer(device, queue, buffer, stride, count, spacing, params, true)
     }
 
     /// As [`Self::reconstruct_buffer`], but the mesh stays in GPU buffers (for drawing, or
@@ -664,7 +664,7 @@ impl GpuSurface {
         spacing: f32,
         params: &SurfaceParams,
     ) -> Result<Option<GpuMesh<'_>>, GpuSurfaceError> {
-        self.from_buffer(device, queue, buffer, stride, count, spacing, params, false)?;
+        self.mesh_buffer(device, queue, buffer, stride, count, spacing, params, false)?;
         let Some(stats) = self.last.filter(|s| s.triangles > 0) else {
             return Ok(None);
         };
@@ -704,7 +704,7 @@ impl GpuSurface {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn from_buffer(
+    fn mesh_buffer(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
