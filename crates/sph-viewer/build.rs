@@ -3,7 +3,7 @@
 //! `cargo build` without a GPU.
 
 /// The render shaders, as `src/shaders.rs` lists them.
-const SHADERS: [&str; 2] = ["render_particles", "render_box"];
+const SHADERS: [&str; 3] = ["render_particles", "render_box", "render_surface"];
 
 include!("../../shaders/build_shaders.rs");
 

@@ -8,9 +8,12 @@
 
 use crate::camera::OrbitCamera;
 use crate::export::export_surface;
-use crate::renderer::{depth_view, ColorMode, ParticleBinding, Renderer, Style, ViewUniforms};
+use crate::renderer::{
+    depth_view, ColorMode, Content, ParticleBinding, Renderer, Style, SurfaceBinding, ViewUniforms,
+};
 use anyhow::{anyhow, bail, Context as _, Result};
 use sph_core::scene::{Scene, BUILTIN_NAMES};
+use sph_core::surface::SurfaceParams;
 use sph_wgpu::context::{describe, ContextOptions};
 use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
 use sph_wgpu::{Pipelines, Simulation};
@@ -45,6 +48,8 @@ pub struct WindowOptions {
     /// Where `o` writes its meshes.
     pub out_dir: PathBuf,
     pub color_mode: ColorMode,
+    /// Start showing the surface mesh instead of the particles (`m` toggles).
+    pub surface: bool,
 }
 
 /// The line printed when there is no display, naming the ways to go without one.
@@ -138,8 +143,16 @@ struct State {
     config: wgpu::SurfaceConfiguration,
     gpu: Gpu,
     pipelines: Pipelines,
-    /// The GPU mesher of `o`, made at the first export.
+    /// The GPU mesher of `o` and `m`, made when first needed.
     mesher: Option<GpuSurface>,
+    /// Showing the surface mesh (`m`) instead of the particles.
+    show_surface: bool,
+    /// The mesh of the simulation's current step, while it is shown: `None` until made
+    /// (again after each step), `Some(None)` for an empty surface.
+    surface_binding: Option<Option<SurfaceBinding>>,
+    /// Surfaces meshed for the view, and the wall time they took.
+    meshed: u32,
+    mesh_time: Duration,
     renderer: Renderer,
     depth: wgpu::TextureView,
     /// The scene `r` resets to.
@@ -289,7 +302,7 @@ impl State {
         let camera = OrbitCamera::framing(p.box_min, p.box_max, aspect);
         let depth = depth_view(&gpu.device, config.width, config.height);
         console(
-            "controls: space pause/resume, o export surface, r reset, 1-4 scenes, +/- substeps, \
+            "controls: space pause/resume, m surface/particles, o export surface, r reset, 1-4 scenes, +/- substeps, \
              c colour by speed/density, left drag orbit, right drag (or shift) pan, wheel zoom, Esc quit",
         );
         Ok(Self {
@@ -299,6 +312,10 @@ impl State {
             gpu,
             pipelines,
             mesher: None,
+            show_surface: opts.surface,
+            surface_binding: None,
+            meshed: 0,
+            mesh_time: Duration::ZERO,
             renderer,
             depth,
             scene: scene.clone(),
@@ -347,15 +364,39 @@ impl State {
 
     fn update_title(&self) {
         self.window.set_title(&format!(
-            "sph-viewer — {} — {} particles — t = {:.3} s — {:.1} fps — {} substeps/frame — colour: {}{}",
+            "sph-viewer — {} — {} particles — t = {:.3} s — {:.1} fps — {} substeps/frame — {}{}",
             self.sim_name(),
             self.sim.len(),
             self.sim.time(),
             self.fps.value,
             self.substeps,
-            self.style.color_mode.name(),
+            if self.show_surface {
+                "surface".to_owned()
+            } else {
+                format!("colour: {}", self.style.color_mode.name())
+            },
             if self.paused { " — PAUSED" } else { "" }
         ));
+    }
+
+    fn mesher(&mut self) -> &mut GpuSurface {
+        let (device, pipelines) = (&self.gpu.device, &self.pipelines);
+        self.mesher.get_or_insert_with(|| {
+            GpuSurface::new(device, &SurfacePipelines::new(device, pipelines))
+        })
+    }
+
+    /// The surface of the current step, meshed on the GPU and bound for drawing.
+    fn mesh_on_gpu(&mut self) -> Result<Option<SurfaceBinding>> {
+        self.mesher();
+        let mesher = self.mesher.as_mut().expect("made above");
+        let mesh = mesher.reconstruct_simulation_on_gpu(
+            &self.gpu.device,
+            &self.gpu.queue,
+            &self.sim,
+            &SurfaceParams::default(),
+        )?;
+        Ok(mesh.map(|m| self.renderer.bind_surface(&self.gpu.device, &m)))
     }
 
     fn sim_name(&self) -> &str {
@@ -387,16 +428,47 @@ impl State {
             });
         if !self.paused {
             self.sim.step(&mut encoder, self.substeps);
+            self.surface_binding = None;
+        }
+        if self.show_surface && self.surface_binding.is_none() {
+            // The surface passes read back sizes, so the steps go first.
+            self.gpu.queue.submit([std::mem::replace(
+                &mut encoder,
+                self.gpu
+                    .device
+                    .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                        label: Some("sph.viewer.frame"),
+                    }),
+            )
+            .finish()]);
+            let t = Instant::now();
+            match self.mesh_on_gpu() {
+                Ok(b) => {
+                    self.surface_binding = Some(b);
+                    self.meshed += 1;
+                    self.mesh_time += t.elapsed();
+                }
+                Err(e) => {
+                    // Reported once; the particles are shown again and the session goes on.
+                    eprintln!("sph-viewer: surface failed, showing the particles: {e}");
+                    self.show_surface = false;
+                }
+            }
         }
         let view = texture.texture.create_view(&Default::default());
         let aspect = self.config.width as f32 / self.config.height as f32;
         let uniforms = ViewUniforms::for_simulation(&self.camera, aspect, &self.sim, &self.style);
+        let content = match &self.surface_binding {
+            Some(Some(b)) if self.show_surface => Content::Surface(b),
+            Some(None) if self.show_surface => Content::Nothing,
+            _ => Content::Particles(&self.binding),
+        };
         self.renderer.draw(
             &self.gpu.queue,
             &mut encoder,
             &view,
             &self.depth,
-            &self.binding,
+            content,
             &uniforms,
         );
         self.gpu.queue.submit([encoder.finish()]);
@@ -439,13 +511,22 @@ impl App {
                 ));
             }
             Key::Character(c) => match c.as_str() {
+                "m" | "M" => {
+                    st.show_surface = !st.show_surface;
+                    st.surface_binding = None;
+                    console(if st.show_surface {
+                        "surface: meshed on the GPU every frame (m for the particles)"
+                    } else {
+                        "particles"
+                    });
+                }
                 "o" | "O" => {
                     let dir = self.opts.out_dir.clone();
+                    st.mesher();
+                    let mesher = st.mesher.as_mut().expect("made above");
                     let (device, queue) = (&st.gpu.device, &st.gpu.queue);
-                    let pipelines = &st.pipelines;
-                    let mesher = st.mesher.get_or_insert_with(|| {
-                        GpuSurface::new(device, &SurfacePipelines::new(device, pipelines))
-                    });
+                    // The export re-meshes into the buffers the shown surface was drawn from.
+                    st.surface_binding = None;
                     if let Err(e) = export_surface(device, queue, &st.sim, mesher, &dir, console) {
                         // A failed export is reported and the session goes on.
                         eprintln!("sph-viewer: export failed: {e}");
@@ -514,11 +595,20 @@ impl ApplicationHandler for App {
                     if self.opts.frames.is_some_and(|n| st.presented >= n) {
                         let secs = st.started.elapsed().as_secs_f64();
                         console(&format!(
-                            "presented {} frames in {:.2} s ({:.1} fps), t = {:.4} s simulated",
+                            "presented {} frames in {:.2} s ({:.1} fps), t = {:.4} s simulated{}",
                             st.presented,
                             secs,
                             st.presented as f64 / secs,
-                            st.sim.time()
+                            st.sim.time(),
+                            if st.meshed > 0 {
+                                format!(
+                                    ", {} surfaces meshed on the GPU ({:.1} ms each)",
+                                    st.meshed,
+                                    st.mesh_time.as_secs_f64() * 1e3 / st.meshed as f64
+                                )
+                            } else {
+                                String::new()
+                            }
                         ));
                         event_loop.exit();
                     }

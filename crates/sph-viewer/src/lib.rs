@@ -39,5 +39,7 @@ pub mod renderer;
 pub mod shaders;
 
 pub use camera::OrbitCamera;
-pub use offscreen::{parse_size, render_image, snapshot, FrameWriter, Image};
-pub use renderer::{ColorMode, ParticleBinding, RenderError, Renderer, Style, ViewUniforms};
+pub use offscreen::{parse_size, render_image, snapshot, snapshot_surface, FrameWriter, Image};
+pub use renderer::{
+    ColorMode, Content, ParticleBinding, RenderError, Renderer, Style, SurfaceBinding, ViewUniforms,
+};

@@ -2,9 +2,11 @@
 
 use anyhow::{anyhow, bail, Context as _, Result};
 use clap::Parser;
+use sph_core::surface::SurfaceParams;
 use sph_viewer::app::{load_scene, run_window, WindowOptions};
-use sph_viewer::offscreen::snapshot;
+use sph_viewer::offscreen::{snapshot, snapshot_surface};
 use sph_viewer::{ColorMode, Renderer, Style};
+use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
 use sph_wgpu::{context, Pipelines, Simulation};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -16,7 +18,8 @@ use std::time::Instant;
     version,
     about = "Watch the SPH simulation live, drawn from the GPU's own particle buffer",
     after_help = "Keys: space pause/resume, o export the surface mesh (output/000.obj, 001.obj, …), \
-                  r reset, 1-4 built-in scenes, +/- substeps per frame, c colour by speed/density, \
+                  m surface / particles, r reset, 1-4 built-in scenes, +/- substeps per frame, \
+                  c colour by speed/density, \
                   Esc quit. Mouse: left drag orbit, right drag (or shift + left) pan, wheel zoom.\n\
                   Without a display: --steps N --screenshot FILE.png renders one frame headless."
 )]
@@ -51,6 +54,10 @@ struct Cli {
     /// Folder of the `o` key's meshes.
     #[arg(long, default_value = "output")]
     out: PathBuf,
+    /// Show the fluid's surface mesh, made on the GPU each frame, instead of the particles
+    /// (`m` toggles in the window).
+    #[arg(long)]
+    surface: bool,
 }
 
 fn parse_color(s: &str) -> Result<ColorMode, String> {
@@ -105,7 +112,29 @@ fn screenshot(cli: &Cli, path: &Path) -> Result<()> {
     let (w, h) = cli.size;
     let mut style = Style::for_simulation(&sim);
     style.color_mode = cli.color;
-    let image = snapshot(&gpu.device, &gpu.queue, &sim, w, h, None, Some(&style))?;
+    let image = if cli.surface {
+        let mut mesher =
+            GpuSurface::new(&gpu.device, &SurfacePipelines::new(&gpu.device, &pipelines));
+        let params = SurfaceParams::default();
+        let image = snapshot_surface(
+            &gpu.device,
+            &gpu.queue,
+            &sim,
+            &mut mesher,
+            &params,
+            w,
+            h,
+            None,
+        )?;
+        let stats = mesher.last_stats();
+        println!(
+            "sph-viewer: surface of {} triangles",
+            stats.map_or(0, |s| s.triangles)
+        );
+        image
+    } else {
+        snapshot(&gpu.device, &gpu.queue, &sim, w, h, None, Some(&style))?
+    };
     image.save_png(path)?;
     println!("sph-viewer: wrote {} ({w}x{h})", path.display());
     Ok(())
@@ -127,6 +156,7 @@ fn run(cli: Cli) -> Result<()> {
         paused: cli.paused,
         out_dir: cli.out,
         color_mode: cli.color,
+        surface: cli.surface,
     })
 }
 

@@ -2,11 +2,12 @@
 //! any tool that wants a picture of a simulation without a window.
 
 use crate::camera::OrbitCamera;
-use crate::renderer::{depth_view, ParticleBinding, RenderError, Renderer, Style, ViewUniforms};
+use crate::renderer::{depth_view, Content, RenderError, Renderer, Style, ViewUniforms};
 use sph_core::io::{atomic_write, WriteError};
 use sph_core::reference::ParticleSnapshot;
+use sph_core::surface::SurfaceParams;
 use sph_core::SimParams;
-use sph_wgpu::{GpuParticle, Simulation};
+use sph_wgpu::{GpuParticle, GpuSurface, Simulation};
 use std::path::Path;
 
 /// The offscreen colour format: 8-bit sRGB, as a PNG stores it.
@@ -55,11 +56,11 @@ impl Image {
 
 /// Renders one frame of `binding` into a `width` × `height` texture and reads it back.
 /// `renderer` must have been made for [`FORMAT`].
-pub fn render_image(
+pub fn render_image<'a>(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     renderer: &Renderer,
-    binding: &ParticleBinding,
+    content: impl Into<Content<'a>>,
     uniforms: &ViewUniforms,
     width: u32,
     height: u32,
@@ -95,7 +96,7 @@ pub fn render_image(
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
         label: Some("sph.viewer.offscreen"),
     });
-    renderer.draw(queue, &mut encoder, &color, &depth, binding, uniforms);
+    renderer.draw(queue, &mut encoder, &color, &depth, content, uniforms);
     encoder.copy_texture_to_buffer(
         wgpu::TexelCopyTextureInfo {
             texture: &target,
@@ -163,6 +164,45 @@ pub fn snapshot(
     let style = style.copied().unwrap_or_else(|| Style::for_simulation(sim));
     let uniforms = ViewUniforms::for_simulation(&camera, aspect, sim, &style);
     render_image(device, queue, &renderer, &binding, &uniforms, width, height)
+}
+
+/// [`snapshot`] of the fluid's surface instead of its particles: meshed on the GPU by
+/// `mesher` from the simulation's buffer, drawn from the mesh's buffers.
+#[allow(clippy::too_many_arguments)]
+pub fn snapshot_surface(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    sim: &Simulation,
+    mesher: &mut GpuSurface,
+    params: &SurfaceParams,
+    width: u32,
+    height: u32,
+    camera: Option<&OrbitCamera>,
+) -> Result<Image, RenderError> {
+    let renderer = Renderer::new(device, FORMAT);
+    let aspect = width as f32 / height as f32;
+    let p = sim.params();
+    let camera = camera
+        .copied()
+        .unwrap_or_else(|| OrbitCamera::framing(p.box_min, p.box_max, aspect));
+    let style = Style::for_simulation(sim);
+    let uniforms = ViewUniforms::for_simulation(&camera, aspect, sim, &style);
+    let mesh = mesher.reconstruct_simulation_on_gpu(device, queue, sim, params)?;
+    match mesh {
+        Some(mesh) => {
+            let binding = renderer.bind_surface(device, &mesh);
+            render_image(device, queue, &renderer, &binding, &uniforms, width, height)
+        }
+        None => render_image(
+            device,
+            queue,
+            &renderer,
+            Content::Nothing,
+            &uniforms,
+            width,
+            height,
+        ),
+    }
 }
 
 /// Pictures of a run frame after frame, from the simulation's own buffer or from particles

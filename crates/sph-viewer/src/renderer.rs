@@ -1,14 +1,16 @@
 //! Draws a particle buffer ([`sph_wgpu::GpuParticle`]s, e.g. [`sph_wgpu::Simulation::particle_buffer`])
 //! into any colour + depth view: ray-cast sphere impostors (`shaders/render_particles.wgsl`,
 //! which reads the buffer as storage in the vertex stage, so the frame costs no copy) and the
-//! box's wireframe (`shaders/render_box.wgsl`).
+//! box's wireframe (`shaders/render_box.wgsl`). Or, instead of the particles, the surface
+//! mesh that the GPU surface passes left in their buffers ([`sph_wgpu::GpuMesh`],
+//! `shaders/render_surface.wgsl`, which pulls its vertices from them: no copy either).
 
 use crate::camera::OrbitCamera;
 use crate::shaders;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use sph_core::SimParams;
-use sph_wgpu::{GpuParticle, Simulation};
+use sph_wgpu::{GpuMesh, GpuParticle, Simulation};
 
 /// The depth format the renderer draws with.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -166,12 +168,51 @@ impl ParticleBinding {
     }
 }
 
+/// A surface mesh in GPU buffers bound for drawing.
+#[derive(Debug)]
+pub struct SurfaceBinding {
+    bind_group: wgpu::BindGroup,
+    triangles: u32,
+}
+
+impl SurfaceBinding {
+    /// Triangles drawn.
+    pub fn triangles(&self) -> u32 {
+        self.triangles
+    }
+}
+
+/// What a frame shows inside the box.
+#[derive(Clone, Copy, Debug)]
+pub enum Content<'a> {
+    Particles(&'a ParticleBinding),
+    Surface(&'a SurfaceBinding),
+    /// The box alone (a surface with no triangle).
+    Nothing,
+}
+
+impl<'a> From<&'a ParticleBinding> for Content<'a> {
+    fn from(b: &'a ParticleBinding) -> Self {
+        Content::Particles(b)
+    }
+}
+
+impl<'a> From<&'a SurfaceBinding> for Content<'a> {
+    fn from(b: &'a SurfaceBinding) -> Self {
+        Content::Surface(b)
+    }
+}
+
 /// The compiled render pipelines and the uniform buffer; one per target format.
 #[derive(Debug)]
 pub struct Renderer {
     particles: wgpu::RenderPipeline,
+    surface: wgpu::RenderPipeline,
     wireframe: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
+    surface_layout: wgpu::BindGroupLayout,
+    /// The box's bind group: the uniforms alone.
+    box_bind: wgpu::BindGroup,
     uniforms: wgpu::Buffer,
     format: wgpu::TextureFormat,
 }
@@ -180,7 +221,7 @@ pub struct Renderer {
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
     /// The particle shader reads the particle buffer in the vertex stage.
-    #[error("adapter {adapter} cannot read storage buffers in vertex shaders (downlevel flag VERTEX_STORAGE), which the particle renderer needs")]
+    #[error("adapter {adapter} cannot read three storage buffers in vertex shaders (downlevel flag VERTEX_STORAGE, max_storage_buffers_per_shader_stage), which the particle and surface renderers need")]
     NoVertexStorage { adapter: String },
     /// The particle buffer is smaller than the particles to draw.
     #[error("particle buffer holds {bytes} bytes, fewer than {count} particles of {stride} bytes")]
@@ -188,6 +229,9 @@ pub enum RenderError {
     /// Reading the rendered image back failed.
     #[error("reading the rendered image back failed: {0}")]
     Readback(String),
+    /// The surface mesh to draw could not be made.
+    #[error("surface mesh: {0}")]
+    Surface(#[from] sph_wgpu::GpuSurfaceError),
 }
 
 impl Renderer {
@@ -195,8 +239,9 @@ impl Renderer {
     pub fn check_adapter(adapter: &wgpu::Adapter) -> Result<(), RenderError> {
         let caps = adapter.get_downlevel_capabilities();
         let limits = adapter.limits();
+        // The surface shader reads three storage buffers in the vertex stage.
         if !caps.flags.contains(wgpu::DownlevelFlags::VERTEX_STORAGE)
-            || limits.max_storage_buffers_per_shader_stage == 0
+            || limits.max_storage_buffers_per_shader_stage < 3
         {
             return Err(RenderError::NoVertexStorage {
                 adapter: sph_wgpu::context::describe(&adapter.get_info()),
@@ -215,44 +260,64 @@ impl Renderer {
         };
         let particles_module = module("render_particles");
         let box_module = module("render_box");
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("sph.viewer.bind_layout"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(
-                            std::mem::size_of::<ViewUniforms>() as u64,
-                        ),
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::VERTEX,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Storage { read_only: true },
-                        has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(
-                            std::mem::size_of::<GpuParticle>() as u64
-                        ),
-                    },
-                    count: None,
-                },
+        let surface_module = module("render_surface");
+        let uniform_entry = wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<ViewUniforms>() as u64),
+            },
+            count: None,
+        };
+        let storage_entry = |binding: u32, min: u64| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                has_dynamic_offset: false,
+                min_binding_size: wgpu::BufferSize::new(min),
+            },
+            count: None,
+        };
+        let bind_layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| {
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some(label),
+                entries,
+            })
+        };
+        let layout = bind_layout(
+            "sph.viewer.bind_layout",
+            &[
+                uniform_entry,
+                storage_entry(1, std::mem::size_of::<GpuParticle>() as u64),
             ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("sph.viewer.pipeline_layout"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = |label: &str, m: &wgpu::ShaderModule, topology: wgpu::PrimitiveTopology| {
+        );
+        let surface_layout = bind_layout(
+            "sph.viewer.surface_layout",
+            &[
+                uniform_entry,
+                storage_entry(1, 12),
+                storage_entry(2, 12),
+                storage_entry(3, 12),
+            ],
+        );
+        let box_layout = bind_layout("sph.viewer.box_layout", &[uniform_entry]);
+        let pipeline_layout = |layout: &wgpu::BindGroupLayout| {
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("sph.viewer.pipeline_layout"),
+                bind_group_layouts: &[Some(layout)],
+                immediate_size: 0,
+            })
+        };
+        let pipeline = |label: &str,
+                        layout: &wgpu::BindGroupLayout,
+                        m: &wgpu::ShaderModule,
+                        topology: wgpu::PrimitiveTopology| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
-                layout: Some(&pipeline_layout),
+                layout: Some(&pipeline_layout(layout)),
                 vertex: wgpu::VertexState {
                     module: m,
                     entry_point: Some("vs_main"),
@@ -291,18 +356,36 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let box_bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sph.viewer.box_bind"),
+            layout: &box_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniforms.as_entire_binding(),
+            }],
+        });
         Self {
             particles: pipeline(
                 "sph.viewer.particles",
+                &layout,
                 &particles_module,
+                wgpu::PrimitiveTopology::TriangleList,
+            ),
+            surface: pipeline(
+                "sph.viewer.surface",
+                &surface_layout,
+                &surface_module,
                 wgpu::PrimitiveTopology::TriangleList,
             ),
             wireframe: pipeline(
                 "sph.viewer.box",
+                &box_layout,
                 &box_module,
                 wgpu::PrimitiveTopology::LineList,
             ),
             layout,
+            surface_layout,
+            box_bind,
             uniforms,
             format,
         }
@@ -354,16 +437,48 @@ impl Renderer {
         self.bind(device, sim.particle_buffer(), sim.len() as u32)
     }
 
-    /// Records a frame: clears `color` and `depth`, draws the particles of `binding` and the
-    /// box. The uniforms are written through `queue`, so submit this encoder before recording
-    /// the next frame with this renderer.
-    pub fn draw(
+    /// Binds a surface mesh left on the GPU (`GpuSurface::reconstruct_simulation_on_gpu`).
+    pub fn bind_surface(&self, device: &wgpu::Device, mesh: &GpuMesh<'_>) -> SurfaceBinding {
+        fn part(binding: u32, buffer: &wgpu::Buffer, words: u64) -> wgpu::BindGroupEntry<'_> {
+            wgpu::BindGroupEntry {
+                binding,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(4 * words.max(3)),
+                }),
+            }
+        }
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sph.viewer.surface_bind"),
+            layout: &self.surface_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.uniforms.as_entire_binding(),
+                },
+                part(1, mesh.positions, 3 * mesh.vertices as u64),
+                part(2, mesh.normals, 3 * mesh.vertices as u64),
+                part(3, mesh.indices, 3 * mesh.triangles as u64),
+            ],
+        });
+        SurfaceBinding {
+            bind_group,
+            triangles: mesh.triangles,
+        }
+    }
+
+    /// Records a frame: clears `color` and `depth`, draws `content` (the particles of a
+    /// [`ParticleBinding`], or a [`SurfaceBinding`]'s mesh) and the box. The uniforms are
+    /// written through `queue`, so submit this encoder before recording the next frame with
+    /// this renderer.
+    pub fn draw<'a>(
         &self,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         color: &wgpu::TextureView,
         depth: &wgpu::TextureView,
-        binding: &ParticleBinding,
+        content: impl Into<Content<'a>>,
         uniforms: &ViewUniforms,
     ) {
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(uniforms));
@@ -390,11 +505,20 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_bind_group(0, &binding.bind_group, &[]);
-        if binding.count > 0 {
-            pass.set_pipeline(&self.particles);
-            pass.draw(0..6, 0..binding.count);
+        match content.into() {
+            Content::Particles(b) if b.count > 0 => {
+                pass.set_bind_group(0, &b.bind_group, &[]);
+                pass.set_pipeline(&self.particles);
+                pass.draw(0..6, 0..b.count);
+            }
+            Content::Surface(b) if b.triangles > 0 => {
+                pass.set_bind_group(0, &b.bind_group, &[]);
+                pass.set_pipeline(&self.surface);
+                pass.draw(0..3 * b.triangles, 0..1);
+            }
+            _ => {}
         }
+        pass.set_bind_group(0, &self.box_bind, &[]);
         pass.set_pipeline(&self.wireframe);
         pass.draw(0..24, 0..1);
     }

@@ -11,7 +11,11 @@ macro_rules! shader {
 }
 
 /// (name, resolved source) of every render shader.
-pub const ALL: [(&str, &str); 2] = [shader!("render_particles"), shader!("render_box")];
+pub const ALL: [(&str, &str); 3] = [
+    shader!("render_particles"),
+    shader!("render_box"),
+    shader!("render_surface"),
+];
 
 /// The resolved source of a render shader.
 pub fn source(name: &str) -> &'static str {

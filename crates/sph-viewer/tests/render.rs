@@ -356,3 +356,123 @@ fn frames_from_cpu_particles_match_frames_from_the_gpu_buffer() {
         "{sparse_fluid}"
     );
 }
+
+/// Mean colour difference of horizontally adjacent pixels in a region (fractions of the size).
+fn roughness(img: &Image, rows: (f32, f32), cols: (f32, f32)) -> f64 {
+    let (mut sum, mut n) = (0.0, 0);
+    for y in (rows.0 * img.height as f32) as u32..(rows.1 * img.height as f32) as u32 {
+        for x in (cols.0 * img.width as f32) as u32..(cols.1 * img.width as f32) as u32 - 1 {
+            let (a, b) = (img.pixel(x, y), img.pixel(x + 1, y));
+            sum += (0..3)
+                .map(|c| (a[c] as f64 - b[c] as f64).abs())
+                .sum::<f64>();
+            n += 1;
+        }
+    }
+    sum / n as f64
+}
+
+#[test]
+fn the_surface_view_draws_the_gpu_mesh_where_the_particles_are_smooth_and_closed() {
+    let ctx = gpu();
+    let pipelines = Pipelines::new(&ctx.device);
+    let scene = Scene::builtin("still_water").unwrap().with_particles(1500);
+    let mut sim = Simulation::new(&ctx.device, &pipelines, &scene).unwrap();
+    for _ in 0..4 {
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        sim.step(&mut enc, 100);
+        ctx.queue.submit([enc.finish()]);
+    }
+    let (w, h) = (320, 200);
+    let particles = sph_viewer::snapshot(&ctx.device, &ctx.queue, &sim, w, h, None, None).unwrap();
+    let mut mesher = GpuSurface::new(&ctx.device, &SurfacePipelines::new(&ctx.device, &pipelines));
+    let params = sph_wgpu::sph_core::surface::SurfaceParams::default();
+    let surface = sph_viewer::snapshot_surface(
+        &ctx.device,
+        &ctx.queue,
+        &sim,
+        &mut mesher,
+        &params,
+        w,
+        h,
+        None,
+    )
+    .unwrap();
+    let stats = mesher.last_stats().unwrap();
+    assert!(stats.triangles > 1000, "{stats:?}");
+    // The mesh drawn is the surface of these particles: the same mesh read back is closed.
+    let mesh = mesher
+        .reconstruct_simulation(&ctx.device, &ctx.queue, &sim, &params)
+        .unwrap();
+    assert_eq!(mesh.triangle_count() as u32, stats.triangles);
+    assert!(mesh.is_closed_manifold());
+
+    let bg = surface.pixel(0, 0);
+    assert_eq!(bg, particles.pixel(0, 0), "one background");
+    // Where the particles' picture has water, so has the surface's; above it neither has.
+    let (bg_top, fluid_top) = fractions(&surface, bg, (0.0, 0.2), (0.0, 1.0));
+    assert!(
+        bg_top > 0.95 && fluid_top == 0.0,
+        "top: {bg_top} {fluid_top}"
+    );
+    let low = ((0.6, 0.85), (0.4, 0.6));
+    let (_, fluid_low) = fractions(&surface, bg, low.0, low.1);
+    assert!(fluid_low > 0.9, "lower part: {fluid_low:.3} fluid");
+    let area = |img: &Image| {
+        img.rgba
+            .chunks_exact(4)
+            .filter(|p| is_fluid([p[0], p[1], p[2], p[3]]))
+            .count() as f64
+    };
+    let ratio = area(&surface) / area(&particles);
+    assert!(
+        (0.8..1.25).contains(&ratio),
+        "water area, surface / particles: {ratio:.3}"
+    );
+    // A smooth surface, not a heap of spheres: neighbouring pixels differ far less.
+    let (rs, rp) = (
+        roughness(&surface, low.0, low.1),
+        roughness(&particles, low.0, low.1),
+    );
+    assert!(
+        rs < 0.5 * rp,
+        "roughness: surface {rs:.2}, particles {rp:.2}"
+    );
+}
+
+#[test]
+fn screenshot_with_surface_renders_the_mesh() {
+    let dir = temp_dir("screenshot-surface");
+    let path = dir.join("surface.png");
+    let out = Command::new(env!("CARGO_BIN_EXE_sph-viewer"))
+        .args([
+            "--scene",
+            "still_water",
+            "--particles",
+            "1500",
+            "--steps",
+            "20",
+        ])
+        .args(["--size", "160x100", "--surface", "--screenshot"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let triangles: u32 = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("sph-viewer: surface of "))
+        .and_then(|l| l.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(triangles > 1000, "{stdout}");
+    let img = decode_png(&path);
+    assert_eq!((img.width, img.height), (160, 100));
+    let (_, fluid_low) = fractions(&img, img.pixel(0, 0), (0.6, 0.85), (0.4, 0.6));
+    assert!(fluid_low > 0.9, "{fluid_low}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

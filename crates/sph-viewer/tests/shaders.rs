@@ -45,7 +45,7 @@ fn check(shader: &str, wgsl: &str, rust_size: usize, rust: &[(&str, usize)]) {
 
 #[test]
 fn view_uniforms_match_the_shader_block() {
-    for shader in ["render_particles", "render_box"] {
+    for shader in ["render_particles", "render_box", "render_surface"] {
         check(
             shader,
             "View",

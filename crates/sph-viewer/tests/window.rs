@@ -1,5 +1,6 @@
 //! Under Xvfb (Debian's `xvfb`, installed by `.ci/run`): the window opens on a real X display,
-//! gets a wgpu surface and presents frames while the simulation steps.
+//! gets a wgpu surface and presents frames while the simulation steps, drawing the particles
+//! or (`--surface`) the surface mesh made on the GPU every frame.
 
 use std::process::Command;
 
@@ -13,6 +14,12 @@ fn the_window_opens_and_presents_frames_under_xvfb() {
         found,
         "this test runs the window under Xvfb: apt-get install -y xvfb xauth (.ci/run does)"
     );
+    for surface in [false, true] {
+        presents_frames(surface);
+    }
+}
+
+fn presents_frames(surface: bool) {
     let frames = 12;
     let out = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 640x480x24"])
@@ -26,6 +33,7 @@ fn the_window_opens_and_presents_frames_under_xvfb() {
             "5",
         ])
         .args(["--size", "320x240", "--frames", &frames.to_string()])
+        .args(surface.then_some("--surface"))
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -45,4 +53,11 @@ fn the_window_opens_and_presents_frames_under_xvfb() {
         .and_then(|s| s.parse().ok())
         .unwrap_or_else(|| panic!("no simulated time in {stdout}"));
     assert!(t > 0.0, "{stdout}");
+    assert!(!stderr.contains("surface failed"), "{stderr}");
+    // Every frame stepped, so every frame meshed its surface anew.
+    assert_eq!(
+        stdout.contains(&format!("{frames} surfaces meshed on the GPU")),
+        surface,
+        "{stdout}"
+    );
 }
