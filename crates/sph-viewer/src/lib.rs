@@ -4,11 +4,15 @@
 //! as shaded spheres, with no copy through the CPU: camera-facing quads read the buffer as
 //! storage in the vertex shader and are ray-cast per pixel against the exact sphere, which
 //! gives each pixel its normal and writes its true depth, so spheres intersect correctly.
+//! Or the fluid's surface: meshed on the GPU ([`sph_wgpu::GpuSurface`]) and drawn from the
+//! mesh's own buffers ([`sph_wgpu::GpuMesh`]), no copy either.
 //!
-//! - [`renderer`]: draws a particle buffer and the box into any colour + depth view.
+//! - [`renderer`]: draws a particle buffer or a surface mesh, and the box, into any colour +
+//!   depth view.
 //! - [`camera`]: orbit, pan and zoom, with a default framing of the box.
-//! - [`offscreen`]: one frame into a texture, read back, saved as PNG (`--screenshot`);
-//!   [`FrameWriter`] for a picture per frame of a batch run, from any solver.
+//! - [`offscreen`]: one frame into a texture, read back, saved as PNG (`--screenshot`,
+//!   [`snapshot`] and [`snapshot_surface`]); [`FrameWriter`] for a picture per frame of a
+//!   batch run, from any solver.
 //! - [`export`]: the `o` key's numbered surface meshes.
 //! - `app` (feature `window`, on by default): the live window (winit).
 //!
