@@ -1,12 +1,16 @@
 //! `sph run --png`: a rendered picture per output frame, `frame_0000.png` …, drawn by
 //! sph-viewer's renderer offscreen (the viewer's camera and colours) on a headless device of
-//! its own, so it works with either backend.
+//! its own, so it works with either backend: the particles, or (`--png-view surface`) the
+//! fluid's surface, meshed there on the GPU.
 
 use anyhow::{Context, Result};
+use clap::ValueEnum;
 use sph_core::reference::ParticleSnapshot;
+use sph_core::surface::SurfaceParams;
 use sph_core::SimParams;
 use sph_viewer::FrameWriter;
-use sph_wgpu::{context, GpuContext};
+use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
+use sph_wgpu::{context, GpuContext, Pipelines};
 use std::path::Path;
 
 /// `frame_0007.png`.
@@ -14,24 +18,54 @@ pub fn png_name(k: u32) -> String {
     format!("frame_{k:04}.png")
 }
 
+/// `--png-view` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PngView {
+    /// The particles as shaded spheres, coloured by speed.
+    Particles,
+    /// The fluid's surface mesh (the --cell, --radius, --iso settings), shaded as water.
+    Surface,
+}
+
 pub struct PngFrames {
     gpu: GpuContext,
     writer: FrameWriter,
+    /// The mesher, its settings and the particles' spacing, for the surface view.
+    surface: Option<(GpuSurface, SurfaceParams, f32)>,
 }
 
 impl PngFrames {
-    pub fn new(params: &SimParams, (width, height): (u32, u32)) -> Result<Self> {
+    pub fn new(
+        params: &SimParams,
+        (width, height): (u32, u32),
+        view: PngView,
+        surface: &SurfaceParams,
+    ) -> Result<Self> {
         let gpu = context::create_headless().context("--png renders on a GPU adapter")?;
         sph_viewer::Renderer::check_adapter(&gpu.adapter)?;
         let writer = FrameWriter::new(&gpu.device, params, width, height);
-        Ok(Self { gpu, writer })
+        let surface = (view == PngView::Surface).then(|| {
+            let pipelines = Pipelines::new(&gpu.device);
+            let mesher =
+                GpuSurface::new(&gpu.device, &SurfacePipelines::new(&gpu.device, &pipelines));
+            (mesher, *surface, params.spacing)
+        });
+        Ok(Self {
+            gpu,
+            writer,
+            surface,
+        })
     }
 
     /// Renders `snap` and writes it atomically to `path`.
     pub fn write(&mut self, path: &Path, snap: &ParticleSnapshot) -> Result<()> {
-        let image = self
-            .writer
-            .render_snapshot(&self.gpu.device, &self.gpu.queue, snap)?;
+        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        let image = match &mut self.surface {
+            None => self.writer.render_snapshot(device, queue, snap)?,
+            Some((mesher, params, spacing)) => self
+                .writer
+                .render_snapshot_surface(device, queue, snap, mesher, *spacing, params)?,
+        };
         image.save_png(path)?;
         Ok(())
     }

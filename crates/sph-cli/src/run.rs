@@ -133,6 +133,9 @@ pub struct RunArgs {
     /// Size of the --png pictures, WxH.
     #[arg(long, default_value = "1280x720", value_parser = sph_viewer::parse_size)]
     pub png_size: (u32, u32),
+    /// What the --png pictures show.
+    #[arg(long, value_enum, default_value = "particles", requires = "png")]
+    pub png_view: crate::png::PngView,
 }
 
 /// Loads a scene and applies `--particles`, `--formulation` and `--dt` (in that order, so
@@ -405,13 +408,22 @@ pub fn run(args: RunArgs) -> Result<()> {
     }
     let mut pngs = if args.png {
         println!(
-            "  pictures {} … {} ({}x{})",
+            "  pictures {} … {} ({}x{}, {})",
             crate::png::png_name(0),
             crate::png::png_name(args.frames),
             args.png_size.0,
-            args.png_size.1
+            args.png_size.1,
+            match args.png_view {
+                crate::png::PngView::Particles => "particles",
+                crate::png::PngView::Surface => "surface",
+            }
         );
-        Some(crate::png::PngFrames::new(&p, args.png_size)?)
+        Some(crate::png::PngFrames::new(
+            &p,
+            args.png_size,
+            args.png_view,
+            &surface,
+        )?)
     } else {
         None
     };

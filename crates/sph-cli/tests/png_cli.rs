@@ -1,5 +1,6 @@
 //! `sph run --png`: one picture per output frame, drawn by sph-viewer's renderer, at the size
-//! asked for, with the pool in it (needs an adapter; lavapipe where there is no GPU).
+//! asked for, with the pool in it, as particles or as the surface (needs an adapter; lavapipe
+//! where there is no GPU).
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -40,7 +41,7 @@ fn run_png_writes_a_rendered_frame_per_output_frame() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(
-        stdout.contains("frame_0000.png … frame_0002.png"),
+        stdout.contains("frame_0000.png … frame_0002.png (160x100, particles)"),
         "{stdout}"
     );
     for k in 0..=2 {
@@ -54,4 +55,79 @@ fn run_png_writes_a_rendered_frame_per_output_frame() {
         assert!(blue > 160 * 100 / 10, "frame {k}: {blue} water pixels");
     }
     assert!(!dir.join("frame_0003.png").exists());
+}
+
+/// Mean colour step between horizontally adjacent water pixels.
+fn roughness(w: u32, rgba: &[u8]) -> f64 {
+    let px = |i: usize| &rgba[4 * i..4 * i + 3];
+    let water = |p: &[u8]| p[2] as i32 - p[0] as i32 > 25;
+    let (mut sum, mut n) = (0.0, 0);
+    for i in 0..rgba.len() / 4 - 1 {
+        if (i + 1) % w as usize != 0 && water(px(i)) && water(px(i + 1)) {
+            sum += (0..3)
+                .map(|c| (px(i)[c] as f64 - px(i + 1)[c] as f64).abs())
+                .sum::<f64>();
+            n += 1;
+        }
+    }
+    assert!(n > 500, "{n} water pixel pairs");
+    sum / n as f64
+}
+
+#[test]
+fn run_png_view_surface_draws_the_smooth_surface_of_the_same_pool() {
+    let base = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let run = |name: &str, view: &str| {
+        let dir = base.join(name);
+        let _ = std::fs::remove_dir_all(&dir);
+        let out = Command::new(env!("CARGO_BIN_EXE_sph"))
+            .args(["run", "still_water", "--particles", "1500", "--frames", "1"])
+            .args([
+                "--fps",
+                "100",
+                "--backend",
+                "cpu",
+                "--png",
+                "--png-size",
+                "240x150",
+            ])
+            .args(["--png-view", view, "--out"])
+            .arg(&dir)
+            .stdin(Stdio::null())
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(
+            out.status.success(),
+            "{stdout}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(stdout.contains(&format!("(240x150, {view})")), "{stdout}");
+        decode(&dir.join("frame_0001.png"))
+    };
+    let (w, _, particles) = run("cli-png-particles", "particles");
+    let (_, _, surface) = run("cli-png-surface", "surface");
+    let water = |rgba: &[u8]| {
+        rgba.chunks_exact(4)
+            .filter(|c| c[2] as i32 - c[0] as i32 > 25)
+            .count()
+    };
+    let ratio = water(&surface) as f64 / water(&particles) as f64;
+    assert!(
+        (0.8..1.25).contains(&ratio),
+        "water area, surface / particles: {ratio:.3}"
+    );
+    let (rs, rp) = (roughness(w, &surface), roughness(w, &particles));
+    assert!(
+        rs < 0.5 * rp,
+        "roughness: surface {rs:.2}, particles {rp:.2}"
+    );
+    // The view needs pictures to show.
+    let o = Command::new(env!("CARGO_BIN_EXE_sph"))
+        .args(["run", "--png-view", "surface", "--frames", "1"])
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--png"));
 }

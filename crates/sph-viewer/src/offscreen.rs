@@ -292,6 +292,59 @@ impl FrameWriter {
         queue: &wgpu::Queue,
         snap: &ParticleSnapshot,
     ) -> Result<Image, RenderError> {
+        self.upload(device, queue, snap);
+        let (buffer, _) = self.upload.as_ref().expect("just made");
+        let binding = self.renderer.bind(device, buffer, snap.pos.len() as u32)?;
+        let u = self.uniforms();
+        render_image(
+            device,
+            queue,
+            &self.renderer,
+            &binding,
+            &u,
+            self.width,
+            self.height,
+        )
+    }
+
+    /// The surface of particles held on the CPU: uploaded once, meshed on the GPU by
+    /// `mesher` (made on `device`) at the particles' `spacing`, drawn from the mesh's buffers.
+    pub fn render_snapshot_surface(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        snap: &ParticleSnapshot,
+        mesher: &mut GpuSurface,
+        spacing: f32,
+        params: &SurfaceParams,
+    ) -> Result<Image, RenderError> {
+        self.upload(device, queue, snap);
+        let (buffer, _) = self.upload.as_ref().expect("just made");
+        let mesh = mesher.reconstruct_buffer_on_gpu(
+            device,
+            queue,
+            buffer,
+            std::mem::size_of::<GpuParticle>() as u64,
+            snap.pos.len() as u32,
+            spacing,
+            params,
+        )?;
+        let binding = mesh.map(|m| self.renderer.bind_surface(device, &m));
+        let content = binding.as_ref().map_or(Content::Nothing, Content::Surface);
+        let u = self.uniforms();
+        render_image(
+            device,
+            queue,
+            &self.renderer,
+            content,
+            &u,
+            self.width,
+            self.height,
+        )
+    }
+
+    /// Copies `snap` into the upload buffer, grown when it is too small.
+    fn upload(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, snap: &ParticleSnapshot) {
         let particles: Vec<GpuParticle> = snap
             .pos
             .iter()
@@ -315,17 +368,6 @@ impl FrameWriter {
         }
         let (buffer, _) = self.upload.as_ref().expect("just made");
         queue.write_buffer(buffer, 0, bytemuck::cast_slice(&particles));
-        let binding = self.renderer.bind(device, buffer, particles.len() as u32)?;
-        let u = self.uniforms();
-        render_image(
-            device,
-            queue,
-            &self.renderer,
-            &binding,
-            &u,
-            self.width,
-            self.height,
-        )
     }
 }
 
