@@ -408,3 +408,25 @@ fn ctrl_c_stops_at_a_frame_boundary_with_a_summary_and_no_temporary() {
     assert_eq!(last.len(), s["particles"].as_u64().unwrap() as usize);
     assert!(text(&o.stdout).contains("interrupted:"));
 }
+
+#[test]
+fn a_run_removes_the_temporaries_a_killed_run_left_and_nothing_else() {
+    let dir = scratch("stale-temporaries");
+    // As atomic_write names them, of a process that is gone (past any pid_max), beside a
+    // hidden file of someone else's.
+    let stale = dir.join(".particles_0002.ply.9999999-4.tmp");
+    fs::write(&stale, b"half a frame").unwrap();
+    fs::write(dir.join(".notes"), b"mine").unwrap();
+    let o = sph(&[&["run", "--out", dir.to_str().unwrap()], &SHORT[..]].concat());
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    if Path::new("/proc/self").exists() {
+        assert!(!stale.exists());
+        assert!(
+            text(&o.stdout).contains("removed 1 temporary files"),
+            "{}",
+            text(&o.stdout)
+        );
+    }
+    assert_eq!(fs::read(dir.join(".notes")).unwrap(), b"mine");
+    assert!(dir.join("particles_0003.ply").exists());
+}

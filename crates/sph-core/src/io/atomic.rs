@@ -97,6 +97,51 @@ where
     Ok(())
 }
 
+/// The temporary files that [`atomic_write`] left in `dir` when its process died mid-write (a
+/// kill, a second Ctrl-C): names `.NAME.PID-N.tmp` whose process is gone. Only where
+/// `/proc` tells which processes live (Linux); elsewhere none is reported, as none can be
+/// told apart from another process's write in progress.
+pub fn stale_temporaries(dir: &Path) -> Vec<PathBuf> {
+    let proc_dir = Path::new("/proc");
+    if !proc_dir.join("self").exists() {
+        return Vec::new();
+    }
+    let Ok(entries) = fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let me = std::process::id();
+    let mut stale: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok())
+        .filter(|e| {
+            let name = e.file_name();
+            let Some(name) = name.to_str() else {
+                return false;
+            };
+            // ".NAME.PID-N.tmp": the PID is between the last '.' before "-N.tmp" and the '-'.
+            let Some(rest) = name.strip_prefix('.').and_then(|n| n.strip_suffix(".tmp")) else {
+                return false;
+            };
+            let Some((before, counter)) = rest.rsplit_once('-') else {
+                return false;
+            };
+            let Some((target, pid)) = before.rsplit_once('.') else {
+                return false;
+            };
+            let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+            if target.is_empty() || !digits(pid) || !digits(counter) {
+                return false;
+            }
+            match pid.parse::<u32>() {
+                Ok(pid) => pid != me && !proc_dir.join(pid.to_string()).exists(),
+                Err(_) => true,
+            }
+        })
+        .map(|e| e.path())
+        .collect();
+    stale.sort();
+    stale
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -162,6 +207,39 @@ mod tests {
         });
         assert!(r.is_err());
         assert!(entries(&d).is_empty());
+        fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn temporaries_of_dead_processes_are_found_and_no_others() {
+        let d = scratch("stale");
+        let me = std::process::id();
+        // Past any pid_max (2^22 on Linux): no such process.
+        let dead = 9_999_999u32;
+        for name in [
+            format!(".particles_0003.ply.{dead}-7.tmp"),
+            format!(".mesh_0001.obj.{dead}-12.tmp"),
+            format!(".particles_0004.ply.{me}-0.tmp"),
+            ".summary.json.1-3.tmp".to_owned(),
+            format!("particles_0003.ply.{dead}-7.tmp"),
+            format!(".notes.{dead}.tmp"),
+            "particles_0003.ply".to_owned(),
+        ] {
+            fs::write(d.join(name), b"x").unwrap();
+        }
+        let found = stale_temporaries(&d);
+        if Path::new("/proc/self").exists() {
+            assert_eq!(
+                found,
+                [
+                    d.join(format!(".mesh_0001.obj.{dead}-12.tmp")),
+                    d.join(format!(".particles_0003.ply.{dead}-7.tmp")),
+                ]
+            );
+        } else {
+            assert!(found.is_empty());
+        }
+        assert!(stale_temporaries(&d.join("missing")).is_empty());
         fs::remove_dir_all(&d).unwrap();
     }
 

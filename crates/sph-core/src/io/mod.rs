@@ -17,7 +17,7 @@ pub mod ply_mesh;
 pub mod vtk;
 pub mod xyz;
 
-pub use atomic::{atomic_write, WriteError};
+pub use atomic::{atomic_write, stale_temporaries, WriteError};
 pub use obj::{read_obj, read_obj_file, write_obj, write_obj_file, ObjError};
 pub use ply::{
     read_particles, read_particles_file, write_particles, write_particles_file, ParticleFields,
