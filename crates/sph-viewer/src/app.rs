@@ -359,6 +359,8 @@ impl State {
         }
         self.sim = sim;
         self.scene = scene.clone();
+        // The shown surface was the old simulation's.
+        self.surface_binding = None;
         Ok(())
     }
 
