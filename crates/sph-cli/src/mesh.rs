@@ -291,6 +291,22 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
+/// Refuses an output whose folder does not exist, before any particle is read.
+fn check_folder(output: &Path) -> Result<()> {
+    let dir = match output.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        bail!(
+            "cannot write {}: the folder {} does not exist",
+            output.display(),
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
 /// What one mesh took, for the sequence's totals.
 #[derive(Default)]
 struct Spent {
@@ -425,6 +441,7 @@ pub fn mesh(args: MeshArgs) -> Result<()> {
                 args.output.display()
             );
         }
+        check_folder(&args.output)?;
         mesh_file(
             &args.particles,
             &args.output,
@@ -454,6 +471,7 @@ pub fn mesh(args: MeshArgs) -> Result<()> {
                 output.display()
             );
         }
+        check_folder(output)?;
     }
     println!(
         "sph mesh: {} frames matching {}, radius {} Δx, cell {} Δx, iso {}",

@@ -407,6 +407,24 @@ fn mesh_subcommand_meshes_a_whole_sequence_in_frame_order() {
         out_pattern.to_str().unwrap(),
     ]));
     assert!(e.contains("only in the file name"), "{e}");
+    let e = fails(&sph(&[
+        "mesh",
+        pattern,
+        dir.join("no_such_folder")
+            .join("m_{}.obj")
+            .to_str()
+            .unwrap(),
+    ]));
+    assert!(
+        e.contains("no_such_folder") && e.contains("does not exist"),
+        "{e}"
+    );
+    let e = fails(&sph(&[
+        "mesh",
+        frame.to_str().unwrap(),
+        dir.join("no_such_folder").join("one.obj").to_str().unwrap(),
+    ]));
+    assert!(e.contains("does not exist"), "{e}");
     let ply_frames = dir.join("ply");
     run(&ply_frames, &[]);
     let own = ply_frames.join("particles_{}.ply");
