@@ -265,6 +265,24 @@ impl FrameWriter {
         )
     }
 
+    fn render<'a>(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        content: impl Into<Content<'a>>,
+    ) -> Result<Image, RenderError> {
+        let u = self.uniforms();
+        render_image(
+            device,
+            queue,
+            &self.renderer,
+            content,
+            &u,
+            self.width,
+            self.height,
+        )
+    }
+
     /// A frame of the GPU simulation, drawn from its state buffer.
     pub fn render_simulation(
         &self,
@@ -273,16 +291,7 @@ impl FrameWriter {
         sim: &Simulation,
     ) -> Result<Image, RenderError> {
         let binding = self.renderer.bind_simulation(device, sim)?;
-        let u = self.uniforms();
-        render_image(
-            device,
-            queue,
-            &self.renderer,
-            &binding,
-            &u,
-            self.width,
-            self.height,
-        )
+        self.render(device, queue, &binding)
     }
 
     /// A frame of particles held on the CPU (a `CpuSolver::snapshot`, or `read_particles`).
@@ -295,16 +304,7 @@ impl FrameWriter {
         self.upload(device, queue, snap);
         let (buffer, _) = self.upload.as_ref().expect("just made");
         let binding = self.renderer.bind(device, buffer, snap.pos.len() as u32)?;
-        let u = self.uniforms();
-        render_image(
-            device,
-            queue,
-            &self.renderer,
-            &binding,
-            &u,
-            self.width,
-            self.height,
-        )
+        self.render(device, queue, &binding)
     }
 
     /// The surface of particles held on the CPU: uploaded once, meshed on the GPU by
@@ -331,16 +331,7 @@ impl FrameWriter {
         )?;
         let binding = mesh.map(|m| self.renderer.bind_surface(device, &m));
         let content = binding.as_ref().map_or(Content::Nothing, Content::Surface);
-        let u = self.uniforms();
-        render_image(
-            device,
-            queue,
-            &self.renderer,
-            content,
-            &u,
-            self.width,
-            self.height,
-        )
+        self.render(device, queue, content)
     }
 
     /// Copies `snap` into the upload buffer, grown when it is too small.

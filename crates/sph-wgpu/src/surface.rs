@@ -228,6 +228,44 @@ pub struct GpuMesh<'a> {
     pub triangles: u32,
 }
 
+impl GpuMesh<'_> {
+    /// The mesh copied back into a [`Mesh`] (what the `reconstruct` methods return).
+    pub fn read(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Mesh, GpuError> {
+        let words = |b: &wgpu::Buffer, n: u32, what| {
+            crate::readback::read_buffer::<u32>(device, queue, b, 0, 3 * n as usize, what)
+        };
+        Ok(mesh_from_words(
+            &words(self.positions, self.vertices, "surface positions")?,
+            &words(self.normals, self.vertices, "surface normals")?,
+            &words(self.indices, self.triangles, "surface indices")?,
+        ))
+    }
+}
+
+/// A mesh from its arrays' words as the emission pass wrote them.
+fn mesh_from_words(positions: &[u32], normals: &[u32], indices: &[u32]) -> Mesh {
+    let vec3s = |words: &[u32]| -> Vec<Vec3> {
+        words
+            .chunks_exact(3)
+            .map(|c| {
+                Vec3::new(
+                    f32::from_bits(c[0]),
+                    f32::from_bits(c[1]),
+                    f32::from_bits(c[2]),
+                )
+            })
+            .collect()
+    };
+    Mesh {
+        positions: vec3s(positions),
+        normals: vec3s(normals),
+        indices: indices
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect(),
+    }
+}
+
 /// A run of slots whose vertices and triangles emission writes in one go. Unless the mesh's
 /// own arrays (12 bytes a vertex in positions and in normals, 12 a triangle in indices) pass
 /// the binding size limit, it is a whole [`Window`]; else each window's own slots are cut
@@ -1430,23 +1468,7 @@ impl GpuSurface {
             &[(&positions, vbytes), (&normals, vbytes), (&indices, tbytes)],
             "surface mesh",
         )?;
-        let vec3s = |words: &[u32]| -> Vec<Vec3> {
-            words
-                .chunks_exact(3)
-                .map(|c| {
-                    Vec3::new(
-                        f32::from_bits(c[0]),
-                        f32::from_bits(c[1]),
-                        f32::from_bits(c[2]),
-                    )
-                })
-                .collect()
-        };
-        let mesh = Mesh {
-            positions: vec3s(&w[0]),
-            normals: vec3s(&w[1]),
-            indices: w[2].chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
-        };
+        let mesh = mesh_from_words(&w[0], &w[1], &w[2]);
         stats.stage_ms[3] = lap();
         self.last = Some(stats);
         Ok(mesh)

@@ -334,29 +334,7 @@ fn simulation_buffer_meshes_like_its_read_back_particles() {
         .unwrap();
     assert_eq!(on_gpu.vertices as usize, g.positions.len());
     assert_eq!(on_gpu.triangles as usize, g.triangle_count());
-    let words = |b: &wgpu::Buffer, n: u32| -> Vec<u32> {
-        sph_wgpu::readback::read_buffer(&ctx.device, &ctx.queue, b, 0, 3 * n as usize, "test")
-            .unwrap()
-    };
-    let vec3s = |w: Vec<u32>| -> Vec<Vec3> {
-        w.chunks(3)
-            .map(|c| {
-                Vec3::new(
-                    f32::from_bits(c[0]),
-                    f32::from_bits(c[1]),
-                    f32::from_bits(c[2]),
-                )
-            })
-            .collect()
-    };
-    let back = Mesh {
-        positions: vec3s(words(on_gpu.positions, on_gpu.vertices)),
-        normals: vec3s(words(on_gpu.normals, on_gpu.vertices)),
-        indices: words(on_gpu.indices, on_gpu.triangles)
-            .chunks(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect(),
-    };
+    let back = on_gpu.read(&ctx.device, &ctx.queue).unwrap();
     assert!(
         back == g,
         "the mesh left on the GPU differs from the read-back one"
