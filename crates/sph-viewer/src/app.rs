@@ -398,7 +398,9 @@ impl State {
             &self.sim,
             &SurfaceParams::default(),
         )?;
-        Ok(mesh.map(|m| self.renderer.bind_surface(&self.gpu.device, &m)))
+        Ok(mesh
+            .map(|m| self.renderer.bind_surface(&self.gpu.device, &m))
+            .transpose()?)
     }
 
     fn sim_name(&self) -> &str {

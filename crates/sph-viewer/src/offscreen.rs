@@ -190,7 +190,7 @@ pub fn snapshot_surface(
     let mesh = mesher.reconstruct_simulation_on_gpu(device, queue, sim, params)?;
     match mesh {
         Some(mesh) => {
-            let binding = renderer.bind_surface(device, &mesh);
+            let binding = renderer.bind_surface(device, &mesh)?;
             render_image(device, queue, &renderer, &binding, &uniforms, width, height)
         }
         None => render_image(
@@ -329,7 +329,9 @@ impl FrameWriter {
             spacing,
             params,
         )?;
-        let binding = mesh.map(|m| self.renderer.bind_surface(device, &m));
+        let binding = mesh
+            .map(|m| self.renderer.bind_surface(device, &m))
+            .transpose()?;
         let content = binding.as_ref().map_or(Content::Nothing, Content::Surface);
         self.render(device, queue, content)
     }

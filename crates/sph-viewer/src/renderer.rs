@@ -232,6 +232,13 @@ pub enum RenderError {
     /// The surface mesh to draw could not be made.
     #[error("surface mesh: {0}")]
     Surface(#[from] sph_wgpu::GpuSurfaceError),
+    /// The surface mesh's arrays pass one storage binding, which drawing needs.
+    #[error("the surface of {vertices} vertices and {triangles} triangles is too large to draw: 12 bytes each pass max_storage_buffer_binding_size ({limit} bytes); coarsen the surface's cell")]
+    SurfaceTooLarge {
+        vertices: u32,
+        triangles: u32,
+        limit: u64,
+    },
 }
 
 impl Renderer {
@@ -437,8 +444,22 @@ impl Renderer {
         self.bind(device, sim.particle_buffer(), sim.len() as u32)
     }
 
-    /// Binds a surface mesh left on the GPU (`GpuSurface::reconstruct_simulation_on_gpu`).
-    pub fn bind_surface(&self, device: &wgpu::Device, mesh: &GpuMesh<'_>) -> SurfaceBinding {
+    /// Binds a surface mesh left on the GPU (`GpuSurface::reconstruct_simulation_on_gpu`);
+    /// its arrays are bound whole, so each must fit one storage binding.
+    pub fn bind_surface(
+        &self,
+        device: &wgpu::Device,
+        mesh: &GpuMesh<'_>,
+    ) -> Result<SurfaceBinding, RenderError> {
+        let limit = device.limits().max_storage_buffer_binding_size;
+        let bytes = 12 * mesh.vertices.max(mesh.triangles) as u64;
+        if bytes > limit {
+            return Err(RenderError::SurfaceTooLarge {
+                vertices: mesh.vertices,
+                triangles: mesh.triangles,
+                limit,
+            });
+        }
         fn part(binding: u32, buffer: &wgpu::Buffer, words: u64) -> wgpu::BindGroupEntry<'_> {
             wgpu::BindGroupEntry {
                 binding,
@@ -462,10 +483,10 @@ impl Renderer {
                 part(3, mesh.indices, 3 * mesh.triangles as u64),
             ],
         });
-        SurfaceBinding {
+        Ok(SurfaceBinding {
             bind_group,
             triangles: mesh.triangles,
-        }
+        })
     }
 
     /// Records a frame: clears `color` and `depth`, draws `content` (the particles of a

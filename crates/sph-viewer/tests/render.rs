@@ -476,3 +476,48 @@ fn screenshot_with_surface_renders_the_mesh() {
     assert!(fluid_low > 0.9, "{fluid_low}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_surface_past_the_binding_limit_is_refused_before_binding() {
+    let ctx = gpu();
+    let renderer = Renderer::new(&ctx.device, FORMAT);
+    let buffer = |label| {
+        ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: 64,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        })
+    };
+    let (p, n, i) = (buffer("p"), buffer("n"), buffer("i"));
+    let limit = ctx.device.limits().max_storage_buffer_binding_size;
+    let too_many = u32::try_from(limit / 12 + 1).unwrap_or(u32::MAX);
+    let mesh = sph_wgpu::GpuMesh {
+        positions: &p,
+        normals: &n,
+        indices: &i,
+        vertices: 4,
+        triangles: too_many,
+    };
+    let e = renderer.bind_surface(&ctx.device, &mesh).unwrap_err();
+    assert!(
+        matches!(e, sph_viewer::RenderError::SurfaceTooLarge { triangles, .. } if triangles == too_many),
+        "{e}"
+    );
+    assert!(
+        e.to_string().contains("max_storage_buffer_binding_size"),
+        "{e}"
+    );
+    // What fits is bound.
+    let small = sph_wgpu::GpuMesh {
+        triangles: 1,
+        ..mesh
+    };
+    assert_eq!(
+        renderer
+            .bind_surface(&ctx.device, &small)
+            .unwrap()
+            .triangles(),
+        1
+    );
+}
