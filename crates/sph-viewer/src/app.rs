@@ -214,6 +214,15 @@ fn console(line: &str) {
     println!("sph-viewer: {line}");
 }
 
+/// The mesher of `o` and `m`, made at its first use.
+fn mesher<'a>(
+    slot: &'a mut Option<GpuSurface>,
+    device: &wgpu::Device,
+    pipelines: &Pipelines,
+) -> &'a mut GpuSurface {
+    slot.get_or_insert_with(|| GpuSurface::new(device, &SurfacePipelines::new(device, pipelines)))
+}
+
 fn new_simulation(gpu: &Gpu, pipelines: &Pipelines, scene: &Scene) -> Result<Simulation> {
     let t = Instant::now();
     let sim = Simulation::new(&gpu.device, pipelines, scene)
@@ -381,17 +390,9 @@ impl State {
         ));
     }
 
-    fn mesher(&mut self) -> &mut GpuSurface {
-        let (device, pipelines) = (&self.gpu.device, &self.pipelines);
-        self.mesher.get_or_insert_with(|| {
-            GpuSurface::new(device, &SurfacePipelines::new(device, pipelines))
-        })
-    }
-
     /// The surface of the current step, meshed on the GPU and bound for drawing.
     fn mesh_on_gpu(&mut self) -> Result<Option<SurfaceBinding>> {
-        self.mesher();
-        let mesher = self.mesher.as_mut().expect("made above");
+        let mesher = mesher(&mut self.mesher, &self.gpu.device, &self.pipelines);
         let mesh = mesher.reconstruct_simulation_on_gpu(
             &self.gpu.device,
             &self.gpu.queue,
@@ -526,8 +527,7 @@ impl App {
                 }
                 "o" | "O" => {
                     let dir = self.opts.out_dir.clone();
-                    st.mesher();
-                    let mesher = st.mesher.as_mut().expect("made above");
+                    let mesher = mesher(&mut st.mesher, &st.gpu.device, &st.pipelines);
                     let (device, queue) = (&st.gpu.device, &st.gpu.queue);
                     // The export re-meshes into the buffers the shown surface was drawn from.
                     st.surface_binding = None;

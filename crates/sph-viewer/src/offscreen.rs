@@ -156,14 +156,25 @@ pub fn snapshot(
 ) -> Result<Image, RenderError> {
     let renderer = Renderer::new(device, FORMAT);
     let binding = renderer.bind_simulation(device, sim)?;
+    let uniforms = snapshot_view(sim, width, height, camera, style);
+    render_image(device, queue, &renderer, &binding, &uniforms, width, height)
+}
+
+/// The uniforms of a snapshot: the default camera and style unless given.
+fn snapshot_view(
+    sim: &Simulation,
+    width: u32,
+    height: u32,
+    camera: Option<&OrbitCamera>,
+    style: Option<&Style>,
+) -> ViewUniforms {
     let aspect = width as f32 / height as f32;
     let p = sim.params();
     let camera = camera
         .copied()
         .unwrap_or_else(|| OrbitCamera::framing(p.box_min, p.box_max, aspect));
     let style = style.copied().unwrap_or_else(|| Style::for_simulation(sim));
-    let uniforms = ViewUniforms::for_simulation(&camera, aspect, sim, &style);
-    render_image(device, queue, &renderer, &binding, &uniforms, width, height)
+    ViewUniforms::for_simulation(&camera, aspect, sim, &style)
 }
 
 /// [`snapshot`] of the fluid's surface instead of its particles: meshed on the GPU by
@@ -180,29 +191,13 @@ pub fn snapshot_surface(
     camera: Option<&OrbitCamera>,
 ) -> Result<Image, RenderError> {
     let renderer = Renderer::new(device, FORMAT);
-    let aspect = width as f32 / height as f32;
-    let p = sim.params();
-    let camera = camera
-        .copied()
-        .unwrap_or_else(|| OrbitCamera::framing(p.box_min, p.box_max, aspect));
-    let style = Style::for_simulation(sim);
-    let uniforms = ViewUniforms::for_simulation(&camera, aspect, sim, &style);
-    let mesh = mesher.reconstruct_simulation_on_gpu(device, queue, sim, params)?;
-    match mesh {
-        Some(mesh) => {
-            let binding = renderer.bind_surface(device, &mesh)?;
-            render_image(device, queue, &renderer, &binding, &uniforms, width, height)
-        }
-        None => render_image(
-            device,
-            queue,
-            &renderer,
-            Content::Nothing,
-            &uniforms,
-            width,
-            height,
-        ),
-    }
+    let uniforms = snapshot_view(sim, width, height, camera, None);
+    let binding = mesher
+        .reconstruct_simulation_on_gpu(device, queue, sim, params)?
+        .map(|mesh| renderer.bind_surface(device, &mesh))
+        .transpose()?;
+    let content = binding.as_ref().map_or(Content::Nothing, Content::Surface);
+    render_image(device, queue, &renderer, content, &uniforms, width, height)
 }
 
 /// Pictures of a run frame after frame, from the simulation's own buffer or from particles
