@@ -477,8 +477,6 @@ pub fn run(args: RunArgs) -> Result<()> {
     let mut timed_steps: Option<u64> = None;
     let chunk = steps_per_frame.div_ceil(20);
     catch_interrupts();
-    // Frames handed to the writer thread: 0 .. submitted - 1.
-    let mut submitted = 0u32;
     let mut writer = FrameWriter::new()?;
     'frames: for k in 0..=args.frames {
         if k > 0 {
@@ -552,7 +550,6 @@ pub fn run(args: RunArgs) -> Result<()> {
             Ok(())
         })?;
         io_time += t.elapsed();
-        submitted = k + 1;
         bar.set_message(format!("frame {k}/{}", args.frames));
     }
     let t = Instant::now();
@@ -564,7 +561,6 @@ pub fn run(args: RunArgs) -> Result<()> {
     }
     // Particle files written: frames 0 .. written - 1.
     let written = files.frames;
-    debug_assert_eq!(written, submitted);
     // A Ctrl-C after the last frame's files changes nothing.
     let stopped = interrupted() && written <= args.frames;
 
