@@ -235,10 +235,7 @@ fn frames_matching(pattern: &Path) -> Result<Vec<(String, PathBuf)>> {
             )
         })?;
     let (prefix, suffix) = name.split_once(FRAME).expect("one `{}`");
-    let dir = match pattern.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
+    let dir = folder_of(pattern);
     if dir.to_string_lossy().contains(FRAME) {
         bail!(
             "{}: `{FRAME}` may stand only in the file name, not in a folder",
@@ -291,12 +288,17 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
-/// Refuses an output whose folder does not exist, before any particle is read.
-fn check_folder(output: &Path) -> Result<()> {
-    let dir = match output.parent() {
+/// The folder a file name lies in (`.` for a bare name).
+fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
-    };
+    }
+}
+
+/// Refuses an output whose folder does not exist, before any particle is read.
+fn check_folder(output: &Path) -> Result<()> {
+    let dir = folder_of(output);
     if !dir.is_dir() {
         bail!(
             "cannot write {}: the folder {} does not exist",
