@@ -65,10 +65,14 @@ fn fractions(img: &Image, bg: [u8; 4], rows: (f32, f32), cols: (f32, f32)) -> (f
     (nbg as f64 / n as f64, nfluid as f64 / n as f64)
 }
 
-#[test]
-fn screenshot_of_settled_still_water_shows_a_shaded_pool_below_empty_space() {
-    let dir = temp_dir("screenshot");
-    let path = dir.join("still_water.png");
+/// `sph-viewer --screenshot path` of still water (1500 particles) after `steps` steps, at
+/// `size`, with `extra` flags; its standard output, after checking it succeeded.
+fn screenshot_still_water(
+    path: &std::path::Path,
+    steps: &str,
+    size: &str,
+    extra: &[&str],
+) -> String {
     let out = Command::new(env!("CARGO_BIN_EXE_sph-viewer"))
         .args([
             "--scene",
@@ -76,18 +80,28 @@ fn screenshot_of_settled_still_water_shows_a_shaded_pool_below_empty_space() {
             "--particles",
             "1500",
             "--steps",
-            "400",
+            steps,
         ])
-        .args(["--size", "320x200", "--screenshot"])
-        .arg(&path)
+        .args(["--size", size])
+        .args(extra)
+        .arg("--screenshot")
+        .arg(path)
         .output()
         .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(
         out.status.success(),
         "{stdout}\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    stdout
+}
+
+#[test]
+fn screenshot_of_settled_still_water_shows_a_shaded_pool_below_empty_space() {
+    let dir = temp_dir("screenshot");
+    let path = dir.join("still_water.png");
+    let stdout = screenshot_still_water(&path, "400", "320x200", &[]);
     assert!(stdout.contains("400 steps"), "{stdout}");
     // Written by rename: no temporary file is left beside it.
     let names: Vec<_> = std::fs::read_dir(&dir)
@@ -444,25 +458,7 @@ fn the_surface_view_draws_the_gpu_mesh_where_the_particles_are_smooth_and_closed
 fn screenshot_with_surface_renders_the_mesh() {
     let dir = temp_dir("screenshot-surface");
     let path = dir.join("surface.png");
-    let out = Command::new(env!("CARGO_BIN_EXE_sph-viewer"))
-        .args([
-            "--scene",
-            "still_water",
-            "--particles",
-            "1500",
-            "--steps",
-            "20",
-        ])
-        .args(["--size", "160x100", "--surface", "--screenshot"])
-        .arg(&path)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stdout = screenshot_still_water(&path, "20", "160x100", &["--surface"]);
     let triangles: u32 = stdout
         .lines()
         .find_map(|l| l.strip_prefix("sph-viewer: surface of "))
