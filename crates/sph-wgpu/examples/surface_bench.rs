@@ -14,11 +14,14 @@
 //! simulation's (48-byte `GpuParticle`), which is what `sph run --mesh` meshes every frame:
 //! the GPU time is [`GpuSurface::reconstruct_buffer`], bounds reduction, passes and the mesh's
 //! read-back included. The CPU time is `sph_core::surface::reconstruct` on all cores. Each is
-//! the median of the repeats after one untimed run (shader compilation, buffer growth); the
-//! two meshes are checked to agree.
+//! the median of the repeats after one untimed run (shader compilation, buffer growth).
+//!
+//! The two meshes are checked to agree: the same volume to 1e-4, and vertex and triangle
+//! counts within what the grid points near the iso value allow (the last column). A row
+//! that fails is marked and the bench exits non-zero after the table.
 
 use sph_core::scene::Scene;
-use sph_core::surface::{reconstruct, surface_grid, SurfaceParams};
+use sph_core::surface::{metaball_field, reconstruct, surface_grid, SurfaceParams};
 use sph_wgpu::surface::{GpuSurface, GpuSurfaceError, SurfacePipelines};
 use sph_wgpu::{context, GpuError, GpuParticle, Pipelines, Simulation};
 use std::time::Instant;
@@ -56,9 +59,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
     println!(
-        "| particles | t [s] | cell [Δx] | grid points | active bricks | triangles | CPU ms | GPU ms | GPU stages ms (bounds, bricks, field, emit) | CPU/GPU |"
+        "| particles | t [s] | cell [Δx] | grid points | active bricks | triangles | CPU ms | GPU ms | GPU stages ms (bounds, bricks, field, emit) | CPU/GPU | GPU − CPU triangles (points within 1e-5 of iso) |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut disagreements = 0;
     for (&n, &time) in counts
         .iter()
         .flat_map(|n| times.iter().map(move |t| (n, t)))
@@ -137,7 +141,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let m = match m {
                     Err(GpuSurfaceError::Gpu(e @ GpuError::TooLarge { .. })) => {
                         println!(
-                            "| {} | {t_label:.3} | {cell} | {} | | {} | {:.1} | — | not on this adapter: {e} | |",
+                            "| {} | {t_label:.3} | {cell} | {} | | {} | {:.1} | — | not on this adapter: {e} | | |",
                             pos.len(),
                             surface_grid(&pos, spacing, &params)?.map_or(0, |g| g.len()),
                             cpu_mesh.triangle_count(),
@@ -157,21 +161,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 continue;
             };
             let stats = surface.last_stats().expect("a mesh");
-            // Counts differ only where a field value lies within rounding of the iso value.
-            let tol = 4 + cpu_mesh.triangle_count() / 20_000;
-            assert!(
-                gpu_mesh
-                    .triangle_count()
-                    .abs_diff(cpu_mesh.triangle_count())
-                    <= tol
-            );
-            assert!((gpu_mesh.volume() / cpu_mesh.volume() - 1.0).abs() < 1e-4);
+            // The GPU sums its field in fixed point with the adapter's own sqrt; the CPU sums
+            // in f32. A grid point whose field lies within rounding of the iso value may fall
+            // on either side. Flipping one point changes the crossings of its 6 edges and the
+            // cases of its 8 cells (at most 4 triangles each): that bounds how far the counts
+            // may differ. Anything past it is a fault, not rounding.
+            let near = near_iso_points(&pos, spacing, &params)?;
+            let dv = gpu_mesh.positions.len().abs_diff(cpu_mesh.positions.len());
+            let dt = gpu_mesh
+                .triangle_count()
+                .abs_diff(cpu_mesh.triangle_count());
+            let agree = dv <= 4 + 6 * near
+                && dt <= 4 + 32 * near
+                && (gpu_mesh.volume() / cpu_mesh.volume() - 1.0).abs() < 1e-4;
+            if !agree {
+                disagreements += 1;
+            }
             let stage: Vec<String> = (0..4)
                 .map(|s| format!("{:.1}", median(stages.iter().map(|t| t[s]).collect())))
                 .collect();
             let (c, g) = (median(cpu_ms), median(gpu_ms));
             println!(
-                "| {} | {t_label:.3} | {cell} | {} | {} / {}{} | {} | {c:.1} | {g:.1} | {} | {:.2} |",
+                "| {} | {t_label:.3} | {cell} | {} | {} / {}{} | {} | {c:.1} | {g:.1} | {} | {:.2} | {} ({near}){} |",
                 pos.len(),
                 stats.grid.len(),
                 stats.active_bricks,
@@ -183,9 +194,36 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 },
                 gpu_mesh.triangle_count(),
                 stage.join(", "),
-                c / g
+                c / g,
+                gpu_mesh.triangle_count() as i64 - cpu_mesh.triangle_count() as i64,
+                if agree { "" } else { " **disagree**" },
             );
         }
     }
+    if disagreements > 0 {
+        return Err(
+            format!("{disagreements} GPU meshes disagree with the CPU's past rounding").into(),
+        );
+    }
     Ok(())
+}
+
+/// Grid points whose CPU field lies within 1e-5 of the raw iso value, relative: those that
+/// rounding may put on either side. (The GPU's and the CPU's field differ by about 1e-7 of
+/// it; 1e-5 leaves room for an adapter whose sqrt is a few ulp off.)
+fn near_iso_points(
+    pos: &[glam::Vec3],
+    spacing: f32,
+    params: &SurfaceParams,
+) -> Result<usize, Box<dyn std::error::Error>> {
+    let Some(grid) = surface_grid(pos, spacing, params)? else {
+        return Ok(0);
+    };
+    let iso = params.raw_iso();
+    let field = metaball_field(pos, &grid, params.radius * spacing);
+    Ok(field
+        .values
+        .iter()
+        .filter(|v| ((*v - iso) / iso).abs() < 1e-5)
+        .count())
 }

@@ -27,17 +27,23 @@ pub fn read_buffer<T: Pod>(
     });
     enc.copy_buffer_to_buffer(buffer, offset, &staging, 0, bytes);
     queue.submit([enc.finish()]);
-    map_and_read(device, &staging, what)
+    map_and_read(device, &staging, bytes, what)
 }
 
-/// Maps a `MAP_READ` buffer (after its copy was submitted) and returns its contents.
+/// Maps the first `bytes` of a `MAP_READ` buffer (after its copy was submitted) and returns
+/// them. Only those bytes: a staging buffer grown for a large mesh is reused for small
+/// read-backs, and copying all of it each time cost tens of milliseconds on an H200.
 pub(crate) fn map_and_read<T: Pod>(
     device: &wgpu::Device,
     staging: &wgpu::Buffer,
+    bytes: u64,
     what: &'static str,
 ) -> Result<Vec<T>, GpuError> {
+    if bytes == 0 {
+        return Ok(Vec::new());
+    }
     let (tx, rx) = std::sync::mpsc::channel();
-    staging.map_async(wgpu::MapMode::Read, .., move |r| {
+    staging.map_async(wgpu::MapMode::Read, ..bytes, move |r| {
         let _ = tx.send(r);
     });
     device
@@ -57,7 +63,7 @@ pub(crate) fn map_and_read<T: Pod>(
         })?;
     let out = {
         let view = staging
-            .get_mapped_range(..)
+            .get_mapped_range(..bytes)
             .map_err(|e| GpuError::Readback {
                 what,
                 message: e.to_string(),

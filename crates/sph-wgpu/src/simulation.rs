@@ -534,7 +534,7 @@ impl Simulation {
         let Some(stages) = t.last.lock().unwrap().take() else {
             return Ok(None);
         };
-        let raw: Vec<u64> = map_and_read(device, &t.readback, "timestamps")?;
+        let raw: Vec<u64> = map_and_read(device, &t.readback, t.readback.size(), "timestamps")?;
         let mut ms = Stage::STEP.map(|s| (s.name(), 0.0f64));
         for (k, stage) in stages.iter().enumerate() {
             let (a, b) = (raw[2 * k], raw[2 * k + 1]);

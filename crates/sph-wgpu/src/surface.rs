@@ -918,7 +918,7 @@ impl GpuSurface {
             at += bytes;
         }
         queue.submit([enc.finish()]);
-        let words: Vec<u32> = map_and_read(device, &staging, what)?;
+        let words: Vec<u32> = map_and_read(device, &staging, total, what)?;
         let mut out = Vec::with_capacity(parts.len());
         let mut at = 0usize;
         for &(_, bytes) in parts {
