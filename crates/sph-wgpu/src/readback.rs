@@ -39,36 +39,37 @@ pub(crate) fn map_and_read<T: Pod>(
     bytes: u64,
     what: &'static str,
 ) -> Result<Vec<T>, GpuError> {
+    map_read_with(device, staging, bytes, what, bytemuck::pod_collect_to_vec)
+}
+
+/// As [`map_and_read`], but hands the mapped bytes to `f`, so that a caller splitting them
+/// into several arrays copies each byte once.
+pub(crate) fn map_read_with<R>(
+    device: &wgpu::Device,
+    staging: &wgpu::Buffer,
+    bytes: u64,
+    what: &'static str,
+    f: impl FnOnce(&[u8]) -> R,
+) -> Result<R, GpuError> {
     if bytes == 0 {
-        return Ok(Vec::new());
+        return Ok(f(&[]));
     }
+    let fail = |message: String| GpuError::Readback { what, message };
     let (tx, rx) = std::sync::mpsc::channel();
     staging.map_async(wgpu::MapMode::Read, ..bytes, move |r| {
         let _ = tx.send(r);
     });
     device
         .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| GpuError::Readback {
-            what,
-            message: e.to_string(),
-        })?;
+        .map_err(|e| fail(e.to_string()))?;
     rx.recv()
-        .map_err(|e| GpuError::Readback {
-            what,
-            message: e.to_string(),
-        })?
-        .map_err(|e| GpuError::Readback {
-            what,
-            message: e.to_string(),
-        })?;
+        .map_err(|e| fail(e.to_string()))?
+        .map_err(|e| fail(e.to_string()))?;
     let out = {
         let view = staging
             .get_mapped_range(..bytes)
-            .map_err(|e| GpuError::Readback {
-                what,
-                message: e.to_string(),
-            })?;
-        bytemuck::pod_collect_to_vec(&view)
+            .map_err(|e| fail(e.to_string()))?;
+        f(&view)
     };
     staging.unmap();
     Ok(out)

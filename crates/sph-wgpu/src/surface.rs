@@ -76,7 +76,7 @@
 
 use crate::error::GpuError;
 use crate::pipelines::{dispatch, split_groups, Pipelines, WORKGROUP};
-use crate::readback::map_and_read;
+use crate::readback::map_read_with;
 use crate::scan::{entry, PrefixScan};
 use crate::simulation::Simulation;
 use bytemuck::{Pod, Zeroable};
@@ -231,38 +231,13 @@ pub struct GpuMesh<'a> {
 impl GpuMesh<'_> {
     /// The mesh copied back into a [`Mesh`] (what the `reconstruct` methods return).
     pub fn read(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Mesh, GpuError> {
-        let words = |b: &wgpu::Buffer, n: u32, what| {
-            crate::readback::read_buffer::<u32>(device, queue, b, 0, 3 * n as usize, what)
-        };
-        Ok(mesh_from_words(
-            &words(self.positions, self.vertices, "surface positions")?,
-            &words(self.normals, self.vertices, "surface normals")?,
-            &words(self.indices, self.triangles, "surface indices")?,
-        ))
-    }
-}
-
-/// A mesh from its arrays' words as the emission pass wrote them.
-fn mesh_from_words(positions: &[u32], normals: &[u32], indices: &[u32]) -> Mesh {
-    let vec3s = |words: &[u32]| -> Vec<Vec3> {
-        words
-            .chunks_exact(3)
-            .map(|c| {
-                Vec3::new(
-                    f32::from_bits(c[0]),
-                    f32::from_bits(c[1]),
-                    f32::from_bits(c[2]),
-                )
-            })
-            .collect()
-    };
-    Mesh {
-        positions: vec3s(positions),
-        normals: vec3s(normals),
-        indices: indices
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect(),
+        use crate::readback::read_buffer;
+        let (v, t) = (self.vertices as usize, self.triangles as usize);
+        Ok(Mesh {
+            positions: read_buffer(device, queue, self.positions, 0, v, "surface positions")?,
+            normals: read_buffer(device, queue, self.normals, 0, v, "surface normals")?,
+            indices: read_buffer(device, queue, self.indices, 0, t, "surface indices")?,
+        })
     }
 }
 
@@ -904,10 +879,28 @@ impl GpuSurface {
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        mut enc: wgpu::CommandEncoder,
+        enc: wgpu::CommandEncoder,
         parts: &[(&wgpu::Buffer, u64)],
         what: &'static str,
     ) -> Result<Vec<Vec<u32>>, GpuError> {
+        self.finish_and_read_with(device, queue, enc, parts, what, |bytes| {
+            bytes
+                .iter()
+                .map(|b| bytemuck::pod_collect_to_vec(b))
+                .collect()
+        })
+    }
+
+    /// As [`Self::finish_and_read`], but hands each part's mapped bytes to `f`.
+    fn finish_and_read_with<R>(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        mut enc: wgpu::CommandEncoder,
+        parts: &[(&wgpu::Buffer, u64)],
+        what: &'static str,
+        f: impl FnOnce(Vec<&[u8]>) -> R,
+    ) -> Result<R, GpuError> {
         let total: u64 = parts.iter().map(|p| p.1).sum();
         let staging = self.staging.get(device, total)?.clone();
         let mut at = 0;
@@ -918,15 +911,18 @@ impl GpuSurface {
             at += bytes;
         }
         queue.submit([enc.finish()]);
-        let words: Vec<u32> = map_and_read(device, &staging, total, what)?;
-        let mut out = Vec::with_capacity(parts.len());
-        let mut at = 0usize;
-        for &(_, bytes) in parts {
-            let n = (bytes / 4) as usize;
-            out.push(words[at..at + n].to_vec());
-            at += n;
-        }
-        Ok(out)
+        map_read_with(device, &staging, total, what, |view| {
+            let mut rest = view;
+            let split = parts
+                .iter()
+                .map(|&(_, bytes)| {
+                    let (part, tail) = rest.split_at(bytes as usize);
+                    rest = tail;
+                    part
+                })
+                .collect();
+            f(split)
+        })
     }
 
     fn write_params(&self, queue: &wgpu::Queue, p: &GpuSurfaceParams) {
@@ -1461,14 +1457,18 @@ impl GpuSurface {
             self.last = Some(stats);
             return Ok(Mesh::default());
         }
-        let w = self.finish_and_read(
+        let mesh = self.finish_and_read_with(
             device,
             queue,
             enc,
             &[(&positions, vbytes), (&normals, vbytes), (&indices, tbytes)],
             "surface mesh",
+            |p| Mesh {
+                positions: bytemuck::pod_collect_to_vec(p[0]),
+                normals: bytemuck::pod_collect_to_vec(p[1]),
+                indices: bytemuck::pod_collect_to_vec(p[2]),
+            },
         )?;
-        let mesh = mesh_from_words(&w[0], &w[1], &w[2]);
         stats.stage_ms[3] = lap();
         self.last = Some(stats);
         Ok(mesh)
