@@ -1,12 +1,9 @@
-//! Resolves the `#import`s of the render shaders and validates them with naga at build time
-//! (`shaders/build_shaders.rs`, shared with sph-wgpu), so that a bad shader fails
-//! `cargo build` without a GPU.
-
-/// The render shaders, as `src/shaders.rs` lists them.
-const SHADERS: [&str; 3] = ["render_particles", "render_box", "render_surface"];
+//! Resolves the `#import`s of the render shaders (`shaders/render_*.wgsl`) and validates them
+//! with naga at build time (`shaders/build_shaders.rs`, shared with sph-wgpu), so that a bad
+//! shader fails `cargo build` without a GPU.
 
 include!("../../shaders/build_shaders.rs");
 
 fn main() {
-    build_shaders(&SHADERS);
+    build_shaders(&|name| name.starts_with("render_"), &[]);
 }

@@ -1,32 +1,12 @@
-//! Resolves the `#import`s of the WGSL passes and validates them with naga at build time
-//! (`shaders/build_shaders.rs`, shared with sph-viewer), so that a bad shader fails
-//! `cargo build` on a machine without a GPU.
-
-/// The passes, in the order `src/shaders.rs` lists them.
-const PASSES: [&str; 9] = [
-    "hash",
-    "scan",
-    "scatter",
-    "reorder",
-    "ranges",
-    "density",
-    "forces",
-    "integrate",
-    "diagnostics",
-];
-
-/// The surface reconstruction's passes (`src/surface.rs`), in the order of `shaders::SURFACE`.
-const SURFACE_PASSES: [&str; 5] = [
-    "surface_bounds",
-    "surface_mark",
-    "surface_splat",
-    "surface_cells",
-    "surface_emit",
-];
+//! Resolves the `#import`s of every WGSL file of `shaders/` but the renderer's (`render_*`,
+//! sph-viewer's) and validates them with naga at build time (`shaders/build_shaders.rs`, shared
+//! with sph-viewer), so that a bad shader fails `cargo build` on a machine without a GPU.
 
 include!("../../shaders/build_shaders.rs");
 
 fn main() {
-    let all: Vec<&str> = PASSES.into_iter().chain(SURFACE_PASSES).collect();
-    build_shaders(&all);
+    build_shaders(
+        &|name| !name.starts_with("render_"),
+        &[("SOLVER", ""), ("SURFACE", "surface_")],
+    );
 }

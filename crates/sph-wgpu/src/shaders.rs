@@ -1,42 +1,6 @@
 //! The WGSL sources of the passes, with their `#import`s resolved and validated by naga in
-//! `build.rs`.
+//! `build.rs`, which finds them in `shaders/` by name (no list): `SOLVER` holds the solver's
+//! stages and the diagnostics, `SURFACE` the mesher's (`surface_*`), `ALL` both, and
+//! `source(name)` finds one.
 
-macro_rules! shader {
-    ($name:literal) => {
-        (
-            $name,
-            include_str!(concat!(env!("OUT_DIR"), "/shaders/", $name, ".wgsl")),
-        )
-    };
-}
-
-/// (name, resolved source) of every pass.
-pub const ALL: [(&str, &str); 9] = [
-    shader!("hash"),
-    shader!("scan"),
-    shader!("scatter"),
-    shader!("reorder"),
-    shader!("ranges"),
-    shader!("density"),
-    shader!("forces"),
-    shader!("integrate"),
-    shader!("diagnostics"),
-];
-
-/// (name, resolved source) of the surface reconstruction's passes (`crate::surface`).
-pub const SURFACE: [(&str, &str); 5] = [
-    shader!("surface_bounds"),
-    shader!("surface_mark"),
-    shader!("surface_splat"),
-    shader!("surface_cells"),
-    shader!("surface_emit"),
-];
-
-/// The resolved source of a pass.
-pub fn source(name: &str) -> &'static str {
-    ALL.iter()
-        .chain(&SURFACE)
-        .find(|(n, _)| *n == name)
-        .map(|(_, s)| *s)
-        .unwrap_or_else(|| panic!("no shader named {name}"))
-}
+include!(concat!(env!("OUT_DIR"), "/shaders.rs"));

@@ -16,8 +16,8 @@ fn module(name: &str) -> naga::Module {
 
 #[test]
 fn every_shader_validates_and_imports_the_shared_file_once() {
-    assert_eq!(shaders::ALL.len(), 9);
-    for (name, src) in shaders::ALL {
+    assert_eq!(shaders::SOLVER.len(), 9);
+    for (name, src) in shaders::SOLVER {
         module(name);
         assert!(!src.contains("#import"), "{name}: unresolved import");
         assert_eq!(src.matches("---- begin common.wgsl").count(), 1, "{name}");
@@ -35,7 +35,7 @@ fn shared_structs_match_the_shaders() {
         grid_dims, num_cells, num_particles, formulation, clamp_pressure, wall_correction,
         rest_density, stiffness, restitution, dt, density_coef, gradient_coef, viscosity_coef,
         half_dt, spacing, no_slip, energy_stiffness);
-    for (shader, _) in shaders::ALL {
+    for (shader, _) in shaders::SOLVER {
         if shaders::source(shader).contains("var<uniform> params: Params") {
             check(shader, "Params", size_of::<GpuParams>(), params);
         }
@@ -71,7 +71,7 @@ fn shared_structs_match_the_shaders() {
 
 #[test]
 fn shared_constants_match_the_shaders() {
-    for (shader, _) in shaders::ALL {
+    for (shader, _) in shaders::SOLVER {
         let m = module(shader);
         layout_check::check_u32_constant(shader, &m, "WG", WORKGROUP);
         layout_check::check_u32_constant(
