@@ -1,6 +1,7 @@
 //! Simulation parameters, their derived values and their validation.
 
 use crate::kernels::{lattice_gradient_moment, lattice_sum, KernelKind};
+use crate::scene::InitialParticle;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -400,6 +401,25 @@ impl SimParams {
             limits,
             dt,
         })
+    }
+
+    /// Checks the particles a solver starts from (their count, each inside the box) and derives
+    /// the values for their fastest initial speed: what every solver's `from_particles` does.
+    pub fn derive_for(&self, particles: &[InitialParticle]) -> Result<Derived, ParamError> {
+        self.check_count(particles.len())?;
+        let v0 = particles.iter().map(|q| q.vel.length()).fold(0.0, f32::max);
+        let derived = self.derive(v0)?;
+        for (index, q) in particles.iter().enumerate() {
+            if !(q.pos.cmpge(self.box_min).all() && q.pos.cmple(self.box_max).all()) {
+                return Err(ParamError::ParticleOutsideBox {
+                    index,
+                    pos: q.pos,
+                    min: self.box_min,
+                    max: self.box_max,
+                });
+            }
+        }
+        Ok(derived)
     }
 
     /// Checks a particle count against u32 and `max_particles`.

@@ -85,6 +85,11 @@ impl GpuParams {
             _pad: 0,
         }
     }
+
+    /// The block as the uniform buffer holds it.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        bytemuck::bytes_of(self).to_vec()
+    }
 }
 
 /// One particle as the GPU stores it (WGSL `Particle`), 48 bytes. The position comes first,
@@ -150,4 +155,11 @@ pub struct GpuDiagnostics {
 pub struct GpuLen {
     pub len: u32,
     pub _pad: [u32; 3],
+}
+
+impl GpuLen {
+    /// The uniform of a length.
+    pub fn new(len: u32) -> Self {
+        Self { len, _pad: [0; 3] }
+    }
 }

@@ -37,6 +37,7 @@
 pub mod context;
 pub mod error;
 pub mod layout;
+mod passes;
 pub mod pipelines;
 pub mod readback;
 pub mod scan;
@@ -48,7 +49,7 @@ pub use context::{create_headless, create_headless_with, ContextOptions, GpuCont
 pub use error::GpuError;
 pub use layout::{GpuDiagnostics, GpuParams, GpuParticle};
 pub use pipelines::Pipelines;
-pub use simulation::{IndexBuffer, ParticleBuffer, PassTimes, Simulation, Stage};
+pub use simulation::{GpuStageTimes, IndexBuffer, ParticleBuffer, Simulation, Stage};
 pub use sph_core;
 pub use surface::{GpuMesh, GpuSurface, GpuSurfaceError, SurfacePipelines};
 /// The wgpu this crate is built on (30.x), for callers that need its types.

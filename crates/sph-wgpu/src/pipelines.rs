@@ -1,59 +1,26 @@
 //! The compute pipelines of every pass, compiled once per device and shared by every
-//! [`crate::Simulation`] made on it.
+//! [`crate::Simulation`] made on it, and the helpers that compile and dispatch them.
 
+use crate::passes::{Diagnostics, GpuStage, StagePipelines};
 use crate::shaders;
 
 /// Invocations per workgroup of the particle and cell passes (WGSL `WG`).
 pub const WORKGROUP: u32 = 256;
 
-/// The compiled passes. Bind group layouts are derived from the shaders (`layout: None`).
+/// The compiled stages ([`crate::passes`]) and the diagnostics. Bind group layouts are derived
+/// from the shaders (`layout: None`).
 #[derive(Clone, Debug)]
 pub struct Pipelines {
-    pub(crate) clear_counts: wgpu::ComputePipeline,
-    pub(crate) hash_count: wgpu::ComputePipeline,
-    pub(crate) scan_blocks: wgpu::ComputePipeline,
-    pub(crate) add_offsets: wgpu::ComputePipeline,
-    pub(crate) fill_buckets: wgpu::ComputePipeline,
-    pub(crate) rank: wgpu::ComputePipeline,
-    pub(crate) reorder: wgpu::ComputePipeline,
-    pub(crate) ranges: wgpu::ComputePipeline,
-    pub(crate) density: wgpu::ComputePipeline,
-    pub(crate) forces: wgpu::ComputePipeline,
-    pub(crate) integrate: wgpu::ComputePipeline,
-    pub(crate) start: wgpu::ComputePipeline,
-    pub(crate) diag_partials: wgpu::ComputePipeline,
-    pub(crate) diag_finish: wgpu::ComputePipeline,
+    pub(crate) stages: StagePipelines,
+    pub(crate) diagnostics: <Diagnostics as GpuStage>::Pipelines,
 }
 
 impl Pipelines {
     /// Compiles every pass for `device`.
     pub fn new(device: &wgpu::Device) -> Self {
-        let module = |name: &str| shader_module(device, name);
-        let pipeline = |m: &wgpu::ShaderModule, entry: &str| compute_pipeline(device, m, "", entry);
-        let hash = module("hash");
-        let scan = module("scan");
-        let scatter = module("scatter");
-        let reorder = module("reorder");
-        let ranges = module("ranges");
-        let density = module("density");
-        let forces = module("forces");
-        let integrate = module("integrate");
-        let diagnostics = module("diagnostics");
         Self {
-            clear_counts: pipeline(&hash, "clear_counts"),
-            hash_count: pipeline(&hash, "hash_count"),
-            scan_blocks: pipeline(&scan, "scan_blocks"),
-            add_offsets: pipeline(&scan, "add_offsets"),
-            fill_buckets: pipeline(&scatter, "fill_buckets"),
-            rank: pipeline(&scatter, "rank"),
-            reorder: pipeline(&reorder, "reorder"),
-            ranges: pipeline(&ranges, "ranges"),
-            density: pipeline(&density, "density"),
-            forces: pipeline(&forces, "forces"),
-            integrate: pipeline(&integrate, "integrate"),
-            start: pipeline(&integrate, "start"),
-            diag_partials: pipeline(&diagnostics, "partials"),
-            diag_finish: pipeline(&diagnostics, "finish"),
+            stages: StagePipelines::compile(device),
+            diagnostics: Diagnostics::compile(device),
         }
     }
 }

@@ -5,7 +5,9 @@
 
 use crate::error::GpuError;
 use crate::layout::GpuLen;
-use crate::pipelines::{dispatch, split_groups, Pipelines, WORKGROUP};
+use crate::pipelines::{
+    compute_pipeline, dispatch, shader_module, split_groups, Pipelines, WORKGROUP,
+};
 use wgpu::util::DeviceExt;
 
 /// The CPU twin: `out[i] = Σ_{k<i} input[k]` (wrapping, as the GPU).
@@ -19,6 +21,23 @@ pub fn scan_cpu(input: &[u32]) -> Vec<u32> {
             s
         })
         .collect()
+}
+
+/// The two entry points of `scan.wgsl`.
+#[derive(Clone, Debug)]
+pub(crate) struct ScanPipelines {
+    blocks: wgpu::ComputePipeline,
+    add: wgpu::ComputePipeline,
+}
+
+impl ScanPipelines {
+    pub(crate) fn new(device: &wgpu::Device) -> Self {
+        let module = shader_module(device, "scan");
+        Self {
+            blocks: compute_pipeline(device, &module, "", "scan_blocks"),
+            add: compute_pipeline(device, &module, "", "add_offsets"),
+        }
+    }
 }
 
 struct Level {
@@ -50,6 +69,17 @@ impl PrefixScan {
     pub fn new(
         device: &wgpu::Device,
         pipelines: &Pipelines,
+        input: &wgpu::Buffer,
+        output: &wgpu::Buffer,
+        len: u32,
+    ) -> Result<Self, GpuError> {
+        Self::with_pipelines(device, &pipelines.stages.scan, input, output, len)
+    }
+
+    /// [`PrefixScan::new`] from the scan's own pipelines.
+    pub(crate) fn with_pipelines(
+        device: &wgpu::Device,
+        pipelines: &ScanPipelines,
         input: &wgpu::Buffer,
         output: &wgpu::Buffer,
         len: u32,
@@ -99,16 +129,13 @@ impl PrefixScan {
             })?;
             let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(&format!("sph.scan.len{k}")),
-                contents: bytemuck::bytes_of(&GpuLen {
-                    len: n,
-                    _pad: [0; 3],
-                }),
+                contents: bytemuck::bytes_of(&GpuLen::new(n)),
                 usage: wgpu::BufferUsages::UNIFORM,
             });
             let sums = specs.get(k + 1).map_or(top_total, |s| s.0);
             let scan = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some(&format!("sph.scan.blocks{k}")),
-                layout: &pipelines.scan_blocks.get_bind_group_layout(0),
+                layout: &pipelines.blocks.get_bind_group_layout(0),
                 entries: &[
                     entry(0, &uniform),
                     entry(1, buf(i)),
@@ -119,7 +146,7 @@ impl PrefixScan {
             let add = specs.get(k + 1).map(|above| {
                 device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some(&format!("sph.scan.add{k}")),
-                    layout: &pipelines.add_offsets.get_bind_group_layout(0),
+                    layout: &pipelines.add.get_bind_group_layout(0),
                     entries: &[entry(0, &uniform), entry(1, buf(above.1)), entry(2, buf(o))],
                 })
             });
@@ -149,12 +176,17 @@ impl PrefixScan {
 
     /// Records the scan into a compute pass.
     pub fn record(&self, pipelines: &Pipelines, pass: &mut wgpu::ComputePass<'_>) {
+        self.record_with(&pipelines.stages.scan, pass);
+    }
+
+    /// [`PrefixScan::record`] with the scan's own pipelines.
+    pub(crate) fn record_with(&self, pipelines: &ScanPipelines, pass: &mut wgpu::ComputePass<'_>) {
         for l in &self.levels {
-            dispatch(pass, &pipelines.scan_blocks, &l.scan, l.groups);
+            dispatch(pass, &pipelines.blocks, &l.scan, l.groups);
         }
         for l in self.levels.iter().rev() {
             if let Some(add) = &l.add {
-                dispatch(pass, &pipelines.add_offsets, add, l.groups);
+                dispatch(pass, &pipelines.add, add, l.groups);
             }
         }
     }

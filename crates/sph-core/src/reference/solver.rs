@@ -107,19 +107,7 @@ impl CpuSolver {
         params: SimParams,
         particles: &[InitialParticle],
     ) -> Result<Self, crate::ParamError> {
-        params.check_count(particles.len())?;
-        let v0 = particles.iter().map(|q| q.vel.length()).fold(0.0, f32::max);
-        let derived = params.derive(v0)?;
-        for (index, q) in particles.iter().enumerate() {
-            if !(q.pos.cmpge(params.box_min).all() && q.pos.cmple(params.box_max).all()) {
-                return Err(crate::ParamError::ParticleOutsideBox {
-                    index,
-                    pos: q.pos,
-                    min: params.box_min,
-                    max: params.box_max,
-                });
-            }
-        }
+        let derived = params.derive_for(particles)?;
         Ok(Self::with_derived(params, derived, particles))
     }
 

@@ -1,0 +1,234 @@
+//! Reading a scene's state back: particles (by id or raw), the index buffers, the diagnostics.
+
+use super::Simulation;
+use crate::error::GpuError;
+use crate::layout::{GpuDiagnostics, GpuParticle};
+use crate::passes::GpuStage;
+use crate::readback::read_buffer;
+use glam::{DVec3, Vec3};
+use sph_core::diagnostics::Diagnostics;
+use sph_core::reference::ParticleSnapshot;
+use std::sync::atomic::Ordering;
+
+/// The per-particle and per-cell `u32` buffers, for tests and tools.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum IndexBuffer {
+    /// Cell hash of each slot of the state buffer (written by [`Stage::Hash`]).
+    Hashes,
+    /// Particles per cell.
+    Counts,
+    /// First sorted slot of each cell.
+    CellStart,
+    /// One past the last sorted slot of each cell.
+    CellEnd,
+    /// State-buffer slot of the particle at each sorted position.
+    Order,
+    /// Neighbour count of each sorted slot (self excluded).
+    Neighbours,
+}
+
+/// The two particle buffers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ParticleBuffer {
+    /// The state between steps ([`Simulation::particle_buffer`]).
+    State,
+    /// The reordered copy that density reads and writes and forces reads.
+    Sorted,
+}
+
+impl Simulation {
+    /// The state buffer: the particles in cell-sorted order as [`GpuParticle`]s (48 bytes,
+    /// position at offset 0), usable as `STORAGE` and as a `VERTEX` (instance) buffer. The
+    /// same buffer for the whole run.
+    pub fn particle_buffer(&self) -> &wgpu::Buffer {
+        &self.buffers.particles
+    }
+
+    /// One of the `u32` buffers (for tests and tools).
+    pub fn index_buffer(&self, which: IndexBuffer) -> &wgpu::Buffer {
+        let b = &self.buffers;
+        match which {
+            IndexBuffer::Hashes => &b.hashes,
+            IndexBuffer::Counts => &b.counts,
+            IndexBuffer::CellStart => &b.cell_start,
+            IndexBuffer::CellEnd => &b.cell_end,
+            IndexBuffer::Order => &b.order,
+            IndexBuffer::Neighbours => &b.neighbours,
+        }
+    }
+
+    /// Reads one of the `u32` buffers back.
+    pub fn read_index(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        which: IndexBuffer,
+    ) -> Result<Vec<u32>, GpuError> {
+        let len = match which {
+            IndexBuffer::Counts | IndexBuffer::CellStart | IndexBuffer::CellEnd => {
+                self.sizes.num_cells
+            }
+            _ => self.sizes.len,
+        };
+        read_buffer(
+            device,
+            queue,
+            self.index_buffer(which),
+            0,
+            len as usize,
+            "an index buffer",
+        )
+    }
+
+    /// Reads a particle buffer back in its storage order.
+    pub fn read_raw(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        which: ParticleBuffer,
+    ) -> Result<Vec<GpuParticle>, GpuError> {
+        self.prime_now(device, queue);
+        let buf = match which {
+            ParticleBuffer::State => &self.buffers.particles,
+            ParticleBuffer::Sorted => &self.buffers.sorted,
+        };
+        read_buffer(device, queue, buf, 0, self.sizes.len as usize, "particles")
+    }
+
+    /// Overwrites the state buffer with `particles` (storage order; exactly
+    /// [`Simulation::len`] of them) and skips the first evaluation: the caller gives the whole
+    /// state. For tests that feed a stage arbitrary input.
+    pub fn write_raw(&self, queue: &wgpu::Queue, particles: &[GpuParticle]) {
+        assert_eq!(
+            particles.len(),
+            self.sizes.len as usize,
+            "write_raw needs one particle per slot"
+        );
+        self.primed.store(true, Ordering::SeqCst);
+        queue.write_buffer(&self.buffers.particles, 0, bytemuck::cast_slice(particles));
+    }
+
+    fn prime_now(&self, device: &wgpu::Device, queue: &wgpu::Queue) {
+        if self.primed.load(Ordering::SeqCst) {
+            return;
+        }
+        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("sph.prime"),
+        });
+        self.prime(&mut enc);
+        queue.submit([enc.finish()]);
+    }
+
+    /// The particles ordered by id at the current time: positions x^n, velocities
+    /// v^n = v^{n−½} + ½ a^n Δt, densities, pressures, neighbour counts; the same as
+    /// `CpuSolver::snapshot`.
+    pub fn read_particles(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> Result<ParticleSnapshot, GpuError> {
+        let raw = self.read_raw(device, queue, ParticleBuffer::State)?;
+        let nb = self.read_index(device, queue, IndexBuffer::Neighbours)?;
+        let n = raw.len();
+        let half = 0.5 * self.derived.dt;
+        let mut s = ParticleSnapshot {
+            pos: vec![Vec3::ZERO; n],
+            vel: vec![Vec3::ZERO; n],
+            density: vec![0.0; n],
+            pressure: vec![0.0; n],
+            neighbours: vec![0; n],
+        };
+        for (q, &k) in raw.iter().zip(&nb) {
+            let i = q.id as usize;
+            if i >= n {
+                return Err(GpuError::Readback {
+                    what: "particles",
+                    message: format!(
+                        "particle id {i} is not below the count {n}: the state is corrupt"
+                    ),
+                });
+            }
+            let v = glam::Vec3A::from(q.vel) + glam::Vec3A::from(q.acc) * half;
+            s.pos[i] = Vec3::from(q.pos);
+            s.vel[i] = v.into();
+            s.density[i] = q.density;
+            s.pressure[i] = q.pressure;
+            s.neighbours[i] = k;
+        }
+        Ok(s)
+    }
+
+    /// Records the diagnostics reduction into `encoder`; its result (80 bytes) is then read by
+    /// [`Simulation::read_recorded_diagnostics`].
+    pub fn record_diagnostics(&self, encoder: &mut wgpu::CommandEncoder) {
+        self.prime(encoder);
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("sph.diagnostics"),
+            timestamp_writes: None,
+        });
+        let diagnostics = &self.diagnostics;
+        diagnostics.record(&self.pipelines.diagnostics, &mut pass);
+    }
+
+    /// Reads the result of the last recorded (and submitted) diagnostics reduction.
+    pub fn read_recorded_diagnostics(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> Result<GpuDiagnostics, GpuError> {
+        let v: Vec<GpuDiagnostics> =
+            read_buffer(device, queue, &self.diagnostics.total, 0, 1, "diagnostics")?;
+        Ok(v[0])
+    }
+
+    /// Runs the diagnostics reduction on the GPU and reads its 80 bytes back.
+    pub fn gpu_diagnostics(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> Result<GpuDiagnostics, GpuError> {
+        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("sph.diagnostics"),
+        });
+        self.record_diagnostics(&mut enc);
+        queue.submit([enc.finish()]);
+        self.read_recorded_diagnostics(device, queue)
+    }
+
+    /// [`Simulation::gpu_diagnostics`] as sph-core's [`Diagnostics`] (sums taken in f32 on
+    /// the GPU), so that `check_guards` applies.
+    pub fn diagnostics(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> Result<Diagnostics, GpuError> {
+        let g = self.gpu_diagnostics(device, queue)?;
+        Ok(to_diagnostics(&g, self.sizes.len as usize))
+    }
+}
+
+/// sph-core's measures from the GPU reduction.
+pub fn to_diagnostics(g: &GpuDiagnostics, particles: usize) -> Diagnostics {
+    let v3 = |a: [f32; 3]| DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64);
+    let any = g.finite > 0;
+    Diagnostics {
+        particles,
+        kinetic_energy: g.kinetic as f64,
+        potential_energy: g.potential as f64,
+        internal_energy: g.internal as f64,
+        momentum: v3(g.momentum),
+        momentum_scale: g.momentum_scale as f64,
+        angular_momentum: v3(g.angular),
+        v_max: g.v_max,
+        density_min: if any { g.density_min } else { f32::INFINITY },
+        density_mean: (g.density_sum as f64 / g.finite.max(1) as f64) as f32,
+        density_max: if any {
+            g.density_max
+        } else {
+            f32::NEG_INFINITY
+        },
+        outside_box: g.outside_box as usize,
+        on_wall: g.on_wall as usize,
+        non_finite: g.non_finite as usize,
+    }
+}
