@@ -2,7 +2,8 @@
 //! on random clouds and on pairs placed at 0.9999 h, h and 1.0001 h across cell boundaries.
 
 use glam::{Vec3, Vec3A};
-use sph_core::grid::{brute_force_neighbours, counting_sort, for_each_candidate, CellIndex, Grid};
+use sph_core::grid::{brute_force_neighbours, for_each_candidate, CellIndex, Grid};
+use sph_core::reference;
 
 /// A small seeded generator (PCG step), so the clouds are reproducible and not symmetric.
 struct Rng(u64);
@@ -28,7 +29,7 @@ fn grid_neighbours(pos: &[Vec3A], lo: Vec3, hi: Vec3, h: f32) -> Vec<Vec<u32>> {
     let grid = Grid::new(lo, hi, h);
     let hashes: Vec<u32> = pos.iter().map(|p| grid.hash_of((*p).into())).collect();
     let mut index = CellIndex::default();
-    counting_sort(&hashes, grid.num_cells(), &mut index);
+    reference::sort(&hashes, grid.num_cells(), &mut index);
     let sorted: Vec<Vec3A> = index.order.iter().map(|&i| pos[i as usize]).collect();
     // Ranges and order agree with the hashes.
     for (k, &i) in index.order.iter().enumerate() {

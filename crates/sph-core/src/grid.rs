@@ -1,6 +1,7 @@
 //! The uniform neighbour grid of the original program: cells of size h over the box, the
-//! cell hash `z + y·dimZ + x·dimY·dimZ`, a stable counting sort on the hash, and
-//! cellStart/cellEnd ranges, so that a particle's neighbours lie in the 27 cells around it.
+//! cell hash `z + y·dimZ + x·dimY·dimZ`, and the cellStart/cellEnd ranges of the particles
+//! sorted by it (the sort is the solver's, [`crate::reference::sort`]), so that a particle's
+//! neighbours lie in the 27 cells around it.
 //!
 //! Because z varies fastest in the hash, the three cells (x, y, z−1..z+1) are one contiguous
 //! range of the sorted order: the 27-cell visit is 9 range scans.
@@ -70,35 +71,6 @@ pub struct CellIndex {
     pub cell_end: Vec<u32>,
 }
 
-/// Stable counting sort of particles by cell hash (ties keep particle-index order).
-pub fn counting_sort(hashes: &[u32], num_cells: usize, index: &mut CellIndex) {
-    let counts = &mut index.cell_start;
-    counts.clear();
-    counts.resize(num_cells, 0);
-    for &h in hashes {
-        counts[h as usize] += 1;
-    }
-    // Exclusive scan: counts become starts; ends are starts + counts.
-    let mut sum = 0u32;
-    index.cell_end.clear();
-    index.cell_end.reserve(num_cells);
-    for c in counts.iter_mut() {
-        let n = *c;
-        *c = sum;
-        sum += n;
-        index.cell_end.push(sum);
-    }
-    index.order.clear();
-    index.order.resize(hashes.len(), 0);
-    // Scatter in particle order through a running cursor per cell: stable by construction.
-    let mut cursor = index.cell_start.clone();
-    for (i, &h) in hashes.iter().enumerate() {
-        let slot = &mut cursor[h as usize];
-        index.order[*slot as usize] = i as u32;
-        *slot += 1;
-    }
-}
-
 /// Calls `f(k)` for every sorted position k in the 27 cells around `cell`, as 9 contiguous
 /// ranges (z fastest). Visits each candidate once, the particle itself included.
 #[inline]
@@ -141,15 +113,5 @@ mod tests {
         assert_eq!(g.hash(UVec3::new(3, 4, 5)) as usize, g.num_cells() - 1);
         assert_eq!(g.cell_of(Vec3::new(-5.0, 2.5, 99.0)), UVec3::new(0, 2, 5));
         assert_eq!(g.cell_of(Vec3::NAN), UVec3::ZERO);
-    }
-
-    #[test]
-    fn counting_sort_is_stable_and_ranges_are_exact() {
-        let hashes = [5u32, 1, 5, 0, 3, 1, 5, 7];
-        let mut idx = CellIndex::default();
-        counting_sort(&hashes, 8, &mut idx);
-        assert_eq!(idx.order, vec![3, 1, 5, 4, 0, 2, 6, 7]);
-        assert_eq!(idx.cell_start, vec![0, 1, 3, 3, 4, 4, 7, 7]);
-        assert_eq!(idx.cell_end, vec![1, 3, 3, 4, 4, 7, 7, 8]);
     }
 }

@@ -1,4 +1,7 @@
-//! Smoothing kernels in f32, all with compact support radius `h`.
+//! Smoothing kernels in f32, all with compact support radius `h`: the only CPU kernel code.
+//! The solver evaluates them through [`Kernels`] (coefficients computed once per run); the GPU's
+//! twin is `shaders/shared/kernels.wgsl`, written in the same order so both round alike (a GPU
+//! test evaluates both at many distances).
 //!
 //! * [`poly6`], [`spiky_gradient`] and [`viscosity_laplacian`] are Müller et al. (2003), the
 //!   original program's mix ("classic" formulation).
@@ -8,6 +11,7 @@
 //! Gradients are written `coef(|r|) * r`, so `∇W(−r) = −∇W(r)` holds bitwise, which makes the
 //! pair forces exactly antisymmetric.
 
+use crate::params::Formulation;
 use glam::Vec3A;
 use serde::{Deserialize, Serialize};
 use std::f32::consts::PI;
@@ -24,15 +28,109 @@ pub enum KernelKind {
     Wendland,
 }
 
+/// The kernels of one formulation at one h, with their coefficients computed once: the density
+/// kernel, the pressure gradient and the viscosity term of a pair, as the solver sums them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kernels {
+    pub formulation: Formulation,
+    /// Support radius h \[m\].
+    pub h: f32,
+    /// h².
+    pub h2: f32,
+    /// poly6: 315/(64 π h⁹); Wendland: 21/(2π h³).
+    pub density_coef: f32,
+    /// spiky: 45/(π h⁶); Wendland: 210/(π h⁵)/κ (κ the gradient correction).
+    pub gradient_coef: f32,
+}
+
+impl Kernels {
+    /// The kernels of `formulation` at support `h`; the pressure gradient of the consistent
+    /// formulation is divided by `gradient_correction` (κ, see
+    /// [`crate::SimParams::gradient_correction`]).
+    pub fn new(formulation: Formulation, h: f32, gradient_correction: f32) -> Self {
+        let (density_coef, gradient_coef) = match formulation {
+            Formulation::Classic => (315.0 / (64.0 * PI * h.powi(9)), 45.0 / (PI * h.powi(6))),
+            Formulation::Consistent => (
+                21.0 / (2.0 * PI * h * h * h),
+                210.0 / (PI * h.powi(5)) / gradient_correction,
+            ),
+        };
+        Self {
+            formulation,
+            h,
+            h2: h * h,
+            density_coef,
+            gradient_coef,
+        }
+    }
+
+    /// The density kernel W(r), from r² (the caller has checked r² < h²).
+    #[inline]
+    pub fn density(&self, r2: f32) -> f32 {
+        match self.formulation {
+            Formulation::Classic => {
+                let d = self.h2 - r2;
+                self.density_coef * d * d * d
+            }
+            Formulation::Consistent => {
+                let q = r2.sqrt() / self.h;
+                let a = 1.0 - q;
+                let a2 = a * a;
+                self.density_coef * a2 * a2 * (1.0 + 4.0 * q)
+            }
+        }
+    }
+
+    /// g with −∇W(r) = g r, from |r| = `len` in (0, h): the pressure gradient's kernel
+    /// (spiky for classic, Wendland C2 for consistent).
+    #[inline]
+    pub fn gradient_factor(&self, len: f32) -> f32 {
+        match self.formulation {
+            Formulation::Classic => {
+                let d = self.h - len;
+                self.gradient_coef * d * d / len
+            }
+            Formulation::Consistent => {
+                let q = len / self.h;
+                let w = 1.0 - q;
+                self.gradient_coef * w * w * w
+            }
+        }
+    }
+
+    /// The pair's pressure weight: (p_i + p_j)/(2 ρ_i ρ_j) for classic, p_i/ρ_i² + p_j/ρ_j²
+    /// for consistent (the gradient of an energy).
+    #[inline]
+    pub fn pressure_factor(&self, pi: f32, rhoi: f32, pj: f32, rhoj: f32) -> f32 {
+        match self.formulation {
+            Formulation::Classic => (pi + pj) / (2.0 * rhoi * rhoj),
+            Formulation::Consistent => pi / (rhoi * rhoi) + pj / (rhoj * rhoj),
+        }
+    }
+
+    /// The pair's viscosity weight (h − |r|)/(ρ_i ρ_j): Müller's ∇²W_visc without its
+    /// coefficient [`viscosity_coef`], which the solver folds into m μ.
+    #[inline]
+    pub fn viscosity_factor(&self, len: f32, rhoi: f32, rhoj: f32) -> f32 {
+        (self.h - len) / (rhoi * rhoj)
+    }
+}
+
+/// `scale` · 45/(π h⁶), the coefficient of Müller's viscosity Laplacian (the solver's scale is
+/// m μ).
+#[inline]
+pub fn viscosity_coef(scale: f32, h: f32) -> f32 {
+    scale * 45.0 / (PI * h.powi(6))
+}
+
 /// Poly6 kernel value at squared distance `r2`.
 #[inline]
 pub fn poly6(r2: f32, h: f32) -> f32 {
-    let h2 = h * h;
-    if r2 >= h2 {
+    let k = Kernels::new(Formulation::Classic, h, 1.0);
+    if r2 >= k.h2 {
         return 0.0;
     }
-    let d = h2 - r2;
-    315.0 / (64.0 * PI * h.powi(9)) * d * d * d
+    k.density(r2)
 }
 
 /// Spiky kernel value at distance `r` (its gradient drives the classic pressure force).
@@ -52,8 +150,7 @@ pub fn spiky_gradient(r: Vec3A, h: f32) -> Vec3A {
     if len >= h || len <= 0.0 {
         return Vec3A::ZERO;
     }
-    let d = h - len;
-    r * (-45.0 / (PI * h.powi(6)) * d * d / len)
+    r * -Kernels::new(Formulation::Classic, h, 1.0).gradient_factor(len)
 }
 
 /// ∇²W_visc(r) = 45/(π h⁶)(h − r).
@@ -62,30 +159,26 @@ pub fn viscosity_laplacian(r: f32, h: f32) -> f32 {
     if r >= h {
         return 0.0;
     }
-    45.0 / (PI * h.powi(6)) * (h - r)
+    viscosity_coef(1.0, h) * (h - r)
 }
 
 /// Wendland C2 kernel value at distance `r`.
 #[inline]
 pub fn wendland(r: f32, h: f32) -> f32 {
-    let q = r / h;
-    if q >= 1.0 {
+    if r / h >= 1.0 {
         return 0.0;
     }
-    let a = 1.0 - q;
-    let a2 = a * a;
-    21.0 / (2.0 * PI * h * h * h) * a2 * a2 * (1.0 + 4.0 * q)
+    Kernels::new(Formulation::Consistent, h, 1.0).density(r * r)
 }
 
 /// ∇W_wendland(r) = −210/(π h⁵)(1 − q)³ r.
 #[inline]
 pub fn wendland_gradient(r: Vec3A, h: f32) -> Vec3A {
-    let q = r.length() / h;
-    if q >= 1.0 {
+    let len = r.length();
+    if len / h >= 1.0 {
         return Vec3A::ZERO;
     }
-    let a = 1.0 - q;
-    r * (-210.0 / (PI * h.powi(5)) * a * a * a)
+    r * -Kernels::new(Formulation::Consistent, h, 1.0).gradient_factor(len)
 }
 
 /// Value of a kernel at distance `r`.

@@ -5,7 +5,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use sph_core::grid::Grid;
-use sph_core::reference::passes::Constants;
+use sph_core::reference::Constants;
 use sph_core::{Derived, Formulation, SimParams};
 
 /// `GpuParams::formulation` of [`Formulation::Consistent`] (WGSL `FORMULATION_CONSISTENT`).
@@ -54,9 +54,9 @@ impl GpuParams {
         let c = Constants::new(params, derived.mass);
         Self {
             box_min: params.box_min.to_array(),
-            h: c.h,
+            h: c.kernels.h,
             box_max: params.box_max.to_array(),
-            h2: c.h2,
+            h2: c.kernels.h2,
             gravity: params.gravity.to_array(),
             mass: c.mass,
             grid_origin: grid.origin.to_array(),
@@ -74,8 +74,8 @@ impl GpuParams {
             stiffness: c.stiffness,
             restitution: c.restitution,
             dt: derived.dt,
-            density_coef: c.density_coef,
-            gradient_coef: c.gradient_coef,
+            density_coef: c.kernels.density_coef,
+            gradient_coef: c.kernels.gradient_coef,
             viscosity_coef: c.viscosity_coef,
             half_dt: 0.5 * derived.dt,
             spacing: params.spacing,

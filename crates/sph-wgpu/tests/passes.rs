@@ -1,4 +1,4 @@
-//! Each GPU pass against its CPU twin (`sph_core::reference::passes`, `sph_core::grid`) on
+//! Each GPU stage against its CPU twin (`sph_core::reference::<stage>`) on
 //! random, non-symmetric input: a box off the origin with unequal sides, particles anywhere in
 //! it (walls, edges and corners included), random velocities, accelerations and ids.
 //! Exact for hash, histogram, scan, sort and ranges; a relative tolerance for the floats.
@@ -7,8 +7,8 @@ mod common;
 
 use common::{gpu, run, Rng};
 use glam::{Vec3, Vec3A};
-use sph_core::grid::{counting_sort, CellIndex, Grid};
-use sph_core::reference::passes::{self, Constants};
+use sph_core::grid::{CellIndex, Grid};
+use sph_core::reference::{self as twins, hash, Constants};
 use sph_core::scene::InitialParticle;
 use sph_core::{Formulation, SimParams};
 use sph_wgpu::scan::{scan_cpu, PrefixScan};
@@ -125,17 +125,18 @@ fn sort_passes_are_exact() {
     let read = |w| sim.read_index(&ctx.device, &ctx.queue, w).unwrap();
 
     let mut hashes = Vec::new();
-    passes::hash(&grid, &pos_of(&state), &mut hashes);
+    twins::hash(&grid, &pos_of(&state), &mut hashes);
     assert_eq!(read(IndexBuffer::Hashes), hashes, "hash");
 
-    let mut counts = vec![0u32; grid.num_cells()];
-    for &h in &hashes {
-        counts[h as usize] += 1;
-    }
+    let mut counts = Vec::new();
+    hash::count(&hashes, grid.num_cells(), &mut counts);
+    assert_eq!(counts.iter().sum::<u32>(), n, "histogram twin");
     assert_eq!(read(IndexBuffer::Counts), counts, "histogram");
 
     let mut index = CellIndex::default();
-    counting_sort(&hashes, grid.num_cells(), &mut index);
+    twins::scan(&counts, &mut index.cell_start);
+    twins::scatter(&hashes, &index.cell_start, &mut index.order);
+    twins::ranges(&index.cell_start, &counts, &mut index.cell_end);
     assert_eq!(
         read(IndexBuffer::CellStart),
         index.cell_start,
@@ -156,7 +157,7 @@ fn sort_passes_are_exact() {
         .read_raw(&ctx.device, &ctx.queue, ParticleBuffer::Sorted)
         .unwrap();
     let mut expect = Vec::new();
-    passes::reorder(&index.order, &state, &mut expect);
+    twins::reorder(&index.order, &state, &mut expect);
     assert_eq!(sorted, expect, "reorder");
 
     // Crowded cells are where atomic arrival order varies; the rank pass must hide it.
@@ -298,7 +299,7 @@ fn density_and_forces_match_the_cpu_twins() {
         let pos = pos_of(&sorted);
         let n = pos.len();
         let (mut rho, mut pr, mut cnt) = (vec![0.0; n], vec![0.0; n], vec![0u32; n]);
-        passes::density(&c, &grid, &index, &pos, &mut rho, &mut pr, &mut cnt);
+        twins::density(&c, &grid, &index, &pos, &mut rho, &mut pr, &mut cnt);
         let mut worst = 0.0f32;
         for i in 0..n {
             let g = sorted[i].density;
@@ -335,7 +336,7 @@ fn density_and_forces_match_the_cpu_twins() {
         let rho_g: Vec<f32> = sorted.iter().map(|q| q.density).collect();
         let pr_g: Vec<f32> = sorted.iter().map(|q| q.pressure).collect();
         let mut acc = vec![Vec3A::ZERO; n];
-        passes::forces(&c, &grid, &index, &pos, &vel, &rho_g, &pr_g, &mut acc);
+        twins::forces(&c, &grid, &index, &pos, &vel, &rho_g, &pr_g, &mut acc);
         let scale = acc.iter().map(|a| a.length()).sum::<f32>() / n as f32;
         let mut worst = 0.0f32;
         for i in 0..n {
@@ -378,7 +379,7 @@ fn integrate_matches_the_cpu_twin_and_keeps_particles_inside() {
     let mut pos = pos_of(&state);
     let mut vel: Vec<Vec3A> = state.iter().map(|q| Vec3A::from(q.vel)).collect();
     let acc: Vec<Vec3A> = state.iter().map(|q| Vec3A::from(q.acc)).collect();
-    passes::integrate(&c, dt, &mut pos, &mut vel, &acc);
+    twins::integrate(&c, dt, &mut pos, &mut vel, &acc);
     let mut bounced = 0;
     for i in 0..state.len() {
         let (gx, gv) = (Vec3A::from(out[i].pos), Vec3A::from(out[i].vel));

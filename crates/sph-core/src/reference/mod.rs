@@ -1,17 +1,67 @@
 //! The CPU reference solver: exactly the method of SPEC.md, in f32, parallel (rayon) and
 //! deterministic (every pass is a gather: the same input gives bitwise the same output).
 //!
-//! One step, in the order the GPU passes follow:
-//! 1. [`passes::integrate`]: leapfrog kick and drift, v^{n+½} = v^{n−½} + a^n Δt,
+//! Each GPU stage (`shaders/<stage>.wgsl`, `sph_wgpu`'s `passes/<stage>.rs`) has its CPU twin
+//! here, a free function of the same name over the same buffers (slices), so a stage can run
+//! on the CPU between GPU stages in a test. One step, in the order the GPU stages follow:
+//! 1. [`integrate`]: leapfrog kick and drift, v^{n+½} = v^{n−½} + a^n Δt,
 //!    x^{n+1} = x^n + v^{n+½} Δt, then the walls;
-//! 2. [`passes::hash`], [`crate::grid::counting_sort`], [`passes::reorder`]: particles sorted
+//! 2. [`hash`] (with the per-cell counts), [`scan`] (each cell's first slot), [`scatter`]
+//!    (the stable sorted order), [`reorder`], [`ranges`] (each cell's end): particles sorted
 //!    by cell (the sorted order is kept as the storage order);
-//! 3. [`passes::density`]: ρ, p = k(ρ − ρ0) (clamped at 0 unless disabled), neighbour counts;
-//! 4. [`passes::forces`]: a = g + pressure + viscosity (+ the wall terms).
+//! 3. [`density`]: ρ, p = k(ρ − ρ0) (clamped at 0 unless disabled), neighbour counts;
+//! 4. [`forces`]: a = g + pressure + viscosity (+ the wall terms).
 //!
-//! Each pass is a free function over slices, so a GPU pass can be checked against its CPU twin.
+//! [`constants`] holds the per-run values they share, [`walls`] the mirrors of the box.
 
-pub mod passes;
+pub mod constants;
+pub mod density;
+pub mod forces;
+pub mod hash;
+pub mod integrate;
+pub mod ranges;
+pub mod reorder;
+pub mod scan;
+pub mod scatter;
 mod solver;
+pub mod walls;
 
-pub use solver::{CpuSolver, ParticleSnapshot, PassTimes};
+pub use constants::Constants;
+pub use density::density;
+pub use forces::forces;
+pub use hash::hash;
+pub use integrate::{integrate, integrate_one};
+pub use ranges::ranges;
+pub use reorder::reorder;
+pub use scan::scan;
+pub use scatter::scatter;
+pub use solver::{CpuPassTimes, CpuSolver, ParticleSnapshot, RawState};
+
+/// Particles below this many per rayon task are not split further.
+pub(crate) const MIN_CHUNK: usize = 256;
+
+/// The sort of the solver's step from cell hashes, as the GPU runs it: per-cell counts, scan,
+/// scatter, ranges. `index.order` is the stable counting sort (ties keep index order).
+pub fn sort(hashes: &[u32], num_cells: usize, index: &mut crate::grid::CellIndex) {
+    let mut counts = Vec::new();
+    hash::count(hashes, num_cells, &mut counts);
+    scan(&counts, &mut index.cell_start);
+    scatter(hashes, &index.cell_start, &mut index.order);
+    ranges(&index.cell_start, &counts, &mut index.cell_end);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::CellIndex;
+
+    #[test]
+    fn counting_sort_is_stable_and_ranges_are_exact() {
+        let hashes = [5u32, 1, 5, 0, 3, 1, 5, 7];
+        let mut idx = CellIndex::default();
+        sort(&hashes, 8, &mut idx);
+        assert_eq!(idx.order, vec![3, 1, 5, 4, 0, 2, 6, 7]);
+        assert_eq!(idx.cell_start, vec![0, 1, 3, 3, 4, 4, 7, 7]);
+        assert_eq!(idx.cell_end, vec![1, 3, 3, 4, 4, 7, 7, 8]);
+    }
+}

@@ -1,14 +1,17 @@
-use super::passes::{self, Constants};
+//! The CPU solver: the stage twins of [`super`] in step order over its own arrays.
+
+use super::{density, forces, hash, integrate, ranges, reorder, scan, scatter, Constants};
 use crate::diagnostics::Diagnostics;
-use crate::grid::{counting_sort, CellIndex, Grid};
+use crate::grid::{CellIndex, Grid};
 use crate::params::{Derived, SimParams};
 use crate::scene::{InitialParticle, Scene, SceneError};
 use glam::{Vec3, Vec3A};
 use std::time::{Duration, Instant};
 
-/// Wall-clock time spent in each pass since the solver was made.
+/// Wall-clock time spent in each pass since the solver was made (`sort` is the scan, scatter
+/// and ranges twins together).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PassTimes {
+pub struct CpuPassTimes {
     pub integrate: Duration,
     pub hash: Duration,
     pub sort: Duration,
@@ -17,7 +20,7 @@ pub struct PassTimes {
     pub forces: Duration,
 }
 
-impl PassTimes {
+impl CpuPassTimes {
     /// (name, time) of every pass, in step order.
     pub fn named(&self) -> [(&'static str, Duration); 6] {
         [
@@ -78,6 +81,7 @@ pub struct CpuSolver {
     grid: Grid,
     index: CellIndex,
     hashes: Vec<u32>,
+    counts: Vec<u32>,
     /// Positions x^n, sorted order.
     pub(crate) pos: Vec<Vec3A>,
     /// Half-step velocities v^{n−½}.
@@ -91,7 +95,7 @@ pub struct CpuSolver {
     scratch_v3: Vec<Vec3A>,
     scratch_u32: Vec<u32>,
     steps: u64,
-    times: PassTimes,
+    times: CpuPassTimes,
 }
 
 impl CpuSolver {
@@ -120,6 +124,7 @@ impl CpuSolver {
             grid: Grid::new(params.box_min, params.box_max, params.h),
             index: CellIndex::default(),
             hashes: Vec::with_capacity(n),
+            counts: Vec::new(),
             pos: particles.iter().map(|q| q.pos.into()).collect(),
             vel: particles.iter().map(|q| q.vel.into()).collect(),
             acc: vec![Vec3A::ZERO; n],
@@ -130,7 +135,7 @@ impl CpuSolver {
             scratch_v3: Vec::with_capacity(n),
             scratch_u32: Vec::with_capacity(n),
             steps: 0,
-            times: PassTimes::default(),
+            times: CpuPassTimes::default(),
         };
         s.sort_and_evaluate();
         // Leapfrog start: v^{−½} = v⁰ − ½ a⁰ Δt, so that positions are second-order exact.
@@ -144,20 +149,24 @@ impl CpuSolver {
     /// Hash, sort, reorder, then density and forces at the current positions.
     fn sort_and_evaluate(&mut self) {
         let t = Instant::now();
-        passes::hash(&self.grid, &self.pos, &mut self.hashes);
+        hash(&self.grid, &self.pos, &mut self.hashes);
+        hash::count(&self.hashes, self.grid.num_cells(), &mut self.counts);
         let t = self.lap(t, |p| &mut p.hash);
-        counting_sort(&self.hashes, self.grid.num_cells(), &mut self.index);
+        let index = &mut self.index;
+        scan(&self.counts, &mut index.cell_start);
+        scatter(&self.hashes, &index.cell_start, &mut index.order);
+        ranges(&index.cell_start, &self.counts, &mut index.cell_end);
         let t = self.lap(t, |p| &mut p.sort);
         let order = &self.index.order;
         for arr in [&mut self.pos, &mut self.vel] {
-            passes::reorder(order, arr, &mut self.scratch_v3);
+            reorder(order, arr, &mut self.scratch_v3);
             std::mem::swap(arr, &mut self.scratch_v3);
         }
-        passes::reorder(order, &self.id, &mut self.scratch_u32);
+        reorder(order, &self.id, &mut self.scratch_u32);
         std::mem::swap(&mut self.id, &mut self.scratch_u32);
         // The index now describes storage order: identity within each cell range.
         let t = self.lap(t, |p| &mut p.reorder);
-        passes::density(
+        density(
             &self.constants,
             &self.grid,
             &self.index,
@@ -167,7 +176,7 @@ impl CpuSolver {
             &mut self.neighbours,
         );
         let t = self.lap(t, |p| &mut p.density);
-        passes::forces(
+        forces(
             &self.constants,
             &self.grid,
             &self.index,
@@ -183,7 +192,7 @@ impl CpuSolver {
     fn lap(
         &mut self,
         since: Instant,
-        pass: impl FnOnce(&mut PassTimes) -> &mut Duration,
+        pass: impl FnOnce(&mut CpuPassTimes) -> &mut Duration,
     ) -> Instant {
         let now = Instant::now();
         *pass(&mut self.times) += now - since;
@@ -193,7 +202,7 @@ impl CpuSolver {
     /// Advances one time step Δt.
     pub fn step(&mut self) {
         let t = Instant::now();
-        passes::integrate(
+        integrate(
             &self.constants,
             self.derived.dt,
             &mut self.pos,
@@ -241,7 +250,7 @@ impl CpuSolver {
         self.steps as f64 * self.derived.dt as f64
     }
     /// Time spent per pass.
-    pub fn pass_times(&self) -> &PassTimes {
+    pub fn pass_times(&self) -> &CpuPassTimes {
         &self.times
     }
     /// Mean neighbour count.
