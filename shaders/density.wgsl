@@ -1,13 +1,13 @@
 // Density (with the mirror ghosts of the walls when wall_correction is on), pressure and
-// neighbour count of every particle, over the 27 cells around it (reference::passes::density).
+// neighbour count of every particle, over the 27 cells around it (reference::density).
 // Works on the sorted particles in place: each invocation writes only its own density and
 // pressure and reads only positions.
 #import common
+#import kernels
+#import neighbours
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read_write> sorted: array<Particle>;
-@group(0) @binding(2) var<storage, read> cell_start: array<u32>;
-@group(0) @binding(3) var<storage, read> cell_end: array<u32>;
 @group(0) @binding(4) var<storage, read_write> neighbours: array<u32>;
 
 struct Sum {
@@ -19,19 +19,15 @@ struct Sum {
 // running sum, in the CPU's order, so that both round alike.
 fn kernel_sum(y: vec3<f32>, start: Sum) -> Sum {
     var s = start;
-    let b = cell_box(params, cell_of(params, y));
-    for (var x = b.lo.x; x <= b.hi.x; x++) {
-        for (var yy = b.lo.y; yy <= b.hi.y; yy++) {
-            let first = cell_hash(params, vec3<u32>(x, yy, b.lo.z));
-            let last = cell_hash(params, vec3<u32>(x, yy, b.hi.z));
-            let e = cell_end[last];
-            for (var k = cell_start[first]; k < e; k++) {
-                let d = y - sorted[k].pos;
-                let r2 = dot(d, d);
-                if r2 < params.h2 {
-                    s.value += density_kernel(params, r2);
-                    s.count += 1u;
-                }
+    let b = rows_around(params, y);
+    for (var row = 0u; row < row_count(b); row++) {
+        let slots = row_slots(params, b, row);
+        for (var k = slots.x; k < slots.y; k++) {
+            let d = y - sorted[k].pos;
+            let r2 = dot(d, d);
+            if r2 < params.h2 {
+                s.value += density_kernel(params, r2);
+                s.count += 1u;
             }
         }
     }
@@ -39,12 +35,8 @@ fn kernel_sum(y: vec3<f32>, start: Sum) -> Sum {
 }
 
 @compute @workgroup_size(WG)
-fn density(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let i = global_index(wg, nwg, lid);
+fn density(inv: Invocation) {
+    let i = invocation_index(inv);
     if i >= params.num_particles {
         return;
     }

@@ -137,12 +137,9 @@ fn reduce_tile(lid: u32) {
 }
 
 @compute @workgroup_size(DIAG_WG)
-fn partials(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let block = workgroup_number(wg, nwg);
+fn partials(inv: Invocation) {
+    let block = workgroup_number(inv.wg, inv.nwg);
+    let lid = inv.lid;
     let i = block * WG + lid;
     var d = empty();
     if i < params.num_particles {

@@ -1,12 +1,12 @@
 // Acceleration of every particle: gravity, pressure, viscosity, and the mirror ghosts of the
-// walls when wall_correction is on (reference::passes::forces). Reads the sorted particles and
+// walls when wall_correction is on (reference::forces). Reads the sorted particles and
 // writes them, acceleration included, to the state buffer: the step ends in sorted order.
 #import common
+#import kernels
+#import neighbours
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> sorted: array<Particle>;
-@group(0) @binding(2) var<storage, read> cell_start: array<u32>;
-@group(0) @binding(3) var<storage, read> cell_end: array<u32>;
 @group(0) @binding(4) var<storage, read_write> particles: array<Particle>;
 
 struct Acc {
@@ -14,97 +14,67 @@ struct Acc {
     v: vec3<f32>,
 }
 
-// passes::pair: the pressure term (times m) and the viscosity term (times m mu 45/(pi h^6)).
-fn pair(
-    acc: ptr<function, Acc>,
-    r: vec3<f32>,
-    r2: f32,
-    vi: vec3<f32>,
-    rhoi: f32,
-    pi: f32,
-    vj: vec3<f32>,
-    rhoj: f32,
-    pj: f32,
-) {
-    let len = sqrt(r2);
-    if len > 0.0 {
-        if params.formulation == FORMULATION_CLASSIC {
-            let d = params.h - len;
-            let sym = (pi + pj) / (2.0 * rhoi * rhoj);
-            (*acc).p += r * (sym * (params.gradient_coef * d * d / len));
-        } else {
-            let q = len / params.h;
-            let w = 1.0 - q;
-            let sym = pi / (rhoi * rhoi) + pj / (rhoj * rhoj);
-            (*acc).p += r * (sym * (params.gradient_coef * w * w * w));
-        }
-    }
-    (*acc).v += (vj - vi) * ((params.h - len) / (rhoi * rhoj));
+// The particle whose acceleration is summed.
+struct Me {
+    i: u32,
+    x: vec3<f32>,
+    v: vec3<f32>,
+    rho: f32,
+    p: f32,
 }
 
-@compute @workgroup_size(WG)
-fn forces(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let i = global_index(wg, nwg, lid);
-    if i >= params.num_particles {
-        return;
+// reference::forces' pair: the pressure term (times m) and the viscosity term (times
+// m mu 45/(pi h^6)) of a neighbour at r = x_i - x_j.
+fn pair(acc: ptr<function, Acc>, me: Me, r: vec3<f32>, r2: f32, vj: vec3<f32>, rhoj: f32, pj: f32) {
+    let len = sqrt(r2);
+    if len > 0.0 {
+        (*acc).p += r * (pressure_factor(params, me.p, me.rho, pj, rhoj) * gradient_factor(params, len));
     }
-    var me = sorted[i];
-    let xi = me.pos;
-    let vi = me.vel;
-    let rhoi = me.density;
-    let pi = me.pressure;
-    var acc = Acc(vec3<f32>(0.0), vec3<f32>(0.0));
-    {
-        let b = cell_box(params, cell_of(params, xi));
-        for (var x = b.lo.x; x <= b.hi.x; x++) {
-            for (var y = b.lo.y; y <= b.hi.y; y++) {
-                let first = cell_hash(params, vec3<u32>(x, y, b.lo.z));
-                let last = cell_hash(params, vec3<u32>(x, y, b.hi.z));
-                let e = cell_end[last];
-                for (var j = cell_start[first]; j < e; j++) {
-                    let r = xi - sorted[j].pos;
-                    let r2 = dot(r, r);
-                    if r2 < params.h2 && j != i {
-                        let o = sorted[j];
-                        pair(&acc, r, r2, vi, rhoi, pi, o.vel, o.density, o.pressure);
-                    }
-                }
+    (*acc).v += (vj - me.v) * viscosity_factor(params, len, me.rho, rhoj);
+}
+
+// Adds the pairs of the real particles (`real`) or of their ghosts across mirror `mi` near me,
+// in the CPU's order. The ghosts near x_i are the images of the real particles near R(x_i).
+fn add_neighbours(acc: ptr<function, Acc>, me: Me, mi: Mirror, real: bool) {
+    let b = rows_around(params, select(mirror_position(mi, me.x), me.x, real));
+    for (var row = 0u; row < row_count(b); row++) {
+        let slots = row_slots(params, b, row);
+        for (var j = slots.x; j < slots.y; j++) {
+            let xj = sorted[j].pos;
+            let r = me.x - select(mirror_position(mi, xj), xj, real);
+            let r2 = dot(r, r);
+            if r2 < params.h2 && (!real || j != me.i) {
+                let o = sorted[j];
+                let vj = select(ghost_velocity(params, mi, o.vel), o.vel, real);
+                pair(acc, me, r, r2, vj, o.density, o.pressure);
             }
         }
     }
+}
+
+@compute @workgroup_size(WG)
+fn forces(inv: Invocation) {
+    let i = invocation_index(inv);
+    if i >= params.num_particles {
+        return;
+    }
+    var q = sorted[i];
+    let me = Me(i, q.pos, q.vel, q.density, q.pressure);
+    var acc = Acc(vec3<f32>(0.0), vec3<f32>(0.0));
+    add_neighbours(&acc, me, Mirror(vec3<f32>(1.0), vec3<f32>(0.0)), true);
     if params.wall_correction != 0u {
-        let m = mirrors_of(params, xi);
+        let m = mirrors_of(params, me.x);
         for (var a = 0u; a < m.count.x; a++) {
             for (var bb = 0u; bb < m.count.y; bb++) {
                 for (var d = 0u; d < m.count.z; d++) {
                     if a == 0u && bb == 0u && d == 0u {
                         continue;
                     }
-                    let mi = mirror_at(m, a, bb, d);
-                    let b = cell_box(params, cell_of(params, mirror_position(mi, xi)));
-                    for (var x = b.lo.x; x <= b.hi.x; x++) {
-                        for (var y = b.lo.y; y <= b.hi.y; y++) {
-                            let first = cell_hash(params, vec3<u32>(x, y, b.lo.z));
-                            let last = cell_hash(params, vec3<u32>(x, y, b.hi.z));
-                            let e = cell_end[last];
-                            for (var j = cell_start[first]; j < e; j++) {
-                                let r = xi - mirror_position(mi, sorted[j].pos);
-                                let r2 = dot(r, r);
-                                if r2 < params.h2 {
-                                    let o = sorted[j];
-                                    pair(&acc, r, r2, vi, rhoi, pi, ghost_velocity(params, mi, o.vel), o.density, o.pressure);
-                                }
-                            }
-                        }
-                    }
+                    add_neighbours(&acc, me, mirror_at(m, a, bb, d), false);
                 }
             }
         }
     }
-    me.acc = params.gravity + acc.p * params.mass + acc.v * params.viscosity_coef;
-    particles[i] = me;
+    q.acc = params.gravity + acc.p * params.mass + acc.v * params.viscosity_coef;
+    particles[i] = q;
 }

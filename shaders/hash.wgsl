@@ -12,12 +12,8 @@
 @group(0) @binding(4) var<storage, read_write> slot: array<u32>;
 
 @compute @workgroup_size(WG)
-fn hash_count(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let i = global_index(wg, nwg, lid);
+fn hash_count(inv: Invocation) {
+    let i = invocation_index(inv);
     if i >= params.num_particles {
         return;
     }
@@ -27,12 +23,8 @@ fn hash_count(
 }
 
 @compute @workgroup_size(WG)
-fn clear_counts(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let c = global_index(wg, nwg, lid);
+fn clear_counts(inv: Invocation) {
+    let c = invocation_index(inv);
     if c < params.num_cells {
         atomicStore(&counts[c], 0u);
     }

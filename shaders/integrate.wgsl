@@ -1,4 +1,4 @@
-// Leapfrog kick and drift with the walls (reference::passes::integrate_one), and the start of
+// Leapfrog kick and drift with the walls (reference::integrate_one), and the start of
 // the leapfrog, v^{-1/2} = v^0 - a^0 dt/2, run once after the first evaluation.
 #import common
 
@@ -6,12 +6,8 @@
 @group(0) @binding(1) var<storage, read_write> particles: array<Particle>;
 
 @compute @workgroup_size(WG)
-fn integrate(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let i = global_index(wg, nwg, lid);
+fn integrate(inv: Invocation) {
+    let i = invocation_index(inv);
     if i >= params.num_particles {
         return;
     }
@@ -50,12 +46,8 @@ fn integrate(
 }
 
 @compute @workgroup_size(WG)
-fn start(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let i = global_index(wg, nwg, lid);
+fn start(inv: Invocation) {
+    let i = invocation_index(inv);
     if i >= params.num_particles {
         return;
     }

@@ -8,12 +8,8 @@
 @group(0) @binding(3) var<storage, read_write> cell_end: array<u32>;
 
 @compute @workgroup_size(WG)
-fn ranges(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let c = global_index(wg, nwg, lid);
+fn ranges(inv: Invocation) {
+    let c = invocation_index(inv);
     if c >= params.num_cells {
         return;
     }

@@ -7,12 +7,8 @@
 @group(0) @binding(3) var<storage, read_write> sorted: array<Particle>;
 
 @compute @workgroup_size(WG)
-fn reorder(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let k = global_index(wg, nwg, lid);
+fn reorder(inv: Invocation) {
+    let k = invocation_index(inv);
     if k >= params.num_particles {
         return;
     }

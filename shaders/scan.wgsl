@@ -18,12 +18,9 @@ struct ScanParams {
 @group(0) @binding(3) var<storage, read_write> block_sums: array<u32>;
 
 @compute @workgroup_size(WG)
-fn scan_blocks(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let block = workgroup_number(wg, nwg);
+fn scan_blocks(inv: Invocation) {
+    let block = workgroup_number(inv.wg, inv.nwg);
+    let lid = inv.lid;
     let i = block * WG + lid;
     var x = 0u;
     if i < scan.len {
@@ -40,12 +37,9 @@ fn scan_blocks(
 
 // Bound as `input` = the scanned block sums of the next level, `output` = this level's scan.
 @compute @workgroup_size(WG)
-fn add_offsets(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let block = workgroup_number(wg, nwg);
+fn add_offsets(inv: Invocation) {
+    let block = workgroup_number(inv.wg, inv.nwg);
+    let lid = inv.lid;
     let i = block * WG + lid;
     if i < scan.len {
         output[i] += input[block];

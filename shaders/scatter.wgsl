@@ -1,7 +1,7 @@
 // Counting-sort scatter, deterministic: `bucket` drops each particle into its cell's range at
 // its arrival slot (atomic order); `rank` then gives each particle its rank among the cell's
 // particles by index, so order[cell_start + rank] is the stable counting sort of the CPU twin
-// (grid::counting_sort) whatever order the atomics ran in. A cell of n particles costs n reads
+// (reference::scatter) whatever order the atomics ran in. A cell of n particles costs n reads
 // per particle: cells hold a handful of particles in a fluid.
 #import common
 
@@ -14,12 +14,8 @@
 @group(0) @binding(6) var<storage, read_write> order: array<u32>;
 
 @compute @workgroup_size(WG)
-fn fill_buckets(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let i = global_index(wg, nwg, lid);
+fn fill_buckets(inv: Invocation) {
+    let i = invocation_index(inv);
     if i >= params.num_particles {
         return;
     }
@@ -27,12 +23,8 @@ fn fill_buckets(
 }
 
 @compute @workgroup_size(WG)
-fn rank(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let i = global_index(wg, nwg, lid);
+fn rank(inv: Invocation) {
+    let i = invocation_index(inv);
     if i >= params.num_particles {
         return;
     }

@@ -1,9 +1,12 @@
-// Shared by every pass: the parameter block, the particle layout, the grid hash, the smoothing
-// kernels and the wall mirrors. The CPU twins are in sph-core's `reference::passes` and `grid`;
-// keep the expressions in the same order as there, so the GPU rounds as the CPU does.
+// Shared by every pass: the parameter block, the particle layout, the invocation index, the
+// grid hash, the equation of state and the wall mirrors (the kernels are in kernels.wgsl). The
+// CPU twins are in sph-core's `reference` (`constants`, `walls`) and `grid`; keep the
+// expressions in the same order as there, so the GPU rounds as the CPU does.
 
+// sph_wgpu::pipelines::WORKGROUP (checked by tests/layout.rs).
 const WG: u32 = 256u;
 
+// sph_wgpu::layout::FORMULATION_* (checked by tests/layout.rs).
 const FORMULATION_CONSISTENT: u32 = 0u;
 const FORMULATION_CLASSIC: u32 = 1u;
 
@@ -55,6 +58,17 @@ fn global_index(wg: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
     return (wg.y * nwg.x + wg.x) * WG + lid;
 }
 
+// The builtins an entry point over particles or cells takes, as one parameter.
+struct Invocation {
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+}
+
+fn invocation_index(inv: Invocation) -> u32 {
+    return global_index(inv.wg, inv.nwg, inv.lid);
+}
+
 fn workgroup_number(wg: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return wg.y * nwg.x + wg.x;
 }
@@ -83,18 +97,6 @@ fn cell_hash(p: Params, c: vec3<u32>) -> u32 {
     return c.z + c.y * p.grid_dims.z + c.x * p.grid_dims.y * p.grid_dims.z;
 }
 
-// Constants::density_kernel, from r^2 (the caller has checked r^2 < h^2).
-fn density_kernel(p: Params, r2: f32) -> f32 {
-    if p.formulation == FORMULATION_CLASSIC {
-        let d = p.h2 - r2;
-        return p.density_coef * d * d * d;
-    }
-    let q = sqrt(r2) / p.h;
-    let a = 1.0 - q;
-    let a2 = a * a;
-    return p.density_coef * a2 * a2 * (1.0 + 4.0 * q);
-}
-
 // Constants::pressure: the equation of state.
 fn pressure_of(p: Params, density: f32) -> f32 {
     let pr = p.stiffness * (density - p.rest_density);
@@ -102,18 +104,6 @@ fn pressure_of(p: Params, density: f32) -> f32 {
         return max(pr, 0.0);
     }
     return pr;
-}
-
-// The 27 cells around a cell as 9 contiguous z-ranges (for_each_candidate).
-struct CellBox {
-    lo: vec3<u32>,
-    hi: vec3<u32>,
-}
-
-fn cell_box(p: Params, c: vec3<u32>) -> CellBox {
-    let lo = select(c - vec3<u32>(1u), vec3<u32>(0u), c == vec3<u32>(0u));
-    let hi = min(c + vec3<u32>(1u), p.grid_dims - vec3<u32>(1u));
-    return CellBox(lo, hi);
 }
 
 // The mirrors of for_each_mirror: per axis, option 0 is the identity, options 1 and 2 reflect
