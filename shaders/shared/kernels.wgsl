@@ -1,6 +1,6 @@
 // The smoothing kernels: the GPU's twin of sph_core::kernels::Kernels and the only WGSL kernel
-// code. Written in the same order as there, so the GPU rounds as the CPU does; the GPU test
-// tests/kernels.rs evaluates both at many distances.
+// code. Written in the same order as there, so the GPU rounds as the CPU does; a GPU test
+// (kernel_probe.wgsl, crates/sph-wgpu/tests/passes.rs) evaluates both at many distances.
 #import common
 
 // Kernels::density: W(r) from r^2 (the caller has checked r^2 < h^2).

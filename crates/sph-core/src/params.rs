@@ -263,7 +263,8 @@ impl SimParams {
     pub fn gradient_correction(&self) -> f32 {
         match self.formulation {
             Formulation::Consistent => {
-                lattice_gradient_moment(KernelKind::Wendland, (self.h / self.spacing) as f64) as f32
+                let ratio = (self.h / self.spacing) as f64;
+                lattice_gradient_moment(self.formulation.gradient_kernel(), ratio) as f32
             }
             Formulation::Classic => 1.0,
         }

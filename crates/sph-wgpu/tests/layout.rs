@@ -16,7 +16,9 @@ fn module(name: &str) -> naga::Module {
 
 #[test]
 fn every_shader_validates_and_imports_the_shared_file_once() {
-    assert_eq!(shaders::SOLVER.len(), 9);
+    // hash, scan, scatter, reorder, ranges, density, forces, integrate, diagnostics, and the
+    // kernel probe of the GPU kernel test.
+    assert_eq!(shaders::SOLVER.len(), 10);
     for (name, src) in shaders::SOLVER {
         module(name);
         assert!(!src.contains("#import"), "{name}: unresolved import");

@@ -8,12 +8,13 @@ mod common;
 use common::{gpu, run, Rng};
 use glam::{Vec3, Vec3A};
 use sph_core::grid::{CellIndex, Grid};
+use sph_core::kernels::Kernels;
 use sph_core::reference::{self as twins, hash, Constants};
 use sph_core::scene::InitialParticle;
 use sph_core::{Formulation, SimParams};
 use sph_wgpu::scan::{scan_cpu, PrefixScan};
 use sph_wgpu::{
-    GpuContext, GpuParticle, IndexBuffer, ParticleBuffer, Pipelines, Simulation, Stage,
+    GpuContext, GpuParams, GpuParticle, IndexBuffer, ParticleBuffer, Pipelines, Simulation, Stage,
 };
 use wgpu::util::DeviceExt;
 
@@ -402,4 +403,229 @@ fn integrate_matches_the_cpu_twin_and_keeps_particles_inside() {
         }
     }
     assert!(bounced > 500, "only {bounced} particles hit a wall");
+}
+
+/// Runs `shaders/kernel_probe.wgsl` (the WGSL kernels of `shared/kernels.wgsl`) over `samples`
+/// ([r², ρi, pi, ρj, pj] each) with the parameter block `params`; returns [density kernel,
+/// gradient factor, pressure factor, viscosity factor] of each.
+fn probe_kernels(ctx: &GpuContext, params: &GpuParams, samples: &[[f32; 5]]) -> Vec<[f32; 4]> {
+    use wgpu::BufferUsages as U;
+    let device = &ctx.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("test.kernel_probe"),
+        source: wgpu::ShaderSource::Wgsl(sph_wgpu::shaders::source("kernel_probe").into()),
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("test.kernel_probe"),
+        layout: None,
+        module: &module,
+        entry_point: Some("probe"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let init = |contents: &[u8], usage| {
+        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("test.kernel_probe"),
+            contents,
+            usage,
+        })
+    };
+    let uniform = init(&params.to_bytes(), U::UNIFORM);
+    let input = init(bytemuck::cast_slice(samples), U::STORAGE);
+    let output = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("test.kernel_probe.out"),
+        size: 16 * samples.len() as u64,
+        usage: U::STORAGE | U::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("test.kernel_probe"),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniform.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: input.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: output.as_entire_binding(),
+            },
+        ],
+    });
+    run(ctx, |enc| {
+        let mut pass = enc.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bind, &[]);
+        pass.dispatch_workgroups((samples.len() as u32).div_ceil(256), 1, 1);
+    });
+    sph_wgpu::readback::read_buffer(
+        &ctx.device,
+        &ctx.queue,
+        &output,
+        0,
+        samples.len(),
+        "kernels",
+    )
+    .unwrap()
+}
+
+/// Distance between two f32s in units in the last place (both finite, same sign).
+fn ulps(a: f32, b: f32) -> u32 {
+    (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs() as u32
+}
+
+/// The WGSL kernels (`shaders/shared/kernels.wgsl`) against `sph_core::kernels::Kernels` at
+/// many distances: both formulations, several h, random distances over the whole support
+/// (not on a lattice, so no symmetry hides an error) and random, unequal densities and
+/// pressures. Bit-exact on lavapipe (the expressions are the same, in the same order); other
+/// adapters may round a division or square root differently, so they get 4 ulp.
+#[test]
+fn wgsl_kernels_match_the_cpu_kernels() {
+    let ctx = gpu();
+    let lavapipe = ctx.info.name.contains("llvmpipe");
+    let tolerance = if lavapipe { 0 } else { 4 };
+    let mut rng = Rng(17);
+    for formulation in [Formulation::Consistent, Formulation::Classic] {
+        for h in [0.0037f32, 0.02, 0.31] {
+            let p = SimParams {
+                spacing: h / 2.0,
+                h,
+                formulation,
+                ..walled(formulation, true, true, true)
+            };
+            let derived = p.derive(0.0).unwrap();
+            let grid = Grid::new(p.box_min, p.box_max, p.h);
+            let block = GpuParams::new(&p, &derived, &grid, 1);
+            let k = Kernels::new(formulation, h, p.gradient_correction());
+            let samples: Vec<[f32; 5]> = (0..4096)
+                .map(|_| {
+                    let len = h * rng.range(1e-4, 1.0);
+                    [
+                        len * len,
+                        rng.range(700.0, 1300.0),
+                        rng.range(0.0, 5000.0),
+                        rng.range(700.0, 1300.0),
+                        rng.range(0.0, 5000.0),
+                    ]
+                })
+                .collect();
+            let got = probe_kernels(&ctx, &block, &samples);
+            let mut worst = 0;
+            for (s, g) in samples.iter().zip(&got) {
+                let [r2, rhoi, pi, rhoj, pj] = *s;
+                let len = r2.sqrt();
+                let want = [
+                    k.density(r2),
+                    k.gradient_factor(len),
+                    k.pressure_factor(pi, rhoi, pj, rhoj),
+                    k.viscosity_factor(len, rhoi, rhoj),
+                ];
+                for (what, (g, w)) in ["density", "gradient", "pressure", "viscosity"]
+                    .iter()
+                    .zip(g.iter().zip(want))
+                {
+                    let d = ulps(*g, w);
+                    worst = worst.max(d);
+                    assert!(
+                        d <= tolerance,
+                        "{formulation:?} h={h}: {what} kernel at r²={r2}: gpu {g} cpu {w} ({d} ulp)"
+                    );
+                }
+            }
+            eprintln!(
+                "{formulation:?} h={h}: worst {worst} ulp over {} pairs",
+                samples.len()
+            );
+        }
+    }
+}
+
+/// One stage on the CPU between GPU stages: the GPU sorts, the CPU density twin runs on the
+/// GPU's sorted particles and ranges, its output is uploaded, and the GPU forces follow. The
+/// result equals the all-GPU step bit for bit, so any stage can be swapped for its twin to
+/// find the one that diverges.
+#[test]
+fn a_cpu_stage_between_gpu_stages_gives_the_all_gpu_result() {
+    let ctx = gpu();
+    let pipelines = Pipelines::new(&ctx.device);
+    let mut rng = Rng(23);
+    let sort = [
+        Stage::Hash,
+        Stage::Scan,
+        Stage::Scatter,
+        Stage::Reorder,
+        Stage::Ranges,
+    ];
+    for formulation in [Formulation::Consistent, Formulation::Classic] {
+        let p = params(formulation, true, true);
+        let state = random_state(&p, 5000, &mut rng);
+        let all_gpu = sim_for(&ctx, &pipelines, p, &state);
+        run(&ctx, |enc| {
+            for s in sort.into_iter().chain([Stage::Density, Stage::Forces]) {
+                all_gpu.record_stage(enc, s);
+            }
+        });
+        let mixed = sim_for(&ctx, &pipelines, p, &state);
+        run(&ctx, |enc| {
+            for s in sort {
+                mixed.record_stage(enc, s);
+            }
+        });
+        let read = |w| mixed.read_index(&ctx.device, &ctx.queue, w).unwrap();
+        let index = CellIndex {
+            order: Vec::new(),
+            cell_start: read(IndexBuffer::CellStart),
+            cell_end: read(IndexBuffer::CellEnd),
+        };
+        let mut sorted = mixed
+            .read_raw(&ctx.device, &ctx.queue, ParticleBuffer::Sorted)
+            .unwrap();
+        let n = sorted.len();
+        let (mut rho, mut pr, mut nb) = (vec![0.0; n], vec![0.0; n], vec![0u32; n]);
+        let c = Constants::new(&p, mixed.derived().mass);
+        twins::density(
+            &c,
+            mixed.grid(),
+            &index,
+            &pos_of(&sorted),
+            &mut rho,
+            &mut pr,
+            &mut nb,
+        );
+        for (q, (rho, pr)) in sorted.iter_mut().zip(rho.iter().zip(&pr)) {
+            q.density = *rho;
+            q.pressure = *pr;
+        }
+        mixed.write_particles(&ctx.queue, ParticleBuffer::Sorted, &sorted);
+        mixed.write_index(&ctx.queue, IndexBuffer::Neighbours, &nb);
+        run(&ctx, |enc| mixed.record_stage(enc, Stage::Forces));
+        let raw = |sim: &Simulation, w| sim.read_raw(&ctx.device, &ctx.queue, w).unwrap();
+        let expect = raw(&all_gpu, ParticleBuffer::State);
+        let got = raw(&mixed, ParticleBuffer::State);
+        let bits = |v: &[GpuParticle]| -> Vec<u32> {
+            v.iter()
+                .flat_map(|q| {
+                    bytemuck::cast_slice::<GpuParticle, u32>(std::slice::from_ref(q)).to_vec()
+                })
+                .collect()
+        };
+        assert_eq!(
+            bits(&got),
+            bits(&expect),
+            "{formulation:?}: state after forces"
+        );
+        let neighbours = |sim: &Simulation| {
+            sim.read_index(&ctx.device, &ctx.queue, IndexBuffer::Neighbours)
+                .unwrap()
+        };
+        assert_eq!(
+            neighbours(&mixed),
+            neighbours(&all_gpu),
+            "{formulation:?}: neighbours"
+        );
+    }
 }

@@ -64,18 +64,13 @@ impl Simulation {
         queue: &wgpu::Queue,
         which: IndexBuffer,
     ) -> Result<Vec<u32>, GpuError> {
-        let len = match which {
-            IndexBuffer::Counts | IndexBuffer::CellStart | IndexBuffer::CellEnd => {
-                self.sizes.num_cells
-            }
-            _ => self.sizes.len,
-        };
+        let len = self.index_len(which);
         read_buffer(
             device,
             queue,
             self.index_buffer(which),
             0,
-            len as usize,
+            len,
             "an index buffer",
         )
     }
@@ -88,10 +83,7 @@ impl Simulation {
         which: ParticleBuffer,
     ) -> Result<Vec<GpuParticle>, GpuError> {
         self.prime_now(device, queue);
-        let buf = match which {
-            ParticleBuffer::State => &self.buffers.particles,
-            ParticleBuffer::Sorted => &self.buffers.sorted,
-        };
+        let buf = self.particles_of(which);
         read_buffer(device, queue, buf, 0, self.sizes.len as usize, "particles")
     }
 
@@ -99,13 +91,49 @@ impl Simulation {
     /// [`Simulation::len`] of them) and skips the first evaluation: the caller gives the whole
     /// state. For tests that feed a stage arbitrary input.
     pub fn write_raw(&self, queue: &wgpu::Queue, particles: &[GpuParticle]) {
+        self.primed.store(true, Ordering::SeqCst);
+        self.write_particles(queue, ParticleBuffer::State, particles);
+    }
+
+    /// Overwrites a particle buffer with `particles` (exactly [`Simulation::len`] of them),
+    /// e.g. with a CPU twin's output between two GPU stages. Writing the state buffer before
+    /// the first evaluation was recorded does not skip it (see [`Simulation::write_raw`]).
+    pub fn write_particles(
+        &self,
+        queue: &wgpu::Queue,
+        which: ParticleBuffer,
+        particles: &[GpuParticle],
+    ) {
         assert_eq!(
             particles.len(),
             self.sizes.len as usize,
-            "write_raw needs one particle per slot"
+            "a particle buffer holds one particle per slot"
         );
-        self.primed.store(true, Ordering::SeqCst);
-        queue.write_buffer(&self.buffers.particles, 0, bytemuck::cast_slice(particles));
+        queue.write_buffer(self.particles_of(which), 0, bytemuck::cast_slice(particles));
+    }
+
+    fn particles_of(&self, which: ParticleBuffer) -> &wgpu::Buffer {
+        match which {
+            ParticleBuffer::State => &self.buffers.particles,
+            ParticleBuffer::Sorted => &self.buffers.sorted,
+        }
+    }
+
+    /// Overwrites one of the `u32` buffers with `values` (its whole length), e.g. with a CPU
+    /// twin's output between two GPU stages.
+    pub fn write_index(&self, queue: &wgpu::Queue, which: IndexBuffer, values: &[u32]) {
+        assert_eq!(values.len(), self.index_len(which), "length of {which:?}");
+        queue.write_buffer(self.index_buffer(which), 0, bytemuck::cast_slice(values));
+    }
+
+    /// Values in one of the `u32` buffers.
+    fn index_len(&self, which: IndexBuffer) -> usize {
+        match which {
+            IndexBuffer::Counts | IndexBuffer::CellStart | IndexBuffer::CellEnd => {
+                self.sizes.num_cells as usize
+            }
+            _ => self.sizes.len as usize,
+        }
     }
 
     fn prime_now(&self, device: &wgpu::Device, queue: &wgpu::Queue) {
