@@ -10,7 +10,8 @@ const WG: u32 = 256u;
 const FORMULATION_CONSISTENT: u32 = 0u;
 const FORMULATION_CLASSIC: u32 = 1u;
 
-// Matches `sph_wgpu::GpuParams` (a layout test checks size and offsets).
+// Matches `sph_wgpu::GpuParams`, which encase lays out as WGSL does (a layout test checks the
+// bytes it writes at each member's offset).
 struct Params {
     box_min: vec3<f32>,
     h: f32,
@@ -38,7 +39,6 @@ struct Params {
     no_slip: u32,
     // k/kappa, the stiffness of the elastic energy (diagnostics only).
     energy_stiffness: f32,
-    _pad2: u32,
 }
 
 // Matches `sph_wgpu::GpuParticle`; position first so a renderer can read it as a vertex attribute.

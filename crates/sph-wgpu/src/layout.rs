@@ -3,7 +3,8 @@
 //! shader, so a field added on one side only fails a test.
 
 use bytemuck::{Pod, Zeroable};
-use glam::Vec3;
+use encase::ShaderType;
+use glam::{UVec3, Vec3};
 use sph_core::grid::Grid;
 use sph_core::reference::Constants;
 use sph_core::{Derived, Formulation, SimParams};
@@ -13,19 +14,19 @@ pub const FORMULATION_CONSISTENT: u32 = 0;
 /// `GpuParams::formulation` of [`Formulation::Classic`] (WGSL `FORMULATION_CLASSIC`).
 pub const FORMULATION_CLASSIC: u32 = 1;
 
-/// The uniform parameter block of every pass (WGSL `Params`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+/// The uniform parameter block of every pass (WGSL `Params`). Laid out for WGSL by encase
+/// ([`GpuParams::to_bytes`]), so the struct needs no hand padding.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ShaderType)]
 pub struct GpuParams {
-    pub box_min: [f32; 3],
+    pub box_min: Vec3,
     pub h: f32,
-    pub box_max: [f32; 3],
+    pub box_max: Vec3,
     pub h2: f32,
-    pub gravity: [f32; 3],
+    pub gravity: Vec3,
     pub mass: f32,
-    pub grid_origin: [f32; 3],
+    pub grid_origin: Vec3,
     pub cell: f32,
-    pub grid_dims: [u32; 3],
+    pub grid_dims: UVec3,
     pub num_cells: u32,
     pub num_particles: u32,
     /// [`FORMULATION_CONSISTENT`] or [`FORMULATION_CLASSIC`].
@@ -44,7 +45,6 @@ pub struct GpuParams {
     pub no_slip: u32,
     /// k/κ: the elastic energy's stiffness, κ the gradient correction (diagnostics only).
     pub energy_stiffness: f32,
-    pub _pad: u32,
 }
 
 impl GpuParams {
@@ -53,15 +53,15 @@ impl GpuParams {
     pub fn new(params: &SimParams, derived: &Derived, grid: &Grid, n: u32) -> Self {
         let c = Constants::new(params, derived.mass);
         Self {
-            box_min: params.box_min.to_array(),
+            box_min: params.box_min,
             h: c.kernels.h,
-            box_max: params.box_max.to_array(),
+            box_max: params.box_max,
             h2: c.kernels.h2,
-            gravity: params.gravity.to_array(),
+            gravity: params.gravity,
             mass: c.mass,
-            grid_origin: grid.origin.to_array(),
+            grid_origin: grid.origin,
             cell: grid.cell,
-            grid_dims: grid.dims.to_array(),
+            grid_dims: grid.dims,
             num_cells: grid.num_cells() as u32,
             num_particles: n,
             formulation: match params.formulation {
@@ -82,13 +82,16 @@ impl GpuParams {
             no_slip: c.no_slip as u32,
             energy_stiffness: (params.stiffness as f64 / params.gradient_correction() as f64)
                 as f32,
-            _pad: 0,
         }
     }
 
-    /// The block as the uniform buffer holds it.
+    /// The block as the uniform buffer holds it (WGSL's uniform layout, by encase).
     pub fn to_bytes(&self) -> Vec<u8> {
-        bytemuck::bytes_of(self).to_vec()
+        let mut buffer = encase::UniformBuffer::new(Vec::new());
+        buffer
+            .write(self)
+            .expect("a fixed-size block always fits a growable buffer");
+        buffer.into_inner()
     }
 }
 

@@ -33,15 +33,52 @@ fn check(shader: &str, wgsl: &str, rust_size: usize, rust: &[(&str, usize)]) {
 
 #[test]
 fn shared_structs_match_the_shaders() {
-    let params = fields!(GpuParams: box_min, h, box_max, h2, gravity, mass, grid_origin, cell,
+    let params = distinct!(GpuParams {
+        box_min,
+        h,
+        box_max,
+        h2,
+        gravity,
+        mass,
+        grid_origin,
+        cell,
+        grid_dims,
+        num_cells,
+        num_particles,
+        formulation,
+        clamp_pressure,
+        wall_correction,
+        rest_density,
+        stiffness,
+        restitution,
+        dt,
+        density_coef,
+        gradient_coef,
+        viscosity_coef,
+        half_dt,
+        spacing,
+        no_slip,
+        energy_stiffness
+    });
+    let bytes = params.to_bytes();
+    let fields = encoded!(params => box_min, h, box_max, h2, gravity, mass, grid_origin, cell,
         grid_dims, num_cells, num_particles, formulation, clamp_pressure, wall_correction,
         rest_density, stiffness, restitution, dt, density_coef, gradient_coef, viscosity_coef,
         half_dt, spacing, no_slip, energy_stiffness);
+    let mut checked = 0;
     for (shader, _) in shaders::SOLVER {
         if shaders::source(shader).contains("var<uniform> params: Params") {
-            check(shader, "Params", size_of::<GpuParams>(), params);
+            let m = module(shader);
+            layout_check::check_encoded(shader, &m, "Params", &bytes, fields);
+            checked += 1;
         }
     }
+    // All but the scan, whose uniform is its length.
+    assert_eq!(
+        checked,
+        shaders::SOLVER.len() - 1,
+        "the shaders that bind Params"
+    );
     check(
         "forces",
         "Particle",
