@@ -10,17 +10,12 @@ use crate::pipelines::{
 };
 use wgpu::util::DeviceExt;
 
-/// The CPU twin: `out[i] = Σ_{k<i} input[k]` (wrapping, as the GPU).
+/// The CPU twin ([`sph_core::reference::scan`]): `out[i] = Σ_{k<i} input[k]` (wrapping, as
+/// the GPU).
 pub fn scan_cpu(input: &[u32]) -> Vec<u32> {
-    let mut sum = 0u32;
-    input
-        .iter()
-        .map(|&x| {
-            let s = sum;
-            sum = sum.wrapping_add(x);
-            s
-        })
-        .collect()
+    let mut out = Vec::with_capacity(input.len());
+    sph_core::reference::scan(input, &mut out);
+    out
 }
 
 /// The two entry points of `scan.wgsl`.

@@ -72,6 +72,19 @@ pub struct ParticleSnapshot {
     pub neighbours: Vec<u32>,
 }
 
+impl ParticleSnapshot {
+    /// `n` particles at the origin, at rest, of zero density and pressure, with no neighbours.
+    pub fn zeroed(n: usize) -> Self {
+        Self {
+            pos: vec![Vec3::ZERO; n],
+            vel: vec![Vec3::ZERO; n],
+            density: vec![0.0; n],
+            pressure: vec![0.0; n],
+            neighbours: vec![0; n],
+        }
+    }
+}
+
 /// The CPU reference solver. Particles are stored in cell-sorted order; `id` maps a storage
 /// slot to the particle's index in the scene.
 pub struct CpuSolver {
@@ -272,13 +285,7 @@ impl CpuSolver {
     pub fn snapshot(&self) -> ParticleSnapshot {
         let n = self.len();
         let vnow = self.velocity_now();
-        let mut s = ParticleSnapshot {
-            pos: vec![Vec3::ZERO; n],
-            vel: vec![Vec3::ZERO; n],
-            density: vec![0.0; n],
-            pressure: vec![0.0; n],
-            neighbours: vec![0; n],
-        };
+        let mut s = ParticleSnapshot::zeroed(n);
         for (k, &id) in self.id.iter().enumerate() {
             let i = id as usize;
             s.pos[i] = self.pos[k].into();

@@ -2,31 +2,19 @@
 //! mirror ghosts included (`shaders/density.wgsl`; CPU twin `sph_core::reference::density`).
 //! In place on the sorted buffer. Over the particles.
 
-use super::{named_pipeline, Bind, GpuStage, SinglePass};
-use crate::error::GpuError;
+use super::{neighbour_search, SingleDispatch};
+use crate::simulation::{Buffers, Dispatches};
 
-pub(crate) struct Density(SinglePass);
+pub(crate) struct Density;
 
-impl GpuStage for Density {
-    type Pipelines = wgpu::ComputePipeline;
+impl SingleDispatch for Density {
+    const NAME: &'static str = "density";
 
-    fn compile(device: &wgpu::Device) -> wgpu::ComputePipeline {
-        named_pipeline(device, "density")
+    fn bindings(b: &Buffers) -> Vec<(u32, &wgpu::Buffer)> {
+        neighbour_search(b, &b.neighbours)
     }
 
-    fn bind(s: &Bind<'_>, p: &wgpu::ComputePipeline) -> Result<Self, GpuError> {
-        let b = s.buffers;
-        let buffers = [
-            (0, &b.params),
-            (1, &b.sorted),
-            (2, &b.cell_start),
-            (3, &b.cell_end),
-            (4, &b.neighbours),
-        ];
-        Ok(Self(s.single("density", p, &buffers, s.sizes.particles)))
-    }
-
-    fn record(&self, p: &wgpu::ComputePipeline, pass: &mut wgpu::ComputePass<'_>) {
-        self.0.record(p, pass);
+    fn groups(sizes: &Dispatches) -> [u32; 3] {
+        sizes.particles
     }
 }

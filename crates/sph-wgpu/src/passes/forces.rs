@@ -2,31 +2,19 @@
 //! `sph_core::reference::forces`), written with the rest of the particle to the state buffer,
 //! so a step ends in sorted order. Over the particles.
 
-use super::{named_pipeline, Bind, GpuStage, SinglePass};
-use crate::error::GpuError;
+use super::{neighbour_search, SingleDispatch};
+use crate::simulation::{Buffers, Dispatches};
 
-pub(crate) struct Forces(SinglePass);
+pub(crate) struct Forces;
 
-impl GpuStage for Forces {
-    type Pipelines = wgpu::ComputePipeline;
+impl SingleDispatch for Forces {
+    const NAME: &'static str = "forces";
 
-    fn compile(device: &wgpu::Device) -> wgpu::ComputePipeline {
-        named_pipeline(device, "forces")
+    fn bindings(b: &Buffers) -> Vec<(u32, &wgpu::Buffer)> {
+        neighbour_search(b, &b.particles)
     }
 
-    fn bind(s: &Bind<'_>, p: &wgpu::ComputePipeline) -> Result<Self, GpuError> {
-        let b = s.buffers;
-        let buffers = [
-            (0, &b.params),
-            (1, &b.sorted),
-            (2, &b.cell_start),
-            (3, &b.cell_end),
-            (4, &b.particles),
-        ];
-        Ok(Self(s.single("forces", p, &buffers, s.sizes.particles)))
-    }
-
-    fn record(&self, p: &wgpu::ComputePipeline, pass: &mut wgpu::ComputePass<'_>) {
-        self.0.record(p, pass);
+    fn groups(sizes: &Dispatches) -> [u32; 3] {
+        sizes.particles
     }
 }

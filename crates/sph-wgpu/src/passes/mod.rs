@@ -87,6 +87,54 @@ impl SinglePass {
     }
 }
 
+/// A stage of one entry point named as its shader, one bind group and one dispatch: its module
+/// gives only its name, its bindings and what it runs over; [`Single`] does the rest.
+pub(crate) trait SingleDispatch {
+    /// The shader's file name and its entry point's.
+    const NAME: &'static str;
+    /// The (binding, buffer) pairs of its bind group.
+    fn bindings(b: &Buffers) -> Vec<(u32, &wgpu::Buffer)>;
+    /// Its workgroups.
+    fn groups(sizes: &Dispatches) -> [u32; 3];
+}
+
+/// The bindings of a search over the sorted particles' neighbours writing to `output`: the
+/// parameters, the sorted particles, the cell ranges that `shared/neighbours.wgsl` binds at 2
+/// and 3, and the output at 4 (density's neighbour counts, forces' state buffer).
+pub(crate) fn neighbour_search<'a>(
+    b: &'a Buffers,
+    output: &'a wgpu::Buffer,
+) -> Vec<(u32, &'a wgpu::Buffer)> {
+    vec![
+        (0, &b.params),
+        (1, &b.sorted),
+        (2, &b.cell_start),
+        (3, &b.cell_end),
+        (4, output),
+    ]
+}
+
+/// The [`GpuStage`] of a [`SingleDispatch`].
+pub(crate) struct Single<S>(SinglePass, std::marker::PhantomData<S>);
+
+impl<S: SingleDispatch> GpuStage for Single<S> {
+    type Pipelines = wgpu::ComputePipeline;
+
+    fn compile(device: &wgpu::Device) -> wgpu::ComputePipeline {
+        named_pipeline(device, S::NAME)
+    }
+
+    fn bind(s: &Bind<'_>, p: &wgpu::ComputePipeline) -> Result<Self, GpuError> {
+        let bindings = S::bindings(s.buffers);
+        let pass = s.single(S::NAME, p, &bindings, S::groups(s.sizes));
+        Ok(Self(pass, std::marker::PhantomData))
+    }
+
+    fn record(&self, p: &wgpu::ComputePipeline, pass: &mut wgpu::ComputePass<'_>) {
+        self.0.record(p, pass);
+    }
+}
+
 /// A stage: its pipelines, compiled once per device, and its bind groups for one scene.
 pub(crate) trait GpuStage: Sized {
     /// The compiled pipelines of the stage.
@@ -163,11 +211,11 @@ registry! {
     /// Stable counting-sort scatter: the sorted order (`scatter.wgsl`).
     Scatter scatter: scatter::Scatter,
     /// Particles gathered into sorted order (`reorder.wgsl`).
-    Reorder reorder: reorder::Reorder,
+    Reorder reorder: Single<reorder::Reorder>,
     /// Cell ends (`ranges.wgsl`).
-    Ranges ranges: ranges::Ranges,
+    Ranges ranges: Single<ranges::Ranges>,
     /// Density, pressure, neighbour counts (`density.wgsl`).
-    Density density: density::Density,
+    Density density: Single<density::Density>,
     /// Accelerations; writes the sorted particles back to the state buffer (`forces.wgsl`).
-    Forces forces: forces::Forces,
+    Forces forces: Single<forces::Forces>,
 }

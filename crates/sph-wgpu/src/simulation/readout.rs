@@ -159,13 +159,7 @@ impl Simulation {
         let nb = self.read_index(device, queue, IndexBuffer::Neighbours)?;
         let n = raw.len();
         let half = 0.5 * self.derived.dt;
-        let mut s = ParticleSnapshot {
-            pos: vec![Vec3::ZERO; n],
-            vel: vec![Vec3::ZERO; n],
-            density: vec![0.0; n],
-            pressure: vec![0.0; n],
-            neighbours: vec![0; n],
-        };
+        let mut s = ParticleSnapshot::zeroed(n);
         for (q, &k) in raw.iter().zip(&nb) {
             let i = q.id as usize;
             if i >= n {
