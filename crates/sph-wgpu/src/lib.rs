@@ -3,8 +3,10 @@
 //! The SPH simulation of [`sph_core`] as WGSL compute passes through wgpu: cell hash and
 //! histogram, a multi-level prefix scan, a deterministic counting-sort scatter, reorder, cell
 //! ranges, density and forces over the 27 neighbour cells (with the mirror walls), leapfrog
-//! with the walls, and a diagnostics reduction. Each pass is one file of `shaders/` and has a
-//! CPU twin in `sph_core::reference::passes`; the tests hold every pass and whole runs to them.
+//! with the walls, and a diagnostics reduction. A stage is one name: `shaders/<stage>.wgsl`,
+//! its Rust in `src/passes/<stage>.rs` (pipelines, bindings, dispatch size) and its CPU twin
+//! `sph_core::reference::<stage>`; one registry in `src/passes/mod.rs` lists the stages in step
+//! order. The tests hold every stage and whole runs to the twins.
 //!
 //! Compiled pipelines ([`Pipelines`]) are kept apart from per-scene state ([`Simulation`]).
 //! [`Simulation::step`] only records into an encoder; the caller submits.

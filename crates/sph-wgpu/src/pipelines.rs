@@ -7,7 +7,7 @@ use crate::shaders;
 /// Invocations per workgroup of the particle and cell passes (WGSL `WG`).
 pub const WORKGROUP: u32 = 256;
 
-/// The compiled stages ([`crate::passes`]) and the diagnostics. Bind group layouts are derived
+/// The compiled stages (`src/passes/`) and the diagnostics. Bind group layouts are derived
 /// from the shaders (`layout: None`).
 #[derive(Clone, Debug)]
 pub struct Pipelines {

@@ -10,7 +10,7 @@ use crate::pipelines::{
 };
 use wgpu::util::DeviceExt;
 
-/// The CPU twin ([`sph_core::reference::scan`]): `out[i] = Σ_{k<i} input[k]` (wrapping, as
+/// The CPU twin ([`sph_core::reference::scan()`]): `out[i] = Σ_{k<i} input[k]` (wrapping, as
 /// the GPU).
 pub fn scan_cpu(input: &[u32]) -> Vec<u32> {
     let mut out = Vec::with_capacity(input.len());

@@ -1,5 +1,5 @@
 //! Per-scene GPU state and the recording of a step: a sequencer over the stages of
-//! [`crate::passes`].
+//! `src/passes/` ([`Stage`]).
 //!
 //! One step records, as the CPU reference runs them ([`sph_core::reference`]), the stages of
 //! [`Stage::STEP`]: integrate → hash (+ histogram) → scan → scatter → reorder → ranges →

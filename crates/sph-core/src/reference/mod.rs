@@ -4,13 +4,13 @@
 //! Each GPU stage (`shaders/<stage>.wgsl`, `sph_wgpu`'s `passes/<stage>.rs`) has its CPU twin
 //! here, a free function of the same name over the same buffers (slices), so a stage can run
 //! on the CPU between GPU stages in a test. One step, in the order the GPU stages follow:
-//! 1. [`integrate`]: leapfrog kick and drift, v^{n+½} = v^{n−½} + a^n Δt,
+//! 1. [`integrate`](mod@integrate): leapfrog kick and drift, v^{n+½} = v^{n−½} + a^n Δt,
 //!    x^{n+1} = x^n + v^{n+½} Δt, then the walls;
-//! 2. [`hash`] (with the per-cell counts), [`scan`] (each cell's first slot), [`scatter`]
-//!    (the stable sorted order), [`reorder`], [`ranges`] (each cell's end): particles sorted
+//! 2. [`hash`](mod@hash) (with the per-cell counts), [`scan`](mod@scan) (each cell's first slot), [`scatter`](mod@scatter)
+//!    (the stable sorted order), [`reorder`](mod@reorder), [`ranges`](mod@ranges) (each cell's end): particles sorted
 //!    by cell (the sorted order is kept as the storage order);
-//! 3. [`density`]: ρ, p = k(ρ − ρ0) (clamped at 0 unless disabled), neighbour counts;
-//! 4. [`forces`]: a = g + pressure + viscosity (+ the wall terms).
+//! 3. [`density`](mod@density): ρ, p = k(ρ − ρ0) (clamped at 0 unless disabled), neighbour counts;
+//! 4. [`forces`](mod@forces): a = g + pressure + viscosity (+ the wall terms).
 //!
 //! [`constants`] holds the per-run values they share, [`walls`] the mirrors of the box.
 

@@ -1,5 +1,5 @@
 //! The walls of the box as mirrors (the boundary density correction), shared by the
-//! [`super::density`] and [`super::forces`] twins.
+//! [`super::density()`] and [`super::forces()`] twins.
 //!
 //! Each wall of the box is a mirror. A particle within h of a wall sees, besides the fluid, the
 //! fluid's mirror image beyond that wall (and, near an edge or a corner, the images across two

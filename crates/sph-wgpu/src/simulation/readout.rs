@@ -13,7 +13,7 @@ use std::sync::atomic::Ordering;
 /// The per-particle and per-cell `u32` buffers, for tests and tools.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum IndexBuffer {
-    /// Cell hash of each slot of the state buffer (written by [`Stage::Hash`]).
+    /// Cell hash of each slot of the state buffer (written by [`crate::Stage::Hash`]).
     Hashes,
     /// Particles per cell.
     Counts,
