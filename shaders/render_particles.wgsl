@@ -8,6 +8,9 @@
 @group(0) @binding(0) var<uniform> v: View;
 @group(0) @binding(1) var<storage, read> particles: array<Particle>;
 
+// Vertices of a particle's quad, two triangles (sph_viewer::renderer::QUAD_VERTICES draws them).
+const QUAD_VERTICES: u32 = 6u;
+
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     // The point of the quad this fragment lies on, view space.
@@ -47,7 +50,7 @@ fn particle_color(p: Particle) -> vec3<f32> {
 
 @vertex
 fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32) -> VsOut {
-    var corners = array<vec2<f32>, 6>(
+    var corners = array<vec2<f32>, QUAD_VERTICES>(
         vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, -1.0), vec2<f32>(1.0, 1.0),
         vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(-1.0, 1.0),
     );

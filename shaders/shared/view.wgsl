@@ -1,5 +1,8 @@
-// The renderer's per-frame block, shared by render_particles.wgsl and render_box.wgsl. Matches
-// `sph_viewer::renderer::ViewUniforms` (a layout test checks size and offsets).
+// The renderer's per-frame block, read by every render shader (render_particles.wgsl,
+// render_box.wgsl, render_surface.wgsl). Its Rust twin is `sph_viewer::view::ViewUniforms`,
+// laid out by encase under the same WGSL rules, so neither side pads by hand;
+// crates/sph-viewer/tests/shaders.rs checks that encase's size and offsets are naga's, and that
+// the COLOR_BY_* values are those of `sph_viewer::style`.
 
 const COLOR_BY_SPEED: u32 = 0u;
 const COLOR_BY_DENSITY: u32 = 1u;
@@ -13,6 +16,7 @@ struct View {
     // Sphere radius of a particle [m].
     radius: f32,
     box_max: vec3<f32>,
+    // COLOR_BY_SPEED or COLOR_BY_DENSITY.
     color_mode: u32,
     // Towards the light, view space, unit length.
     light_dir: vec3<f32>,
@@ -21,6 +25,4 @@ struct View {
     rest_density: f32,
     // The density deviation from rest that reaches either end of the ramp [kg/m^3].
     density_range: f32,
-    _pad0: u32,
-    _pad1: u32,
 }

@@ -8,13 +8,13 @@
 
 use crate::camera::OrbitCamera;
 use crate::export::export_surface;
-use crate::renderer::{
-    depth_view, ColorMode, Content, ParticleBinding, Renderer, Style, SurfaceBinding, ViewUniforms,
-};
+use crate::renderer::{depth_view, Content, ParticleBinding, Renderer, SurfaceBinding};
+use crate::style::{ColorMode, Style};
+use crate::view::ViewUniforms;
 use anyhow::{anyhow, bail, Context as _, Result};
 use sph_core::scene::{Scene, BUILTIN_NAMES};
 use sph_core::surface::SurfaceParams;
-use sph_wgpu::context::{describe, ContextOptions};
+use sph_wgpu::context::{choose_adapter, describe, ContextOptions};
 use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
 use sph_wgpu::{Pipelines, Simulation};
 use std::path::PathBuf;
@@ -169,11 +169,10 @@ struct State {
     started: Instant,
 }
 
-/// The best adapter that can present to `surface`: the one `WGPU_ADAPTER_NAME` names, else a
-/// real GPU before a virtual one before the CPU adapter (lavapipe).
+/// The adapter [`choose_adapter`] prefers among those that can present to `surface`.
 fn adapter_for(instance: &wgpu::Instance, surface: &wgpu::Surface<'_>) -> Result<wgpu::Adapter> {
     let opts = ContextOptions::from_env();
-    let backends = opts.backends.unwrap_or(wgpu::Backends::all());
+    let backends = opts.backends_or_all();
     let all = pollster::block_on(instance.enumerate_adapters(backends));
     if all.is_empty() {
         bail!(no_adapter_help(&format!(
@@ -181,33 +180,17 @@ fn adapter_for(instance: &wgpu::Instance, surface: &wgpu::Surface<'_>) -> Result
         )));
     }
     let seen: Vec<String> = all.iter().map(|a| describe(&a.get_info())).collect();
-    let rank = |t: wgpu::DeviceType| match t {
-        wgpu::DeviceType::DiscreteGpu => 0,
-        wgpu::DeviceType::IntegratedGpu => 1,
-        wgpu::DeviceType::VirtualGpu => 2,
-        wgpu::DeviceType::Other => 3,
-        wgpu::DeviceType::Cpu => 4,
-    };
-    let want = opts.adapter_name.as_ref().map(|s| s.to_lowercase());
-    all.into_iter()
-        .filter(|a| a.is_surface_supported(surface))
-        .filter(|a| {
-            want.as_ref()
-                .is_none_or(|w| a.get_info().name.to_lowercase().contains(w))
-        })
-        .enumerate()
-        .min_by_key(|(k, a)| (rank(a.get_info().device_type), *k))
-        .map(|(_, a)| a)
-        .ok_or_else(|| {
-            anyhow!(no_adapter_help(&format!(
-                "no adapter can present to this window{}; adapters seen: {}",
-                opts.adapter_name
-                    .as_ref()
-                    .map(|n| format!(" with a name containing {n:?} (WGPU_ADAPTER_NAME)"))
-                    .unwrap_or_default(),
-                seen.join("; ")
-            )))
-        })
+    let presenting = all.into_iter().filter(|a| a.is_surface_supported(surface));
+    choose_adapter(presenting, &opts).ok_or_else(|| {
+        anyhow!(no_adapter_help(&format!(
+            "no adapter can present to this window{}; adapters seen: {}",
+            opts.adapter_name
+                .as_ref()
+                .map(|n| format!(" with a name containing {n:?} (WGPU_ADAPTER_NAME)"))
+                .unwrap_or_default(),
+            seen.join("; ")
+        )))
+    })
 }
 
 fn console(line: &str) {

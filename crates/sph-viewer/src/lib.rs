@@ -9,6 +9,8 @@
 //!
 //! - [`renderer`]: draws a particle buffer or a surface mesh, and the box, into any colour +
 //!   depth view.
+//! - [`view`]: the uniform block every render shader reads (camera, box, light, colours).
+//! - [`style`]: how the particles are coloured (by speed or density) and sized.
 //! - [`camera`]: orbit, pan and zoom, with a default framing of the box.
 //! - [`offscreen`]: one frame into a texture, read back, saved as PNG (`--screenshot`,
 //!   [`snapshot`] and [`snapshot_surface`]); [`FrameWriter`] for a picture per frame of a
@@ -41,9 +43,11 @@ pub mod export;
 pub mod offscreen;
 pub mod renderer;
 pub mod shaders;
+pub mod style;
+pub mod view;
 
 pub use camera::OrbitCamera;
 pub use offscreen::{parse_size, render_image, snapshot, snapshot_surface, FrameWriter, Image};
-pub use renderer::{
-    ColorMode, Content, ParticleBinding, RenderError, Renderer, Style, SurfaceBinding, ViewUniforms,
-};
+pub use renderer::{Content, ParticleBinding, RenderError, Renderer, SurfaceBinding};
+pub use style::{ColorMode, Style};
+pub use view::ViewUniforms;

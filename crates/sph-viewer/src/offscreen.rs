@@ -2,7 +2,9 @@
 //! any tool that wants a picture of a simulation without a window.
 
 use crate::camera::OrbitCamera;
-use crate::renderer::{depth_view, Content, RenderError, Renderer, Style, ViewUniforms};
+use crate::renderer::{depth_view, Content, RenderError, Renderer};
+use crate::style::Style;
+use crate::view::ViewUniforms;
 use sph_core::io::{atomic_write, WriteError};
 use sph_core::reference::ParticleSnapshot;
 use sph_core::surface::SurfaceParams;

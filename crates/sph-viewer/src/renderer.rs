@@ -3,13 +3,13 @@
 //! which reads the buffer as storage in the vertex stage, so the frame costs no copy) and the
 //! box's wireframe (`shaders/render_box.wgsl`). Or, instead of the particles, the surface
 //! mesh that the GPU surface passes left in their buffers ([`sph_wgpu::GpuMesh`],
-//! `shaders/render_surface.wgsl`, which pulls its vertices from them: no copy either).
+//! `shaders/render_surface.wgsl`, which pulls its vertices from them: no copy either). Each
+//! frame's camera, box and colours reach all three shaders in one uniform block
+//! ([`ViewUniforms`]).
 
-use crate::camera::OrbitCamera;
 use crate::shaders;
-use bytemuck::{Pod, Zeroable};
-use glam::Vec3;
-use sph_core::SimParams;
+use crate::view::ViewUniforms;
+use encase::ShaderType;
 use sph_wgpu::{GpuMesh, GpuParticle, Simulation};
 
 /// The depth format the renderer draws with.
@@ -23,136 +23,18 @@ pub const BACKGROUND: wgpu::Color = wgpu::Color {
     a: 1.0,
 };
 
-/// What the particles' colour shows.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum ColorMode {
-    /// |v| from 0 (blue) to [`Style::speed_max`] (red).
-    #[default]
-    Speed,
-    /// ρ − ρ0 from −[`Style::density_range`] (blue) to +[`Style::density_range`] (red).
-    Density,
-}
+/// Vertices drawn per particle: its quad as two triangles (WGSL `QUAD_VERTICES` in
+/// `render_particles.wgsl`, the length of its corner table; `tests/shaders.rs` holds the two
+/// equal).
+pub const QUAD_VERTICES: u32 = 6;
 
-impl ColorMode {
-    /// The other mode.
-    pub fn toggled(self) -> Self {
-        match self {
-            ColorMode::Speed => ColorMode::Density,
-            ColorMode::Density => ColorMode::Speed,
-        }
-    }
+/// Vertices drawn for the box: its twelve edges as line ends (WGSL `BOX_LINE_VERTICES` in
+/// `render_box.wgsl`, the length of its table of ends).
+pub const BOX_LINE_VERTICES: u32 = 24;
 
-    /// Lower-case name, for the title and the console.
-    pub fn name(self) -> &'static str {
-        match self {
-            ColorMode::Speed => "speed",
-            ColorMode::Density => "density",
-        }
-    }
-}
-
-/// How the particles are coloured and sized.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Style {
-    pub color_mode: ColorMode,
-    /// Speed at the red end of the ramp \[m/s\].
-    pub speed_max: f32,
-    /// Density deviation at either end of the ramp \[kg/m³\].
-    pub density_range: f32,
-    /// Sphere radius \[m\].
-    pub radius: f32,
-    /// Rest density ρ0 \[kg/m³\], the middle of the density ramp.
-    pub rest_density: f32,
-}
-
-impl Style {
-    /// Spheres of half the particle spacing (neighbours at rest touch); the speed ramp tops
-    /// out at the free-fall speed over the box's height, √(2 g H), so a dam break's surge
-    /// reaches the red end; densities ±3% of ρ0 (a weakly compressible fluid's range).
-    pub fn for_params(p: &SimParams) -> Self {
-        let height = (p.box_max - p.box_min)
-            .dot(p.gravity.normalize_or(Vec3::NEG_Y))
-            .abs();
-        let g = p.gravity.length();
-        let speed_max = (2.0 * g * height).sqrt();
-        Self {
-            color_mode: ColorMode::Speed,
-            speed_max: if speed_max.is_finite() && speed_max > 0.0 {
-                speed_max
-            } else {
-                1.0
-            },
-            density_range: 0.03 * p.rest_density,
-            radius: 0.5 * p.spacing,
-            rest_density: p.rest_density,
-        }
-    }
-
-    /// [`Style::for_params`] of a simulation's parameters.
-    pub fn for_simulation(sim: &Simulation) -> Self {
-        Self::for_params(sim.params())
-    }
-}
-
-/// The renderer's uniform block (WGSL `View` in `shaders/shared/view.wgsl`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct ViewUniforms {
-    pub view: [[f32; 4]; 4],
-    pub proj: [[f32; 4]; 4],
-    pub box_min: [f32; 3],
-    pub radius: f32,
-    pub box_max: [f32; 3],
-    /// 0 speed, 1 density.
-    pub color_mode: u32,
-    pub light_dir: [f32; 3],
-    pub speed_max: f32,
-    pub rest_density: f32,
-    pub density_range: f32,
-    pub _pad: [u32; 2],
-}
-
-impl ViewUniforms {
-    /// The block for `camera` at aspect ratio `aspect`, the box `box_min`..`box_max` and `style`.
-    pub fn new(
-        camera: &OrbitCamera,
-        aspect: f32,
-        box_min: Vec3,
-        box_max: Vec3,
-        style: &Style,
-    ) -> Self {
-        // From above, left and behind the eye: the free surface is lit, the walls facing the
-        // viewer are in half light.
-        let light = Vec3::new(-0.4, 0.8, 0.45).normalize();
-        Self {
-            view: camera.view().to_cols_array_2d(),
-            proj: camera.proj(aspect).to_cols_array_2d(),
-            box_min: box_min.to_array(),
-            radius: style.radius,
-            box_max: box_max.to_array(),
-            color_mode: match style.color_mode {
-                ColorMode::Speed => 0,
-                ColorMode::Density => 1,
-            },
-            light_dir: light.to_array(),
-            speed_max: style.speed_max,
-            rest_density: style.rest_density,
-            density_range: style.density_range.max(f32::MIN_POSITIVE),
-            _pad: [0; 2],
-        }
-    }
-
-    /// The block for a simulation's box.
-    pub fn for_simulation(
-        camera: &OrbitCamera,
-        aspect: f32,
-        sim: &Simulation,
-        style: &Style,
-    ) -> Self {
-        let p = sim.params();
-        Self::new(camera, aspect, p.box_min, p.box_max, style)
-    }
-}
+/// Bytes of one element of a surface mesh's arrays as `render_surface.wgsl` reads them: a
+/// vertex's position or normal (3 × f32) or a triangle's corners (3 × u32).
+const MESH_ELEMENT_BYTES: u64 = 12;
 
 /// A particle buffer bound for drawing, with the number of particles in it.
 #[derive(Debug)]
@@ -259,139 +141,42 @@ impl Renderer {
 
     /// Pipelines drawing into colour targets of `format` with [`DEPTH_FORMAT`] depth.
     pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
-        let module = |name: &str| {
-            device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(&format!("sph.viewer.shader.{name}")),
-                source: wgpu::ShaderSource::Wgsl(shaders::source(name).into()),
-            })
-        };
-        let particles_module = module("render_particles");
-        let box_module = module("render_box");
-        let surface_module = module("render_surface");
-        let uniform_entry = wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<ViewUniforms>() as u64),
-            },
-            count: None,
-        };
-        let storage_entry = |binding: u32, min: u64| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::VERTEX,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only: true },
-                has_dynamic_offset: false,
-                min_binding_size: wgpu::BufferSize::new(min),
-            },
-            count: None,
-        };
-        let bind_layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| {
-            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some(label),
-                entries,
-            })
-        };
-        let layout = bind_layout(
-            "sph.viewer.bind_layout",
-            &[
-                uniform_entry,
-                storage_entry(1, std::mem::size_of::<GpuParticle>() as u64),
-            ],
-        );
-        let surface_layout = bind_layout(
-            "sph.viewer.surface_layout",
-            &[
-                uniform_entry,
-                storage_entry(1, 12),
-                storage_entry(2, 12),
-                storage_entry(3, 12),
-            ],
-        );
-        let box_layout = bind_layout("sph.viewer.box_layout", &[uniform_entry]);
-        let pipeline_layout = |layout: &wgpu::BindGroupLayout| {
-            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("sph.viewer.pipeline_layout"),
-                bind_group_layouts: &[Some(layout)],
-                immediate_size: 0,
-            })
-        };
-        let pipeline = |label: &str,
-                        layout: &wgpu::BindGroupLayout,
-                        m: &wgpu::ShaderModule,
-                        topology: wgpu::PrimitiveTopology| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(&pipeline_layout(layout)),
-                vertex: wgpu::VertexState {
-                    module: m,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology,
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: m,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+        let layouts = BindLayouts::new(device);
+        let pipeline = |label: &str, layout: &wgpu::BindGroupLayout, shader: &str, topology| {
+            let module = shader_module(device, shader);
+            render_pipeline(device, format, label, layout, &module, topology)
         };
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("sph.viewer.uniforms"),
-            size: std::mem::size_of::<ViewUniforms>() as u64,
+            size: ViewUniforms::min_size().get(),
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         let box_bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sph.viewer.box_bind"),
-            layout: &box_layout,
+            layout: &layouts.wireframe,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
                 resource: uniforms.as_entire_binding(),
             }],
         });
+        use wgpu::PrimitiveTopology::{LineList, TriangleList};
         Self {
             particles: pipeline(
                 "sph.viewer.particles",
-                &layout,
-                &particles_module,
-                wgpu::PrimitiveTopology::TriangleList,
+                &layouts.particles,
+                "render_particles",
+                TriangleList,
             ),
             surface: pipeline(
                 "sph.viewer.surface",
-                &surface_layout,
-                &surface_module,
-                wgpu::PrimitiveTopology::TriangleList,
+                &layouts.surface,
+                "render_surface",
+                TriangleList,
             ),
-            wireframe: pipeline(
-                "sph.viewer.box",
-                &box_layout,
-                &box_module,
-                wgpu::PrimitiveTopology::LineList,
-            ),
-            layout,
-            surface_layout,
+            wireframe: pipeline("sph.viewer.box", &layouts.wireframe, "render_box", LineList),
+            layout: layouts.particles,
+            surface_layout: layouts.surface,
             box_bind,
             uniforms,
             format,
@@ -452,7 +237,7 @@ impl Renderer {
         mesh: &GpuMesh<'_>,
     ) -> Result<SurfaceBinding, RenderError> {
         let limit = device.limits().max_storage_buffer_binding_size;
-        let bytes = 12 * mesh.vertices.max(mesh.triangles) as u64;
+        let bytes = MESH_ELEMENT_BYTES * mesh.vertices.max(mesh.triangles) as u64;
         if bytes > limit {
             return Err(RenderError::SurfaceTooLarge {
                 vertices: mesh.vertices,
@@ -460,13 +245,14 @@ impl Renderer {
                 limit,
             });
         }
-        fn part(binding: u32, buffer: &wgpu::Buffer, words: u64) -> wgpu::BindGroupEntry<'_> {
+        // An empty mesh is still bound with one element each: bindings cannot be empty.
+        fn part(binding: u32, buffer: &wgpu::Buffer, elements: u32) -> wgpu::BindGroupEntry<'_> {
             wgpu::BindGroupEntry {
                 binding,
                 resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
                     buffer,
                     offset: 0,
-                    size: wgpu::BufferSize::new(4 * words.max(3)),
+                    size: wgpu::BufferSize::new(MESH_ELEMENT_BYTES * elements.max(1) as u64),
                 }),
             }
         }
@@ -478,9 +264,9 @@ impl Renderer {
                     binding: 0,
                     resource: self.uniforms.as_entire_binding(),
                 },
-                part(1, mesh.positions, 3 * mesh.vertices as u64),
-                part(2, mesh.normals, 3 * mesh.vertices as u64),
-                part(3, mesh.indices, 3 * mesh.triangles as u64),
+                part(1, mesh.positions, mesh.vertices),
+                part(2, mesh.normals, mesh.vertices),
+                part(3, mesh.indices, mesh.triangles),
             ],
         });
         Ok(SurfaceBinding {
@@ -502,35 +288,13 @@ impl Renderer {
         content: impl Into<Content<'a>>,
         uniforms: &ViewUniforms,
     ) {
-        queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(uniforms));
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("sph.viewer.frame"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: color,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(BACKGROUND),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: depth,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Discard,
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        queue.write_buffer(&self.uniforms, 0, &uniforms.to_bytes());
+        let mut pass = begin_frame(encoder, color, depth);
         match content.into() {
             Content::Particles(b) if b.count > 0 => {
                 pass.set_bind_group(0, &b.bind_group, &[]);
                 pass.set_pipeline(&self.particles);
-                pass.draw(0..6, 0..b.count);
+                pass.draw(0..QUAD_VERTICES, 0..b.count);
             }
             Content::Surface(b) if b.triangles > 0 => {
                 pass.set_bind_group(0, &b.bind_group, &[]);
@@ -541,8 +305,165 @@ impl Renderer {
         }
         pass.set_bind_group(0, &self.box_bind, &[]);
         pass.set_pipeline(&self.wireframe);
-        pass.draw(0..24, 0..1);
+        pass.draw(0..BOX_LINE_VERTICES, 0..1);
     }
+}
+
+/// The bind group layouts of the three pipelines: the uniforms at binding 0 for all, then what
+/// each draws from.
+struct BindLayouts {
+    /// The particle buffer.
+    particles: wgpu::BindGroupLayout,
+    /// The mesh's positions, normals and triangles.
+    surface: wgpu::BindGroupLayout,
+    /// The box: the uniforms alone.
+    wireframe: wgpu::BindGroupLayout,
+}
+
+impl BindLayouts {
+    fn new(device: &wgpu::Device) -> Self {
+        let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| {
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some(label),
+                entries,
+            })
+        };
+        let particle_bytes = std::mem::size_of::<GpuParticle>() as u64;
+        Self {
+            particles: layout(
+                "sph.viewer.bind_layout",
+                &[uniform_entry(), storage_entry(1, particle_bytes)],
+            ),
+            surface: layout(
+                "sph.viewer.surface_layout",
+                &[
+                    uniform_entry(),
+                    storage_entry(1, MESH_ELEMENT_BYTES),
+                    storage_entry(2, MESH_ELEMENT_BYTES),
+                    storage_entry(3, MESH_ELEMENT_BYTES),
+                ],
+            ),
+            wireframe: layout("sph.viewer.box_layout", &[uniform_entry()]),
+        }
+    }
+}
+
+/// Binding 0 of every render shader: the [`ViewUniforms`] block.
+fn uniform_entry() -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding: 0,
+        visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: Some(ViewUniforms::min_size()),
+        },
+        count: None,
+    }
+}
+
+/// A read-only storage buffer the vertex stage pulls from, of at least `min` bytes.
+fn storage_entry(binding: u32, min: u64) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: false,
+            min_binding_size: wgpu::BufferSize::new(min),
+        },
+        count: None,
+    }
+}
+
+fn shader_module(device: &wgpu::Device, name: &str) -> wgpu::ShaderModule {
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(&format!("sph.viewer.shader.{name}")),
+        source: wgpu::ShaderSource::Wgsl(shaders::source(name).into()),
+    })
+}
+
+/// A pipeline of `module`'s `vs_main` and `fs_main`, drawing opaque `topology` into a `format`
+/// target, depth-tested and written.
+fn render_pipeline(
+    device: &wgpu::Device,
+    format: wgpu::TextureFormat,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    module: &wgpu::ShaderModule,
+    topology: wgpu::PrimitiveTopology,
+) -> wgpu::RenderPipeline {
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("sph.viewer.pipeline_layout"),
+        bind_group_layouts: &[Some(layout)],
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(&pipeline_layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology,
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// The frame's render pass: colour cleared to [`BACKGROUND`], depth cleared to the far plane
+/// and discarded at the end (nothing reads it after the frame).
+fn begin_frame<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    color: &wgpu::TextureView,
+    depth: &wgpu::TextureView,
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("sph.viewer.frame"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: color,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(BACKGROUND),
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: depth,
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(1.0),
+                store: wgpu::StoreOp::Discard,
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
 }
 
 /// A depth texture view of `width` × `height` for [`Renderer::draw`].

@@ -1,7 +1,11 @@
 //! GPU-free: the render shaders parse and validate with naga, take the particle struct from the
-//! shared file (not a copy), and the Rust uniform block has the shader's size and offsets.
+//! shared file (not a copy), the uniform block encase writes has the shader's size and offsets,
+//! and the constants the shaders share with Rust have one value.
 
-use sph_viewer::{shaders, ViewUniforms};
+use encase::ShaderSize;
+use glam::{Mat4, Vec3};
+use sph_viewer::renderer::{BOX_LINE_VERTICES, QUAD_VERTICES};
+use sph_viewer::{shaders, ColorMode, ViewUniforms};
 use sph_wgpu::GpuParticle;
 use std::mem::size_of;
 
@@ -43,17 +47,83 @@ fn check(shader: &str, wgsl: &str, rust_size: usize, rust: &[(&str, usize)]) {
     layout_check::check_layout(shader, &module(shader), wgsl, rust_size, rust);
 }
 
+/// A block whose every scalar differs from every other, so each field's bytes stand once in
+/// what encase writes.
+fn distinct_block() -> ViewUniforms {
+    let counting = |from: f32| Mat4::from_cols_array(&std::array::from_fn(|k| from + k as f32));
+    ViewUniforms {
+        view: counting(1.0),
+        proj: counting(17.0),
+        box_min: Vec3::new(33.0, 34.0, 35.0),
+        radius: 36.0,
+        box_max: Vec3::new(37.0, 38.0, 39.0),
+        color_mode: 0xC0105ED,
+        light_dir: Vec3::new(41.0, 42.0, 43.0),
+        speed_max: 44.0,
+        rest_density: 45.0,
+        density_range: 46.0,
+    }
+}
+
+/// `written!(block: a, b)`: (name, the field's own bytes) of fields of `block`.
+macro_rules! written {
+    ($v:ident: $($f:ident),*) => { [$((stringify!($f), bytemuck::bytes_of(&$v.$f))),*] };
+}
+
+/// Where in `encoded` each field's bytes stand (each exactly once).
+fn offsets_in(encoded: &[u8], fields: &[(&'static str, &[u8])]) -> Vec<(&'static str, usize)> {
+    fields
+        .iter()
+        .map(|&(name, bytes)| {
+            let at: Vec<usize> = (0..=encoded.len() - bytes.len())
+                .filter(|&k| &encoded[k..k + bytes.len()] == bytes)
+                .collect();
+            assert_eq!(at.len(), 1, "{name}'s bytes stand at {at:?}");
+            (name, at[0])
+        })
+        .collect()
+}
+
 #[test]
 fn view_uniforms_match_the_shader_block() {
+    let block = distinct_block();
+    let encoded = block.to_bytes();
+    assert_eq!(encoded.len() as u64, ViewUniforms::SHADER_SIZE.get());
+    let offsets = offsets_in(
+        &encoded,
+        &written!(block: view, proj, box_min, radius, box_max, color_mode, light_dir,
+            speed_max, rest_density, density_range),
+    );
     for shader in ["render_particles", "render_box", "render_surface"] {
-        check(
-            shader,
-            "View",
-            size_of::<ViewUniforms>(),
-            fields!(ViewUniforms: view, proj, box_min, radius, box_max, color_mode, light_dir,
-                speed_max, rest_density, density_range),
-        );
+        check(shader, "View", encoded.len(), &offsets);
     }
+}
+
+#[test]
+fn constants_shared_with_rust_match() {
+    for shader in ["render_particles", "render_box", "render_surface"] {
+        let m = module(shader);
+        for (name, mode) in [
+            ("COLOR_BY_SPEED", ColorMode::Speed),
+            ("COLOR_BY_DENSITY", ColorMode::Density),
+        ] {
+            layout_check::check_u32_constant(shader, &m, name, mode.shader_value());
+        }
+    }
+    let particles = module("render_particles");
+    layout_check::check_u32_constant(
+        "render_particles",
+        &particles,
+        "QUAD_VERTICES",
+        QUAD_VERTICES,
+    );
+    let wireframe = module("render_box");
+    layout_check::check_u32_constant(
+        "render_box",
+        &wireframe,
+        "BOX_LINE_VERTICES",
+        BOX_LINE_VERTICES,
+    );
 }
 
 #[test]

@@ -1,5 +1,8 @@
-//! A headless device: the adapter named by `WGPU_ADAPTER_NAME` on the backends of
-//! `WGPU_BACKEND`, otherwise the best real GPU, otherwise a CPU adapter (lavapipe).
+//! Choosing an adapter and making a device. [`choose_adapter`] is the one preference of the
+//! workspace (the adapter named by `WGPU_ADAPTER_NAME`, otherwise the best real GPU, otherwise a
+//! CPU adapter such as lavapipe), shared by the headless device made here ([`create_headless`],
+//! used by the CLI and the tests) and the viewer's window, which first keeps the adapters that
+//! can present to it.
 
 use crate::error::GpuError;
 use wgpu::{Adapter, AdapterInfo, Backends, DeviceType};
@@ -9,7 +12,7 @@ use wgpu::{Adapter, AdapterInfo, Backends, DeviceType};
 pub struct ContextOptions {
     /// Backends to search. `None`: all of them (or `WGPU_BACKEND` with [`ContextOptions::from_env`]).
     pub backends: Option<Backends>,
-    /// Take the first adapter whose name contains this (case-insensitive).
+    /// Only adapters whose name contains this (case-insensitive); [`choose_adapter`] ranks them.
     pub adapter_name: Option<String>,
 }
 
@@ -23,6 +26,19 @@ impl ContextOptions {
                 .ok()
                 .filter(|s| !s.is_empty()),
         }
+    }
+
+    /// The backends to search: [`ContextOptions::backends`], or all of them.
+    pub fn backends_or_all(&self) -> Backends {
+        self.backends.unwrap_or(Backends::all())
+    }
+
+    /// Whether `info` is an adapter these options allow: its name contains
+    /// [`ContextOptions::adapter_name`] (case-insensitive), or no name was asked for.
+    pub fn allows(&self, info: &AdapterInfo) -> bool {
+        self.adapter_name
+            .as_ref()
+            .is_none_or(|want| info.name.to_lowercase().contains(&want.to_lowercase()))
     }
 }
 
@@ -87,6 +103,22 @@ fn rank(t: DeviceType) -> u8 {
     }
 }
 
+/// The adapter to use of `adapters` (in wgpu's enumeration order): among those `opts` allows
+/// ([`ContextOptions::allows`]), a discrete GPU before an integrated one, a virtual one, any
+/// other, and the CPU adapter last; the first listed among equals. `None` when `opts` allows
+/// none of them.
+pub fn choose_adapter(
+    adapters: impl IntoIterator<Item = Adapter>,
+    opts: &ContextOptions,
+) -> Option<Adapter> {
+    adapters
+        .into_iter()
+        .filter(|a| opts.allows(&a.get_info()))
+        .enumerate()
+        .min_by_key(|(k, a)| (rank(a.get_info().device_type), *k))
+        .map(|(_, a)| a)
+}
+
 /// A headless device chosen by [`ContextOptions::from_env`].
 pub fn create_headless() -> Result<GpuContext, GpuError> {
     create_headless_with(&ContextOptions::from_env())
@@ -95,7 +127,7 @@ pub fn create_headless() -> Result<GpuContext, GpuError> {
 /// A headless device chosen by `opts`. The device gets the adapter's own limits (so large
 /// scenes fit) and `TIMESTAMP_QUERY` where the adapter has it.
 pub fn create_headless_with(opts: &ContextOptions) -> Result<GpuContext, GpuError> {
-    let backends = opts.backends.unwrap_or(Backends::all());
+    let backends = opts.backends_or_all();
     let inst = instance(backends);
     let adapters = pollster::block_on(inst.enumerate_adapters(backends));
     if adapters.is_empty() {
@@ -103,28 +135,15 @@ pub fn create_headless_with(opts: &ContextOptions) -> Result<GpuContext, GpuErro
             backends: format!("{backends:?}"),
         });
     }
-    let chosen = match &opts.adapter_name {
-        Some(name) => {
-            let want = name.to_lowercase();
-            adapters
-                .into_iter()
-                .find(|a| a.get_info().name.to_lowercase().contains(&want))
-                .ok_or_else(|| GpuError::AdapterNotFound {
-                    name: name.clone(),
-                    seen: list_adapters(Some(backends))
-                        .iter()
-                        .map(describe)
-                        .collect::<Vec<_>>()
-                        .join("; "),
-                })?
-        }
-        None => adapters
-            .into_iter()
-            .enumerate()
-            .min_by_key(|(k, a)| (rank(a.get_info().device_type), *k))
-            .map(|(_, a)| a)
-            .expect("the list is not empty"),
-    };
+    // With no name asked for every adapter is allowed, so only a name can leave none.
+    let chosen = choose_adapter(adapters, opts).ok_or_else(|| GpuError::AdapterNotFound {
+        name: opts.adapter_name.clone().unwrap_or_default(),
+        seen: list_adapters(Some(backends))
+            .iter()
+            .map(describe)
+            .collect::<Vec<_>>()
+            .join("; "),
+    })?;
     let info = chosen.get_info();
     if info.device_type == DeviceType::Cpu {
         log::info!(
