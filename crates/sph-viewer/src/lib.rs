@@ -12,9 +12,10 @@
 //! - [`view`]: the uniform block every render shader reads (camera, box, light, colours).
 //! - [`style`]: how the particles are coloured (by speed or density) and sized.
 //! - [`camera`]: orbit, pan and zoom, with a default framing of the box.
-//! - [`offscreen`]: one frame into a texture, read back, saved as PNG (`--screenshot`,
-//!   [`snapshot`] and [`snapshot_surface`]); [`FrameWriter`] for a picture per frame of a
-//!   batch run, from any solver.
+//! - [`offscreen`]: one frame into a texture and read back (`--screenshot`, [`snapshot`] and
+//!   [`snapshot_surface`]).
+//! - [`frames`]: [`FrameWriter`], a picture per frame of a batch run, from any solver.
+//! - [`image`]: the picture read back ([`Image`]), saved as PNG.
 //! - [`export`]: the `o` key's numbered surface meshes.
 //! - `app` (feature `window`, on by default): the live window (winit).
 //!
@@ -40,6 +41,8 @@
 pub mod app;
 pub mod camera;
 pub mod export;
+pub mod frames;
+pub mod image;
 pub mod offscreen;
 pub mod renderer;
 pub mod shaders;
@@ -47,7 +50,9 @@ pub mod style;
 pub mod view;
 
 pub use camera::OrbitCamera;
-pub use offscreen::{parse_size, render_image, snapshot, snapshot_surface, FrameWriter, Image};
+pub use frames::FrameWriter;
+pub use image::{parse_size, Image};
+pub use offscreen::{render_image, snapshot, snapshot_surface};
 pub use renderer::{Content, ParticleBinding, RenderError, Renderer, SurfaceBinding};
 pub use style::{ColorMode, Style};
 pub use view::ViewUniforms;

@@ -5,9 +5,9 @@ use clap::Parser;
 use sph_core::surface::SurfaceParams;
 use sph_viewer::app::{load_scene, run_window, WindowOptions};
 use sph_viewer::offscreen::{snapshot, snapshot_surface};
-use sph_viewer::{ColorMode, Renderer, Style};
+use sph_viewer::{ColorMode, Image, Renderer, Style};
 use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
-use sph_wgpu::{context, Pipelines, Simulation};
+use sph_wgpu::{context, GpuContext, Pipelines, Simulation};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -91,7 +91,22 @@ fn screenshot(cli: &Cli, path: &Path) -> Result<()> {
         sim.len(),
         sim.derived().dt
     );
-    let steps = cli.steps.unwrap_or(0);
+    run_steps(&gpu, &mut sim, cli.steps.unwrap_or(0))?;
+    let (w, h) = cli.size;
+    let image = if cli.surface {
+        surface_picture(&gpu, &pipelines, &sim, w, h)?
+    } else {
+        let mut style = Style::for_simulation(&sim);
+        style.color_mode = cli.color;
+        snapshot(&gpu.device, &gpu.queue, &sim, w, h, None, Some(&style))?
+    };
+    image.save_png(path)?;
+    println!("sph-viewer: wrote {} ({w}x{h})", path.display());
+    Ok(())
+}
+
+/// Steps `sim` `steps` times, [`HEADLESS_CHUNK`] steps per submission.
+fn run_steps(gpu: &GpuContext, sim: &mut Simulation, steps: u64) -> Result<()> {
     let t = Instant::now();
     let mut done = 0;
     while done < steps {
@@ -109,35 +124,35 @@ fn screenshot(cli: &Cli, path: &Path) -> Result<()> {
         sim.time(),
         t.elapsed().as_secs_f64()
     );
-    let (w, h) = cli.size;
-    let mut style = Style::for_simulation(&sim);
-    style.color_mode = cli.color;
-    let image = if cli.surface {
-        let mut mesher =
-            GpuSurface::new(&gpu.device, &SurfacePipelines::new(&gpu.device, &pipelines));
-        let params = SurfaceParams::default();
-        let image = snapshot_surface(
-            &gpu.device,
-            &gpu.queue,
-            &sim,
-            &mut mesher,
-            &params,
-            w,
-            h,
-            None,
-        )?;
-        let stats = mesher.last_stats();
-        println!(
-            "sph-viewer: surface of {} triangles",
-            stats.map_or(0, |s| s.triangles)
-        );
-        image
-    } else {
-        snapshot(&gpu.device, &gpu.queue, &sim, w, h, None, Some(&style))?
-    };
-    image.save_png(path)?;
-    println!("sph-viewer: wrote {} ({w}x{h})", path.display());
     Ok(())
+}
+
+/// The surface of `sim`, meshed on the GPU with the default settings, as a `w` × `h` picture.
+fn surface_picture(
+    gpu: &GpuContext,
+    pipelines: &Pipelines,
+    sim: &Simulation,
+    w: u32,
+    h: u32,
+) -> Result<Image> {
+    let mut mesher = GpuSurface::new(&gpu.device, &SurfacePipelines::new(&gpu.device, pipelines));
+    let params = SurfaceParams::default();
+    let image = snapshot_surface(
+        &gpu.device,
+        &gpu.queue,
+        sim,
+        &mut mesher,
+        &params,
+        w,
+        h,
+        None,
+    )?;
+    let stats = mesher.last_stats();
+    println!(
+        "sph-viewer: surface of {} triangles",
+        stats.map_or(0, |s| s.triangles)
+    );
+    Ok(image)
 }
 
 fn run(cli: Cli) -> Result<()> {

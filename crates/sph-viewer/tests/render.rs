@@ -22,6 +22,32 @@ fn gpu() -> GpuContext {
     ctx
 }
 
+/// Still water of about `particles` particles, stepped `submits` times `steps` steps (one
+/// submission each, so that none takes long on a software adapter).
+fn still_water(
+    ctx: &GpuContext,
+    pipelines: &Pipelines,
+    particles: usize,
+    steps: u32,
+    submits: u32,
+) -> Simulation {
+    let scene = Scene::builtin("still_water")
+        .unwrap()
+        .with_particles(particles);
+    let mut sim = Simulation::new(&ctx.device, pipelines, &scene).unwrap();
+    for _ in 0..submits {
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        sim.step(&mut enc, steps);
+        ctx.queue.submit([enc.finish()]);
+    }
+    sim
+}
+
+/// The GPU mesher on `ctx`'s device.
+fn gpu_mesher(ctx: &GpuContext, pipelines: &Pipelines) -> GpuSurface {
+    GpuSurface::new(&ctx.device, &SurfacePipelines::new(&ctx.device, pipelines))
+}
+
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("sph-viewer-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -247,14 +273,10 @@ fn overlapping_spheres_cut_each_other_where_their_surfaces_meet() {
 fn exports_count_up_and_are_closed_meshes_of_the_pool() {
     let ctx = gpu();
     let pipelines = Pipelines::new(&ctx.device);
-    let scene = Scene::builtin("still_water").unwrap().with_particles(1000);
-    let mut sim = Simulation::new(&ctx.device, &pipelines, &scene).unwrap();
-    let mut enc = ctx.device.create_command_encoder(&Default::default());
-    sim.step(&mut enc, 10);
-    ctx.queue.submit([enc.finish()]);
+    let sim = still_water(&ctx, &pipelines, 1000, 10, 1);
     let dir = temp_dir("export");
     let mut lines = Vec::new();
-    let mut mesher = GpuSurface::new(&ctx.device, &SurfacePipelines::new(&ctx.device, &pipelines));
+    let mut mesher = gpu_mesher(&ctx, &pipelines);
     let first = export_surface(&ctx.device, &ctx.queue, &sim, &mut mesher, &dir, |l| {
         lines.push(l.to_owned())
     })
@@ -318,11 +340,7 @@ fn frames_from_cpu_particles_match_frames_from_the_gpu_buffer() {
     // read back against v^{n-1/2} in the buffer), so colours agree up to a shade.
     let ctx = gpu();
     let pipelines = Pipelines::new(&ctx.device);
-    let scene = Scene::builtin("still_water").unwrap().with_particles(1500);
-    let mut sim = Simulation::new(&ctx.device, &pipelines, &scene).unwrap();
-    let mut enc = ctx.device.create_command_encoder(&Default::default());
-    sim.step(&mut enc, 50);
-    ctx.queue.submit([enc.finish()]);
+    let sim = still_water(&ctx, &pipelines, 1500, 50, 1);
     let mut frames = sph_viewer::FrameWriter::new(&ctx.device, sim.params(), 240, 160);
     let direct = frames
         .render_simulation(&ctx.device, &ctx.queue, &sim)
@@ -390,16 +408,10 @@ fn roughness(img: &Image, rows: (f32, f32), cols: (f32, f32)) -> f64 {
 fn the_surface_view_draws_the_gpu_mesh_where_the_particles_are_smooth_and_closed() {
     let ctx = gpu();
     let pipelines = Pipelines::new(&ctx.device);
-    let scene = Scene::builtin("still_water").unwrap().with_particles(1500);
-    let mut sim = Simulation::new(&ctx.device, &pipelines, &scene).unwrap();
-    for _ in 0..4 {
-        let mut enc = ctx.device.create_command_encoder(&Default::default());
-        sim.step(&mut enc, 100);
-        ctx.queue.submit([enc.finish()]);
-    }
+    let sim = still_water(&ctx, &pipelines, 1500, 100, 4);
     let (w, h) = (320, 200);
     let particles = sph_viewer::snapshot(&ctx.device, &ctx.queue, &sim, w, h, None, None).unwrap();
-    let mut mesher = GpuSurface::new(&ctx.device, &SurfacePipelines::new(&ctx.device, &pipelines));
+    let mut mesher = gpu_mesher(&ctx, &pipelines);
     let params = sph_wgpu::sph_core::surface::SurfaceParams::default();
     let surface = sph_viewer::snapshot_surface(
         &ctx.device,

@@ -111,12 +111,19 @@ pub fn choose_adapter(
     adapters: impl IntoIterator<Item = Adapter>,
     opts: &ContextOptions,
 ) -> Option<Adapter> {
-    adapters
-        .into_iter()
-        .filter(|a| opts.allows(&a.get_info()))
+    let adapters: Vec<Adapter> = adapters.into_iter().collect();
+    let infos: Vec<AdapterInfo> = adapters.iter().map(Adapter::get_info).collect();
+    preferred(&infos, opts).and_then(|k| adapters.into_iter().nth(k))
+}
+
+/// The index in `infos` of the adapter [`choose_adapter`] takes.
+fn preferred(infos: &[AdapterInfo], opts: &ContextOptions) -> Option<usize> {
+    infos
+        .iter()
         .enumerate()
-        .min_by_key(|(k, a)| (rank(a.get_info().device_type), *k))
-        .map(|(_, a)| a)
+        .filter(|(_, info)| opts.allows(info))
+        .min_by_key(|(k, info)| (rank(info.device_type), *k))
+        .map(|(k, _)| k)
 }
 
 /// A headless device chosen by [`ContextOptions::from_env`].
@@ -179,4 +186,55 @@ pub fn panic_on_uncaptured_errors(device: &wgpu::Device) {
     device.on_uncaptured_error(std::sync::Arc::new(|e| {
         panic!("uncaptured wgpu error: {e}")
     }));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wgpu::Backend;
+
+    fn adapter(name: &str, device_type: DeviceType) -> AdapterInfo {
+        AdapterInfo {
+            name: name.to_owned(),
+            ..AdapterInfo::new(device_type, Backend::Vulkan)
+        }
+    }
+
+    fn named(name: &str) -> ContextOptions {
+        ContextOptions {
+            backends: None,
+            adapter_name: Some(name.to_owned()),
+        }
+    }
+
+    #[test]
+    fn a_real_gpu_goes_before_the_cpu_adapter_and_the_first_listed_among_equals() {
+        let infos = [
+            adapter("llvmpipe (LLVM 15.0.6, 256 bits)", DeviceType::Cpu),
+            adapter("Virtual", DeviceType::VirtualGpu),
+            adapter("NVIDIA H100 80GB HBM3", DeviceType::DiscreteGpu),
+            adapter("NVIDIA H100 80GB HBM3", DeviceType::DiscreteGpu),
+            adapter("Intel(R) Graphics", DeviceType::IntegratedGpu),
+        ];
+        let any = ContextOptions::default();
+        assert_eq!(preferred(&infos, &any), Some(2));
+        assert_eq!(preferred(&infos[..2], &any), Some(1));
+        assert_eq!(preferred(&infos[..1], &any), Some(0));
+        assert_eq!(preferred(&[], &any), None);
+    }
+
+    #[test]
+    fn a_name_keeps_the_adapters_that_contain_it_whatever_its_case() {
+        let infos = [
+            adapter("NVIDIA H100 80GB HBM3", DeviceType::Other),
+            adapter("llvmpipe (LLVM 15.0.6, 256 bits)", DeviceType::Cpu),
+            adapter("NVIDIA H100 80GB HBM3", DeviceType::DiscreteGpu),
+        ];
+        assert_eq!(preferred(&infos, &named("LLVMpipe")), Some(1));
+        // Among the adapters of that name the ranking still holds.
+        assert_eq!(preferred(&infos, &named("h100")), Some(2));
+        assert_eq!(preferred(&infos, &named("no such adapter")), None);
+        assert!(named("pipe").allows(&infos[1]));
+        assert!(ContextOptions::default().allows(&infos[0]));
+    }
 }
