@@ -18,7 +18,7 @@ use sph_wgpu::{GpuParticle, GpuSurface, Simulation};
 /// colours as the window.
 pub struct FrameWriter {
     renderer: Renderer,
-    upload: Option<(wgpu::Buffer, usize)>,
+    upload: Upload,
     camera: OrbitCamera,
     style: Style,
     params: SimParams,
@@ -42,7 +42,7 @@ impl FrameWriter {
         let aspect = width as f32 / height as f32;
         Self {
             renderer: Renderer::new(device, FORMAT),
-            upload: None,
+            upload: Upload::default(),
             camera: OrbitCamera::framing(params.box_min, params.box_max, aspect),
             style: Style::for_params(params),
             params: *params,
@@ -108,8 +108,7 @@ impl FrameWriter {
         queue: &wgpu::Queue,
         snap: &ParticleSnapshot,
     ) -> Result<Image, RenderError> {
-        self.upload(device, queue, snap);
-        let (buffer, _) = self.upload.as_ref().expect("just made");
+        let buffer = self.upload.fill(device, queue, snap);
         let binding = self.renderer.bind(device, buffer, snap.pos.len() as u32)?;
         self.render(device, queue, &binding)
     }
@@ -125,8 +124,7 @@ impl FrameWriter {
         spacing: f32,
         params: &SurfaceParams,
     ) -> Result<Image, RenderError> {
-        self.upload(device, queue, snap);
-        let (buffer, _) = self.upload.as_ref().expect("just made");
+        let buffer = self.upload.fill(device, queue, snap);
         let mesh = mesher.reconstruct_buffer_on_gpu(
             device,
             queue,
@@ -142,9 +140,24 @@ impl FrameWriter {
         let content = binding.as_ref().map_or(Content::Nothing, Content::Surface);
         self.render(device, queue, content)
     }
+}
 
-    /// Copies `snap` into the upload buffer, grown when it is too small.
-    fn upload(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, snap: &ParticleSnapshot) {
+/// The particles of CPU snapshots on the device: one buffer, kept between frames and grown when
+/// a snapshot does not fit.
+#[derive(Default)]
+struct Upload {
+    /// The buffer and how many particles it holds.
+    buffer: Option<(wgpu::Buffer, usize)>,
+}
+
+impl Upload {
+    /// The buffer, holding `snap`'s particles at its start.
+    fn fill(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        snap: &ParticleSnapshot,
+    ) -> &wgpu::Buffer {
         let particles: Vec<GpuParticle> = snap
             .pos
             .iter()
@@ -157,16 +170,17 @@ impl FrameWriter {
             })
             .collect();
         let n = particles.len().max(1);
-        if self.upload.as_ref().is_none_or(|(_, cap)| *cap < n) {
+        if self.buffer.as_ref().is_none_or(|(_, cap)| *cap < n) {
             let buffer = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("sph.viewer.frames.particles"),
                 size: (n * std::mem::size_of::<GpuParticle>()) as u64,
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             });
-            self.upload = Some((buffer, n));
+            self.buffer = Some((buffer, n));
         }
-        let (buffer, _) = self.upload.as_ref().expect("just made");
+        let (buffer, _) = self.buffer.as_ref().expect("made above");
         queue.write_buffer(buffer, 0, bytemuck::cast_slice(&particles));
+        buffer
     }
 }

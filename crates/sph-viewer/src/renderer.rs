@@ -102,7 +102,8 @@ pub struct Renderer {
 /// What the renderer needs that not every adapter has.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
-    /// The particle shader reads the particle buffer in the vertex stage.
+    /// The particle and surface shaders read their storage buffers in the vertex stage (the
+    /// surface shader three of them).
     #[error("adapter {adapter} cannot read three storage buffers in vertex shaders (downlevel flag VERTEX_STORAGE, max_storage_buffers_per_shader_stage), which the particle and surface renderers need")]
     NoVertexStorage { adapter: String },
     /// The particle buffer is smaller than the particles to draw.

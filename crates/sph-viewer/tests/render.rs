@@ -300,19 +300,24 @@ fn exports_count_up_and_are_closed_meshes_of_the_pool() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Runs `command`, checks that it failed, and gives its standard error.
+fn failure(command: &mut Command) -> String {
+    let out = command.output().unwrap();
+    assert!(!out.status.success());
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
 #[test]
 fn without_an_adapter_the_screenshot_fails_and_says_what_to_install() {
     // No DX12 backend exists on this platform, so wgpu finds no adapter.
     if cfg!(windows) {
         return;
     }
-    let out = Command::new(env!("CARGO_BIN_EXE_sph-viewer"))
-        .env("WGPU_BACKEND", "dx12")
-        .args(["--screenshot", "unused.png", "--steps", "1"])
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success());
+    let stderr = failure(
+        Command::new(env!("CARGO_BIN_EXE_sph-viewer"))
+            .env("WGPU_BACKEND", "dx12")
+            .args(["--screenshot", "unused.png", "--steps", "1"]),
+    );
     assert!(stderr.contains("no GPU adapter"), "{stderr}");
     assert!(stderr.contains("mesa-vulkan-drivers"), "{stderr}");
     assert!(stderr.contains("--backend cpu"), "{stderr}");
@@ -321,14 +326,12 @@ fn without_an_adapter_the_screenshot_fails_and_says_what_to_install() {
 
 #[test]
 fn without_a_display_the_window_fails_and_names_the_headless_screenshot() {
-    let out = Command::new(env!("CARGO_BIN_EXE_sph-viewer"))
-        .env_remove("DISPLAY")
-        .env_remove("WAYLAND_DISPLAY")
-        .args(["--scene", "still_water", "--particles", "500"])
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success());
+    let stderr = failure(
+        Command::new(env!("CARGO_BIN_EXE_sph-viewer"))
+            .env_remove("DISPLAY")
+            .env_remove("WAYLAND_DISPLAY")
+            .args(["--scene", "still_water", "--particles", "500"]),
+    );
     assert!(stderr.contains("no display"), "{stderr}");
     assert!(stderr.contains("--screenshot"), "{stderr}");
 }
