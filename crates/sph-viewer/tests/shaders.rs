@@ -94,14 +94,15 @@ fn view_uniforms_match_the_shader_block() {
         &written!(block: view, proj, box_min, radius, box_max, color_mode, light_dir,
             speed_max, rest_density, density_range),
     );
-    for shader in ["render_particles", "render_box", "render_surface"] {
+    // Every render shader reads the block.
+    for (shader, _) in shaders::ALL {
         check(shader, "View", encoded.len(), &offsets);
     }
 }
 
 #[test]
 fn constants_shared_with_rust_match() {
-    for shader in ["render_particles", "render_box", "render_surface"] {
+    for (shader, _) in shaders::ALL {
         let m = module(shader);
         for (name, mode) in [
             ("COLOR_BY_SPEED", ColorMode::Speed),
