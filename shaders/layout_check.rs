@@ -1,8 +1,9 @@
 //! GPU-free shader checks shared by the tests of sph-wgpu and sph-viewer (each includes this
 //! file with `#[path]`, so it exists once): naga validation, and a Rust struct shared with WGSL
 //! held to the shader's size and member offsets as naga lays them out; a Rust constant shared
-//! with WGSL held to the value of the shader's `const`.
-#![allow(dead_code)]
+//! with WGSL held to the value of the shader's `const`; a value encoded for WGSL (by encase)
+//! held to the shader's member offsets.
+#![allow(dead_code, unused_macros)]
 
 /// Parses and validates a resolved WGSL source; panics with naga's report.
 pub fn validated(name: &str, src: &str) -> naga::Module {
@@ -107,6 +108,92 @@ pub fn check_f32_constant(shader: &str, module: &naga::Module, name: &str, value
         ),
         other => panic!("{shader}.wgsl: const {name} is not an f32: {other:?}"),
     }
+}
+
+/// Checks the bytes a Rust value encodes to (e.g. by encase) against the WGSL struct `wgsl` of
+/// `module`: as many bytes as the struct's size, and at each WGSL member's offset the bytes of
+/// the Rust field of the same name (`fields`, from [`encoded!`]); every member but padding
+/// named. Build the value with [`distinct!`], so that no two fields hold the same bytes.
+pub fn check_encoded(
+    shader: &str,
+    module: &naga::Module,
+    wgsl: &str,
+    bytes: &[u8],
+    fields: &[(&str, Vec<u8>)],
+) {
+    let (size, members) = wgsl_layout(module, wgsl);
+    assert_eq!(bytes.len(), size as usize, "{shader}: size of {wgsl}");
+    for (name, off) in &members {
+        if name.starts_with("_pad") {
+            continue;
+        }
+        let (_, field) = fields
+            .iter()
+            .find(|(n, _)| n == name)
+            .unwrap_or_else(|| panic!("{wgsl}.{name} has no Rust twin"));
+        let at = &bytes[*off as usize..*off as usize + field.len()];
+        assert_eq!(at, &field[..], "{shader}: {wgsl}.{name} at offset {off}");
+    }
+    for (name, _) in fields {
+        assert!(
+            members.iter().any(|(m, _)| m == name),
+            "Rust field {name} is not in {wgsl}"
+        );
+    }
+}
+
+/// A value no other field of a [`distinct!`] struct holds (a counter's next values).
+pub trait Distinct {
+    fn distinct(counter: &mut u32) -> Self;
+}
+
+impl Distinct for u32 {
+    fn distinct(counter: &mut u32) -> Self {
+        *counter += 1;
+        *counter
+    }
+}
+
+impl Distinct for f32 {
+    fn distinct(counter: &mut u32) -> Self {
+        u32::distinct(counter) as f32
+    }
+}
+
+impl Distinct for glam::Vec3 {
+    fn distinct(counter: &mut u32) -> Self {
+        glam::Vec3::new(
+            f32::distinct(counter),
+            f32::distinct(counter),
+            f32::distinct(counter),
+        )
+    }
+}
+
+impl Distinct for glam::UVec3 {
+    fn distinct(counter: &mut u32) -> Self {
+        glam::UVec3::new(
+            u32::distinct(counter),
+            u32::distinct(counter),
+            u32::distinct(counter),
+        )
+    }
+}
+
+/// `distinct!(Type { a, b, c })`: a `Type` whose fields all hold different values (every field
+/// must be listed, so a field added on the Rust side fails to compile the test).
+macro_rules! distinct {
+    ($t:ident { $($f:ident),* $(,)? }) => {{
+        let mut counter = 0u32;
+        $t { $($f: layout_check::Distinct::distinct(&mut counter)),* }
+    }};
+}
+
+/// `encoded!(value: a, b, c)`: the (name, bytes) of fields of a value, for [`check_encoded`].
+macro_rules! encoded {
+    ($v:expr => $($f:ident),* $(,)?) => {
+        &[$((stringify!($f), bytemuck::bytes_of(&$v.$f).to_vec())),*]
+    };
 }
 
 /// `fields!(Type: a, b, c)`: the (name, offset) list of a Rust struct's fields.

@@ -3,7 +3,7 @@
 //! and the constants the shaders share with Rust have one value.
 
 use encase::ShaderSize;
-use glam::{Mat4, Vec3};
+use glam::Mat4;
 use sph_viewer::renderer::{BOX_LINE_VERTICES, QUAD_VERTICES};
 use sph_viewer::{shaders, ColorMode, ViewUniforms};
 use sph_wgpu::GpuParticle;
@@ -47,56 +47,33 @@ fn check(shader: &str, wgsl: &str, rust_size: usize, rust: &[(&str, usize)]) {
     layout_check::check_layout(shader, &module(shader), wgsl, rust_size, rust);
 }
 
-/// A block whose every scalar differs from every other, so each field's bytes stand once in
-/// what encase writes.
-fn distinct_block() -> ViewUniforms {
-    let counting = |from: f32| Mat4::from_cols_array(&std::array::from_fn(|k| from + k as f32));
-    ViewUniforms {
-        view: counting(1.0),
-        proj: counting(17.0),
-        box_min: Vec3::new(33.0, 34.0, 35.0),
-        radius: 36.0,
-        box_max: Vec3::new(37.0, 38.0, 39.0),
-        color_mode: 0xC0105ED,
-        light_dir: Vec3::new(41.0, 42.0, 43.0),
-        speed_max: 44.0,
-        rest_density: 45.0,
-        density_range: 46.0,
+impl layout_check::Distinct for Mat4 {
+    fn distinct(counter: &mut u32) -> Self {
+        Mat4::from_cols_array(&std::array::from_fn(|_| f32::distinct(counter)))
     }
-}
-
-/// `written!(block: a, b)`: (name, the field's own bytes) of fields of `block`.
-macro_rules! written {
-    ($v:ident: $($f:ident),*) => { [$((stringify!($f), bytemuck::bytes_of(&$v.$f))),*] };
-}
-
-/// Where in `encoded` each field's bytes stand (each exactly once).
-fn offsets_in(encoded: &[u8], fields: &[(&'static str, &[u8])]) -> Vec<(&'static str, usize)> {
-    fields
-        .iter()
-        .map(|&(name, bytes)| {
-            let at: Vec<usize> = (0..=encoded.len() - bytes.len())
-                .filter(|&k| &encoded[k..k + bytes.len()] == bytes)
-                .collect();
-            assert_eq!(at.len(), 1, "{name}'s bytes stand at {at:?}");
-            (name, at[0])
-        })
-        .collect()
 }
 
 #[test]
 fn view_uniforms_match_the_shader_block() {
-    let block = distinct_block();
-    let encoded = block.to_bytes();
-    assert_eq!(encoded.len() as u64, ViewUniforms::SHADER_SIZE.get());
-    let offsets = offsets_in(
-        &encoded,
-        &written!(block: view, proj, box_min, radius, box_max, color_mode, light_dir,
-            speed_max, rest_density, density_range),
-    );
+    let block = distinct!(ViewUniforms {
+        view,
+        proj,
+        box_min,
+        radius,
+        box_max,
+        color_mode,
+        light_dir,
+        speed_max,
+        rest_density,
+        density_range
+    });
+    let bytes = block.to_bytes();
+    assert_eq!(bytes.len() as u64, ViewUniforms::SHADER_SIZE.get());
+    let fields = encoded!(block => view, proj, box_min, radius, box_max, color_mode, light_dir,
+        speed_max, rest_density, density_range);
     // Every render shader reads the block.
     for (shader, _) in shaders::ALL {
-        check(shader, "View", encoded.len(), &offsets);
+        layout_check::check_encoded(shader, &module(shader), "View", &bytes, fields);
     }
 }
 
