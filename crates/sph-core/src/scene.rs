@@ -135,6 +135,15 @@ pub enum SceneError {
 /// Names of the built-in scenes, the default first.
 pub const BUILTIN_NAMES: [&str; 4] = ["dam_break", "still_water", "drop", "original"];
 
+/// The built-in scenes' TOML files (`scenes/` at the top of the repository), in the order of
+/// [`BUILTIN_NAMES`]; embedded, so that a binary needs no file beside it.
+const BUILTIN_FILES: [(&str, &str); 4] = [
+    ("dam_break", include_str!("../../../scenes/dam_break.toml")),
+    ("still_water", include_str!("../../../scenes/still_water.toml")),
+    ("drop", include_str!("../../../scenes/drop.toml")),
+    ("original", include_str!("../../../scenes/original.toml")),
+];
+
 /// Deterministic per-lattice-site noise in [−1, 1) (SplitMix64 of seed and site).
 fn site_noise(seed: u64, site: u64, axis: u64) -> f32 {
     let mut z = seed
@@ -473,6 +482,42 @@ mod tests {
                 .len(),
             20 * 40 * 6
         );
+    }
+
+    /// FNV-1a over the scene as Debug prints it (floats in their shortest exact form) and
+    /// its particles' bits: equal fingerprints mean the same scene, bit for bit.
+    fn fingerprint(s: &Scene) -> u64 {
+        let mut bytes = format!("{s:?}").into_bytes();
+        for q in s.particles().unwrap() {
+            for v in q.pos.to_array().into_iter().chain(q.vel.to_array()) {
+                bytes.extend_from_slice(&v.to_bits().to_le_bytes());
+            }
+        }
+        bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+            (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+        })
+    }
+
+    #[test]
+    fn the_scene_files_build_exactly_the_builtins() {
+        for ((name, text), builtin) in BUILTIN_FILES.iter().zip(BUILTIN_NAMES) {
+            assert_eq!(*name, builtin);
+            let file = Scene::from_toml(text, Path::new(name)).unwrap();
+            let rust = Scene::builtin(name).unwrap();
+            assert_eq!(file, rust, "{name}");
+            let bits = |s: &Scene| -> Vec<[u32; 6]> {
+                s.particles()
+                    .unwrap()
+                    .iter()
+                    .map(|q| {
+                        let (p, v) = (q.pos.to_array(), q.vel.to_array());
+                        [p[0], p[1], p[2], v[0], v[1], v[2]].map(f32::to_bits)
+                    })
+                    .collect()
+            };
+            assert_eq!(bits(&file), bits(&rust), "{name}: particles");
+            println!("{name}: fingerprint {:#018x}", fingerprint(&file));
+        }
     }
 
     #[test]
