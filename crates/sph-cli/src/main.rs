@@ -27,8 +27,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// List the built-in scenes, one line each.
-    Scenes,
+    /// List the built-in scenes, one line each (or print one's TOML file with --show).
+    Scenes(scenes::ScenesArgs),
     /// Simulate a scene and write one particle file per frame plus summary.json.
     Run(run::RunArgs),
     /// Time solver steps: ms per step, per pass, particle·steps/s.
@@ -42,7 +42,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Scenes => scenes::scenes(),
+        Command::Scenes(args) => scenes::scenes(args),
         Command::Run(args) => run::run(args),
         Command::Bench(args) => bench::bench(args),
         Command::Adapters => adapters::adapters(),

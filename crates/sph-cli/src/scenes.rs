@@ -1,14 +1,30 @@
-//! `sph scenes`.
+//! `sph scenes`: the built-in scenes, one line each, or one scene's TOML file to copy.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
+use clap::Args;
 use sph_core::scene::{Scene, BUILTIN_NAMES};
 
-/// Prints each built-in scene: name and description.
-pub fn scenes() -> Result<()> {
-    let width = BUILTIN_NAMES.iter().map(|n| n.len()).max().unwrap_or(0);
-    for name in BUILTIN_NAMES {
-        let scene = Scene::builtin(name)?;
-        println!("{name:width$}  {}", scene.description);
+#[derive(Args, Debug)]
+pub struct ScenesArgs {
+    /// Print this built-in scene's TOML file instead, ready to copy, edit and run
+    /// (`sph scenes --show drop > my_drop.toml; sph run my_drop.toml`).
+    #[arg(long, value_name = "NAME")]
+    pub show: Option<String>,
+}
+
+pub fn scenes(args: ScenesArgs) -> Result<()> {
+    match args.show {
+        Some(name) => {
+            let text = Scene::builtin_toml(&name).context("sph scenes --show")?;
+            print!("{text}");
+        }
+        None => {
+            let width = BUILTIN_NAMES.iter().map(|n| n.len()).max().unwrap_or(0);
+            for name in BUILTIN_NAMES {
+                let scene = Scene::builtin(name)?;
+                println!("{name:width$}  {}", scene.description);
+            }
+        }
     }
     Ok(())
 }

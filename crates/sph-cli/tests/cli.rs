@@ -48,6 +48,38 @@ fn scenes_lists_every_builtin_with_its_description() {
 }
 
 #[test]
+fn scenes_show_prints_a_scene_file_that_runs_as_the_builtin() {
+    let dir = scratch("show");
+    for name in BUILTIN_NAMES {
+        let o = sph(&["scenes", "--show", name]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let file = dir.join(format!("my_{name}.toml"));
+        fs::write(&file, &o.stdout).unwrap();
+        let shown = Scene::from_file(&file).unwrap();
+        assert_eq!(shown, Scene::builtin(name).unwrap(), "{name}");
+    }
+    // The file runs the same scene as the name: the same particles, frame for frame.
+    let file = dir.join("my_still_water.toml");
+    let (by_name, by_file) = (dir.join("by_name"), dir.join("by_file"));
+    for (scene, out) in [("still_water", &by_name), (file.to_str().unwrap(), &by_file)] {
+        let o = sph(&[&["run", scene, "--out", out.to_str().unwrap()], &SHORT[..]].concat());
+        assert!(o.status.success(), "{}", text(&o.stderr));
+    }
+    for k in 0..=3 {
+        let frame = format!("particles_{k:04}.ply");
+        assert_eq!(
+            fs::read(by_file.join(&frame)).unwrap(),
+            fs::read(by_name.join(&frame)).unwrap(),
+            "{frame}"
+        );
+    }
+    assert_eq!(summary(&by_file)["scene"], "still_water");
+    let o = sph(&["scenes", "--show", "no_such_scene"]);
+    assert!(!o.status.success());
+    assert!(text(&o.stderr).contains("dam_break"), "{}", text(&o.stderr));
+}
+
+#[test]
 fn a_short_run_writes_every_frame_and_a_summary() {
     let dir = scratch("short-run");
     let out = dir.join("out");

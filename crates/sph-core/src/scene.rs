@@ -1,9 +1,10 @@
 //! Scenes: a box, fluid blocks and spheres filled with a jittered lattice, and the parameters.
 //!
 //! A scene is read from TOML (unknown keys are refused; errors name file, line and column) or
-//! taken from the built-ins: `dam_break` (Martin & Moyce's column, n² = 2), `still_water`
-//! (a resting pool), `drop` (a ball into a pool) and `original` (the original program's slab and
-//! two balls, with correct physics).
+//! taken from the built-ins, the TOML files of `scenes/` embedded here: `dam_break` (Martin &
+//! Moyce's column, n² = 2), `still_water` (a resting pool), `drop` (a ball into a pool) and
+//! `original` (the original program's slab and two balls, with correct physics).
+//! `sph scenes --show NAME` prints one, to copy and edit.
 //!
 //! ```toml
 //! name = "my_tank"
@@ -132,17 +133,26 @@ pub enum SceneError {
     Params { scene: String, source: ParamError },
 }
 
-/// Names of the built-in scenes, the default first.
-pub const BUILTIN_NAMES: [&str; 4] = ["dam_break", "still_water", "drop", "original"];
-
-/// The built-in scenes' TOML files (`scenes/` at the top of the repository), in the order of
-/// [`BUILTIN_NAMES`]; embedded, so that a binary needs no file beside it.
+/// The built-in scenes' TOML files (`scenes/` at the top of the repository), the default
+/// first; embedded, so that a binary needs no file beside it. A scene added here is known to
+/// `sph scenes`, `sph run NAME` and the viewer's number keys.
 const BUILTIN_FILES: [(&str, &str); 4] = [
     ("dam_break", include_str!("../../../scenes/dam_break.toml")),
     ("still_water", include_str!("../../../scenes/still_water.toml")),
     ("drop", include_str!("../../../scenes/drop.toml")),
     ("original", include_str!("../../../scenes/original.toml")),
 ];
+
+/// Names of the built-in scenes, the default first.
+pub const BUILTIN_NAMES: [&str; BUILTIN_FILES.len()] = {
+    let mut names = [""; BUILTIN_FILES.len()];
+    let mut i = 0;
+    while i < names.len() {
+        names[i] = BUILTIN_FILES[i].0;
+        i += 1;
+    }
+    names
+};
 
 /// Deterministic per-lattice-site noise in [−1, 1) (SplitMix64 of seed and site).
 fn site_noise(seed: u64, site: u64, axis: u64) -> f32 {
@@ -157,104 +167,19 @@ fn site_noise(seed: u64, site: u64, axis: u64) -> f32 {
 }
 
 impl Scene {
-    /// A built-in scene by name.
+    /// A built-in scene by name (see [`BUILTIN_NAMES`]).
     pub fn builtin(name: &str) -> Result<Scene, SceneError> {
-        let g = Vec3::new(0.0, -9.81, 0.0);
-        let scene = match name {
-            "dam_break" => {
-                // Martin & Moyce (1952): a column a wide and 2a tall (n² = 2) released along a
-                // tank 8a long; quasi-2D, 6 layers between two walls. a = 20 Δx.
-                let a = 0.1;
-                let dx = a / 20.0;
-                Scene {
-                    name: name.into(),
-                    description: "Martin & Moyce dam break: a 0.1 m × 0.2 m column collapses along a 0.8 m tank (quasi-2D)".into(),
-                    params: SimParams {
-                        spacing: dx,
-                        h: 2.0 * dx,
-                        stiffness: SimParams::stiffness_for_height(g, 2.0 * a),
-                        viscosity: 0.05,
-                        box_max: Vec3::new(8.0 * a, 3.0 * a, 6.0 * dx),
-                        ..SimParams::default()
-                    },
-                    blocks: vec![Block { min: Vec3::ZERO, max: Vec3::new(a, 2.0 * a, 6.0 * dx), velocity: Vec3::ZERO }],
-                    spheres: vec![],
-                    jitter: DEFAULT_JITTER,
-                    seed: 1,
-                }
-            }
-            "still_water" => {
-                let dx = 0.005;
-                let depth = 0.1;
-                Scene {
-                    name: name.into(),
-                    description: "A pool 0.1 m deep at rest in a 0.2 m × 0.2 m × 0.1 m box (hydrostatic pressure)".into(),
-                    params: SimParams {
-                        spacing: dx,
-                        h: 2.0 * dx,
-                        stiffness: SimParams::stiffness_for_height(g, depth),
-                        viscosity: 0.05,
-                        box_max: Vec3::new(0.2, 0.2, 0.1),
-                        ..SimParams::default()
-                    },
-                    blocks: vec![Block { min: Vec3::ZERO, max: Vec3::new(0.2, depth, 0.1), velocity: Vec3::ZERO }],
-                    spheres: vec![],
-                    jitter: DEFAULT_JITTER,
-                    seed: 1,
-                }
-            }
-            "drop" => {
-                let dx = 0.006;
-                Scene {
-                    name: name.into(),
-                    description: "A ball of water falls into a pool in a 0.3 m cube".into(),
-                    params: SimParams {
-                        spacing: dx,
-                        h: 2.0 * dx,
-                        stiffness: SimParams::stiffness_for_height(g, 0.25),
-                        viscosity: 0.05,
-                        box_max: Vec3::splat(0.3),
-                        ..SimParams::default()
-                    },
-                    blocks: vec![Block {
-                        min: Vec3::ZERO,
-                        max: Vec3::new(0.3, 0.08, 0.3),
-                        velocity: Vec3::ZERO,
-                    }],
-                    spheres: vec![Sphere {
-                        center: Vec3::new(0.15, 0.2, 0.15),
-                        radius: 0.05,
-                        velocity: Vec3::new(0.0, -0.5, 0.0),
-                    }],
-                    jitter: DEFAULT_JITTER,
-                    seed: 1,
-                }
-            }
-            "original" => {
-                let dx = 0.008;
-                Scene {
-                    name: name.into(),
-                    description: "The original program's scene: a slab of liquid in a cube and two balls falling onto it".into(),
-                    params: SimParams {
-                        spacing: dx,
-                        h: 2.0 * dx,
-                        stiffness: SimParams::stiffness_for_height(g, 0.4),
-                        viscosity: 0.05,
-                        box_max: Vec3::splat(0.4),
-                        ..SimParams::default()
-                    },
-                    blocks: vec![Block { min: Vec3::ZERO, max: Vec3::new(0.4, 0.06, 0.4), velocity: Vec3::ZERO }],
-                    spheres: vec![
-                        Sphere { center: Vec3::new(0.13, 0.22, 0.2), radius: 0.06, velocity: Vec3::ZERO },
-                        Sphere { center: Vec3::new(0.27, 0.32, 0.21), radius: 0.06, velocity: Vec3::ZERO },
-                    ],
-                    jitter: DEFAULT_JITTER,
-                    seed: 1,
-                }
-            }
-            _ => return Err(SceneError::UnknownBuiltin(name.into())),
-        };
-        Ok(scene)
+        let text = Scene::builtin_toml(name)?;
+        Scene::from_toml(text, &Path::new("scenes").join(format!("{name}.toml")))
+    }
+
+    /// The TOML file of a built-in scene, comments and all: a start for a scene of one's own.
+    pub fn builtin_toml(name: &str) -> Result<&'static str, SceneError> {
+        BUILTIN_FILES
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, text)| *text)
+            .ok_or_else(|| SceneError::UnknownBuiltin(name.into()))
     }
 
     /// Parses a scene from TOML text; `path` names the source in errors.
@@ -498,26 +423,27 @@ mod tests {
         })
     }
 
+    /// The fingerprints of the scenes as Rust code built them, before they became the files
+    /// of `scenes/` (commit 33491d9 checked the files against that code): a built-in scene
+    /// keeps its particles, bit for bit, and its parameters.
     #[test]
-    fn the_scene_files_build_exactly_the_builtins() {
-        for ((name, text), builtin) in BUILTIN_FILES.iter().zip(BUILTIN_NAMES) {
-            assert_eq!(*name, builtin);
-            let file = Scene::from_toml(text, Path::new(name)).unwrap();
-            let rust = Scene::builtin(name).unwrap();
-            assert_eq!(file, rust, "{name}");
-            let bits = |s: &Scene| -> Vec<[u32; 6]> {
-                s.particles()
-                    .unwrap()
-                    .iter()
-                    .map(|q| {
-                        let (p, v) = (q.pos.to_array(), q.vel.to_array());
-                        [p[0], p[1], p[2], v[0], v[1], v[2]].map(f32::to_bits)
-                    })
-                    .collect()
-            };
-            assert_eq!(bits(&file), bits(&rust), "{name}: particles");
-            println!("{name}: fingerprint {:#018x}", fingerprint(&file));
+    fn the_builtins_are_the_scenes_they_were() {
+        let pinned = [
+            ("dam_break", 0x1eaa_3999_8571_dbce),
+            ("still_water", 0xcd3c_0506_6dbf_99e1),
+            ("drop", 0x2179_a6a0_eb64_e207),
+            ("original", 0x9401_538b_7aef_0e7f),
+        ];
+        assert_eq!(pinned.map(|(n, _)| n), BUILTIN_NAMES);
+        for (name, fingerprint_then) in pinned {
+            let s = Scene::builtin(name).unwrap();
+            assert_eq!(s.name, name);
+            assert_eq!(fingerprint(&s), fingerprint_then, "{name}");
         }
+        assert!(matches!(
+            Scene::builtin_toml("nope"),
+            Err(SceneError::UnknownBuiltin(_))
+        ));
     }
 
     #[test]
