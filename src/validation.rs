@@ -1,7 +1,5 @@
 //! Reference data and measures from `../shared/VALIDATION.md`.
 
-use glam::Vec3;
-
 /// Martin & Moyce (1952), n² = 2: surge front Z = x/a against T = n t √(g/a).
 pub const MARTIN_MOYCE_FRONT: [(f64, f64); 15] = [
     (0.41, 1.11),
@@ -55,38 +53,8 @@ pub const KOSHIZUKA_OKA_FRONT: [(f64, f64); 9] = [
     (3.096, 3.624),
 ];
 
-/// The surge front: the 99.5th percentile of x − x_wall among particles with ≥ 5 neighbours
-/// (so a lone droplet ahead of the fluid does not count).
-pub fn surge_front(pos: &[Vec3], neighbours: &[u32], x_wall: f32) -> f32 {
-    let mut xs: Vec<f32> = pos
-        .iter()
-        .zip(neighbours)
-        .filter(|(_, &n)| n >= 5)
-        .map(|(p, _)| p.x - x_wall)
-        .collect();
-    if xs.is_empty() {
-        return 0.0;
-    }
-    xs.sort_by(f32::total_cmp);
-    let k = ((xs.len() as f64 * 0.995).ceil() as usize).clamp(1, xs.len()) - 1;
-    xs[k]
-}
-
-/// Residual column height at the wall: the highest particle with ≥ 5 neighbours within
-/// `width` of the wall.
-pub fn column_height(
-    pos: &[Vec3],
-    neighbours: &[u32],
-    x_wall: f32,
-    y_floor: f32,
-    width: f32,
-) -> f32 {
-    pos.iter()
-        .zip(neighbours)
-        .filter(|(p, &n)| n >= 5 && p.x - x_wall < width)
-        .map(|(p, _)| p.y - y_floor)
-        .fold(0.0, f32::max)
-}
+/// The surge front and the residual column height, measured as `sph run` measures its frames.
+pub use sph_core::measures::{column_height, surge_front};
 
 /// Linear interpolation in a table sorted by its first column (clamped at the ends).
 pub fn interpolate(table: &[(f64, f64)], x: f64) -> f64 {
@@ -233,13 +201,7 @@ pub mod column {
     impl Hydrostatics {
         /// Measures a snapshot of the column.
         pub fn measure(snap: &ParticleSnapshot, params: &SimParams) -> Self {
-            let surface = snap
-                .pos
-                .iter()
-                .zip(&snap.neighbours)
-                .filter(|(_, &n)| n >= 5)
-                .map(|(p, _)| p.y)
-                .fold(0.0, f32::max)
+            let surface = sph_core::measures::fluid_height(&snap.pos, &snap.neighbours, 0.0)
                 + 0.5 * params.spacing;
             let (mut depth, mut p, mut rho) = (vec![], vec![], vec![]);
             for i in 0..snap.pos.len() {
@@ -274,6 +236,7 @@ pub mod column {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec3;
 
     #[test]
     fn front_comparison_recovers_a_known_shift_and_error() {

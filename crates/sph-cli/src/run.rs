@@ -10,6 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use sph_core::diagnostics::Diagnostics;
 use sph_core::io::atomic_write;
+use sph_core::measures;
 use sph_core::reference::ParticleSnapshot;
 use sph_core::scene::Scene;
 use sph_core::{Formulation, SimParams};
@@ -234,10 +235,10 @@ struct FrameRecord {
     v_max: f32,
     /// \[kg/m³\]
     density_max: f32,
-    /// Surge front: the 99.5th percentile of x − box_min.x over the particles with at least 5
-    /// neighbours (VALIDATION.md's measure, sprays left out) \[m\].
+    /// Surge front: how far the fluid body reaches from the wall at box_min.x
+    /// (`sph_core::measures::surge_front`, VALIDATION.md's measure, sprays left out) \[m\].
     front_x: f32,
-    /// Highest y − box_min.y over the particles with at least 5 neighbours \[m\].
+    /// Highest y − box_min.y over the fluid body (`sph_core::measures::fluid_height`) \[m\].
     height: f32,
 }
 
@@ -249,20 +250,6 @@ impl FrameRecord {
         d: &Diagnostics,
         p: &SimParams,
     ) -> Self {
-        let mut xs: Vec<f32> = Vec::with_capacity(snap.pos.len());
-        let mut height = 0.0f32;
-        for (x, &n) in snap.pos.iter().zip(&snap.neighbours) {
-            if n >= 5 {
-                xs.push(x.x - p.box_min.x);
-                height = height.max(x.y - p.box_min.y);
-            }
-        }
-        xs.sort_by(f32::total_cmp);
-        let front_x = if xs.is_empty() {
-            0.0
-        } else {
-            xs[((xs.len() as f64 * 0.995).ceil() as usize).clamp(1, xs.len()) - 1]
-        };
         Self {
             frame,
             time_s,
@@ -270,8 +257,8 @@ impl FrameRecord {
             total_energy: d.total_energy(),
             v_max: d.v_max,
             density_max: d.density_max,
-            front_x,
-            height,
+            front_x: measures::surge_front(&snap.pos, &snap.neighbours, p.box_min.x),
+            height: measures::fluid_height(&snap.pos, &snap.neighbours, p.box_min.y),
         }
     }
 }
