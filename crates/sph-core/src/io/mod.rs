@@ -2,8 +2,11 @@
 //!
 //! - [`atomic`]: [`atomic_write`], write to a temporary file beside the target, sync, rename;
 //!   an error leaves any earlier file intact.
-//! - [`ply`]: particle files (binary little-endian PLY: `x y z vx vy vz density pressure id`)
-//!   and a PLY reader (ascii and binary little-endian).
+//! - [`ply`]: particle files (binary little-endian PLY: `x y z vx vy vz density pressure id`,
+//!   and the spacing in a one-row element `sph`) and a PLY reader (ascii and binary
+//!   little-endian; its header and body readers in `ply_header` and `ply_body`).
+//! - [`spacing`]: how the particles' lattice spacing travels in the particle files (as data;
+//!   as a comment in files of earlier versions).
 //! - [`obj`]: surface meshes as Wavefront OBJ (`v`, `vn`, `f a//a`) and an OBJ reader.
 //! - [`ply_mesh`]: surface meshes as binary little-endian PLY (`x y z nx ny nz`, face lists).
 //! - [`vtk`]: particle files as binary legacy VTK (POLYDATA points, velocity, density,
@@ -13,7 +16,12 @@
 pub mod atomic;
 pub mod obj;
 pub mod ply;
+mod ply_body;
+mod ply_header;
 pub mod ply_mesh;
+pub mod spacing;
+#[cfg(test)]
+mod test_fixtures;
 pub mod vtk;
 pub mod xyz;
 
@@ -21,7 +29,7 @@ pub use atomic::{atomic_write, stale_temporaries, WriteError};
 pub use obj::{read_obj, read_obj_file, write_obj, write_obj_file, ObjError};
 pub use ply::{
     read_particles, read_particles_file, write_particles, write_particles_file, ParticleFields,
-    PlyError, PlyParticles,
+    PlyError, PlyParticles, RUN_ELEMENT,
 };
 pub use ply_mesh::{write_mesh_ply, write_mesh_ply_file};
 pub use vtk::{

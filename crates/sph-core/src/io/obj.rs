@@ -170,16 +170,11 @@ pub fn read_obj_file(path: &Path) -> Result<Mesh, ObjError> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_fixtures::{lattice_mesh, scratch};
     use super::*;
-    use crate::surface::{reconstruct, SurfaceParams};
 
     fn droplet_mesh() -> Mesh {
-        let dx = 0.01;
-        let pos: Vec<Vec3> = (0..343)
-            .map(|i| Vec3::new((i % 7) as f32, (i / 7 % 7) as f32, (i / 49) as f32) * dx)
-            .filter(|p| p.distance(Vec3::splat(0.03)) < 0.032)
-            .collect();
-        reconstruct(&pos, dx, &SurfaceParams::default()).unwrap()
+        lattice_mesh(7, |p| p.distance(Vec3::splat(0.03)) < 0.032)
     }
 
     #[test]
@@ -200,8 +195,7 @@ mod tests {
     #[test]
     fn obj_file_is_written_atomically_and_read_back() {
         let m = droplet_mesh();
-        let dir = std::env::temp_dir().join(format!("sph-obj-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch("obj");
         let path = dir.join("000.obj");
         write_obj_file(&path, &Mesh::default(), &[]).unwrap();
         write_obj_file(&path, &m, &[]).unwrap();

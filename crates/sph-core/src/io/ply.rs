@@ -1,19 +1,27 @@
 //! PLY particle files.
 //!
-//! Written as `binary_little_endian 1.0` with one `vertex` element whose properties are
+//! Written as `binary_little_endian 1.0` with a `vertex` element whose properties are
 //! `x y z vx vy vz density pressure` (float, SI units: m, m/s, kg/m³, Pa) and `id` (uint, the
-//! particle's index in its scene). ParaView, Blender and splashsurf read these files as they are.
+//! particle's index in its scene), then, where the spacing is given, a one-row element
+//! `sph` with `float spacing` (the lattice spacing Δx \[m\]; see [`RUN_ELEMENT`]). ParaView,
+//! Blender, plyfile and splashsurf read these files as they are (they take `vertex`, the
+//! first element, and pass over the rest).
 //!
 //! The reader takes `ascii` and `binary_little_endian` files with any elements; it reads the
 //! `vertex` element, needs `x y z`, and takes `vx vy vz`, `density`, `pressure` and `id` where
-//! present. Property types: `char uchar short ushort int uint float double` and their aliases
-//! `int8 uint8 int16 uint16 int32 uint32 float32 float64`; list properties are read past.
+//! present, and the spacing from an `sph` element after it (or, in files of earlier versions,
+//! from a comment, see [`super::spacing`]). Property types: `char uchar short ushort int uint
+//! float double` and their aliases `int8 uint8 int16 uint16 int32 uint32 float32 float64`;
+//! list properties are read past.
 
 use super::atomic::{atomic_write, WriteError};
+use super::ply_body::BodyReader;
+use super::ply_header::{read_header, Element, PropKind};
+use super::spacing;
 use crate::reference::ParticleSnapshot;
 use glam::Vec3;
 use std::fs::File;
-use std::io::{self, BufRead, BufReader, Read, Write};
+use std::io::{self, BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -122,6 +130,7 @@ pub struct ParticleFields<'a> {
     pub(crate) density: &'a [f32],
     pub(crate) pressure: &'a [f32],
     pub(crate) id: Option<&'a [u32]>,
+    pub(crate) spacing: Option<f32>,
 }
 
 impl<'a> ParticleFields<'a> {
@@ -155,7 +164,18 @@ impl<'a> ParticleFields<'a> {
             density,
             pressure,
             id,
+            spacing: None,
         })
+    }
+
+    /// The same particles with their lattice spacing Δx \[m\], written into the file as data
+    /// (PLY: the `sph` element; VTK: the field `spacing`), where [`PlyParticles::spacing`]
+    /// reads it back.
+    pub fn with_spacing(self, spacing: f32) -> Self {
+        Self {
+            spacing: Some(spacing),
+            ..self
+        }
     }
 
     /// Number of particles.
@@ -179,6 +199,23 @@ impl<'a> From<&'a ParticleSnapshot> for ParticleFields<'a> {
 /// Bytes per particle in the binary file: 8 floats and one uint.
 const RECORD: usize = 9 * 4;
 
+/// The one-row element after `vertex` that holds what belongs to the whole file rather than
+/// to a particle: `float spacing`, the particles' lattice spacing Δx \[m\] (the unit of
+/// `sph mesh`'s settings).
+pub const RUN_ELEMENT: &str = "sph";
+
+/// The first lines of a binary little-endian PLY header: the format, a comment saying what
+/// the file holds, and `comments`, one `comment` line each (line breaks in one become spaces).
+pub(super) fn binary_preamble(what: &str, comments: &[&str]) -> String {
+    let mut header = format!("ply\nformat binary_little_endian 1.0\ncomment {what}\n");
+    for c in comments {
+        header.push_str("comment ");
+        header.push_str(&c.replace(['\r', '\n'], " "));
+        header.push('\n');
+    }
+    header
+}
+
 /// Writes particles as binary little-endian PLY. Each of `comments` becomes one `comment`
 /// header line (line breaks in it are replaced by spaces).
 pub fn write_particles<W: Write>(
@@ -186,21 +223,31 @@ pub fn write_particles<W: Write>(
     p: &ParticleFields,
     comments: &[&str],
 ) -> io::Result<()> {
-    let mut header = String::from("ply\nformat binary_little_endian 1.0\n");
-    header.push_str(
-        "comment sph particles: x y z [m], vx vy vz [m/s], density [kg/m^3], pressure [Pa], id\n",
+    let mut header = binary_preamble(
+        "sph particles: x y z [m], vx vy vz [m/s], density [kg/m^3], pressure [Pa], id",
+        comments,
     );
-    for c in comments {
-        header.push_str("comment ");
-        header.push_str(&c.replace(['\r', '\n'], " "));
-        header.push('\n');
-    }
     header.push_str(&format!("element vertex {}\n", p.len()));
     for name in ["x", "y", "z", "vx", "vy", "vz", "density", "pressure"] {
         header.push_str(&format!("property float {name}\n"));
     }
-    header.push_str("property uint id\nend_header\n");
+    header.push_str("property uint id\n");
+    if p.spacing.is_some() {
+        header.push_str(&format!(
+            "element {RUN_ELEMENT} 1\nproperty float spacing\n"
+        ));
+    }
+    header.push_str("end_header\n");
     w.write_all(header.as_bytes())?;
+    write_records(w, p)?;
+    match p.spacing {
+        Some(s) => w.write_all(&s.to_le_bytes()),
+        None => Ok(()),
+    }
+}
+
+/// The vertex element's body: one [`RECORD`] per particle.
+fn write_records<W: Write>(w: &mut W, p: &ParticleFields) -> io::Result<()> {
     let mut buf = Vec::with_capacity(RECORD * p.len().min(1 << 16));
     for i in 0..p.len() {
         let id = p.id.map_or(i as u32, |ids| ids[i]);
@@ -243,6 +290,10 @@ pub struct PlyParticles {
     pub pressure: Option<Vec<f32>>,
     /// Ids (`id`).
     pub id: Option<Vec<u32>>,
+    /// The particles' lattice spacing Δx \[m\] where the file holds it (PLY: the
+    /// [`RUN_ELEMENT`] element; VTK: the field `spacing`; files of earlier versions: the
+    /// comment `spacing … m`, see [`super::spacing`]).
+    pub spacing: Option<f32>,
     /// The header's comment lines, without the word `comment`.
     pub comments: Vec<String>,
 }
@@ -257,113 +308,6 @@ impl PlyParticles {
     pub fn is_empty(&self) -> bool {
         self.pos.is_empty()
     }
-}
-
-/// A PLY scalar type.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Scalar {
-    I8,
-    U8,
-    I16,
-    U16,
-    I32,
-    U32,
-    F32,
-    F64,
-}
-
-impl Scalar {
-    fn parse(name: &str) -> Option<Scalar> {
-        Some(match name {
-            "char" | "int8" => Scalar::I8,
-            "uchar" | "uint8" => Scalar::U8,
-            "short" | "int16" => Scalar::I16,
-            "ushort" | "uint16" => Scalar::U16,
-            "int" | "int32" => Scalar::I32,
-            "uint" | "uint32" => Scalar::U32,
-            "float" | "float32" => Scalar::F32,
-            "double" | "float64" => Scalar::F64,
-            _ => return None,
-        })
-    }
-
-    fn size(self) -> usize {
-        match self {
-            Scalar::I8 | Scalar::U8 => 1,
-            Scalar::I16 | Scalar::U16 => 2,
-            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
-            Scalar::F64 => 8,
-        }
-    }
-
-    fn is_integer(self) -> bool {
-        !matches!(self, Scalar::F32 | Scalar::F64)
-    }
-
-    /// Decodes little-endian bytes (exactly `size()` of them).
-    fn decode(self, b: &[u8]) -> f64 {
-        match self {
-            Scalar::I8 => b[0] as i8 as f64,
-            Scalar::U8 => b[0] as f64,
-            Scalar::I16 => i16::from_le_bytes([b[0], b[1]]) as f64,
-            Scalar::U16 => u16::from_le_bytes([b[0], b[1]]) as f64,
-            Scalar::I32 => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-            Scalar::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-            Scalar::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-            Scalar::F64 => f64::from_le_bytes(b[..8].try_into().expect("8 bytes")),
-        }
-    }
-
-    /// Parses an ascii token.
-    fn parse_token(self, t: &str) -> Result<f64, String> {
-        let range = |lo: i64, hi: i64| -> Result<f64, String> {
-            let v: i64 = t.parse().map_err(|_| format!("`{t}` is not an integer"))?;
-            if v < lo || v > hi {
-                return Err(format!("{v} is outside the type's range {lo}..={hi}"));
-            }
-            Ok(v as f64)
-        };
-        match self {
-            Scalar::I8 => range(i8::MIN as i64, i8::MAX as i64),
-            Scalar::U8 => range(0, u8::MAX as i64),
-            Scalar::I16 => range(i16::MIN as i64, i16::MAX as i64),
-            Scalar::U16 => range(0, u16::MAX as i64),
-            Scalar::I32 => range(i32::MIN as i64, i32::MAX as i64),
-            Scalar::U32 => range(0, u32::MAX as i64),
-            Scalar::F32 | Scalar::F64 => t.parse().map_err(|_| format!("`{t}` is not a number")),
-        }
-    }
-}
-
-#[derive(Clone, Debug)]
-enum PropKind {
-    Scalar(Scalar),
-    List { count: Scalar, item: Scalar },
-}
-
-#[derive(Clone, Debug)]
-struct Property {
-    name: String,
-    kind: PropKind,
-}
-
-#[derive(Clone, Debug)]
-struct Element {
-    name: String,
-    count: u64,
-    props: Vec<Property>,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Format {
-    Ascii,
-    BinaryLe,
-}
-
-struct Header {
-    format: Format,
-    elements: Vec<Element>,
-    comments: Vec<String>,
 }
 
 /// Where a vertex property's value goes.
@@ -388,276 +332,156 @@ const SLOTS: [(&str, Slot); 9] = [
     ("id", Slot::Id),
 ];
 
-fn read_header<R: BufRead>(r: &mut R) -> Result<Header, PlyError> {
-    let mut line_no = 0usize;
-    let mut next_line = |r: &mut R| -> Result<Option<String>, PlyError> {
-        let mut buf = Vec::new();
-        if r.take(4096).read_until(b'\n', &mut buf)? == 0 {
-            return Ok(None);
-        }
-        line_no += 1;
-        if buf.last() != Some(&b'\n') && buf.len() >= 4096 {
-            return Err(PlyError::Header {
-                line: line_no,
-                message: "line longer than 4096 bytes".into(),
-            });
-        }
-        let s = String::from_utf8(buf).map_err(|_| PlyError::Header {
-            line: line_no,
-            message: "not UTF-8 text".into(),
-        })?;
-        Ok(Some(s.trim_end_matches(['\n', '\r']).to_owned()))
-    };
-    let first = next_line(r).map_err(|e| match e {
-        PlyError::Header { .. } => PlyError::NotPly {
-            found: "(binary data)".into(),
-        },
-        e => e,
-    })?;
-    match first.as_deref() {
-        Some(l) if l.trim() == "ply" => {}
-        other => {
-            return Err(PlyError::NotPly {
-                found: other.unwrap_or("").chars().take(40).collect(),
-            })
-        }
-    }
-    let mut format = None;
-    let mut elements: Vec<Element> = Vec::new();
-    let mut comments = Vec::new();
-    let mut line = 1;
-    loop {
-        let Some(text) = next_line(r)? else {
-            return Err(PlyError::Header {
-                line: line + 1,
-                message: "the file ends before `end_header`".into(),
-            });
-        };
-        line += 1;
-        let bad = |message: String| PlyError::Header { line, message };
-        let words: Vec<&str> = text.split_whitespace().collect();
-        match words.as_slice() {
-            [] => {}
-            ["comment", ..] | ["obj_info", ..] => {
-                if words[0] == "comment" {
-                    comments.push(text.trim_start()["comment".len()..].trim().to_owned());
-                }
-            }
-            ["format", f, version] => {
-                if format.is_some() {
-                    return Err(bad("a second `format` line".into()));
-                }
-                if *version != "1.0" {
-                    return Err(bad(format!("PLY version `{version}` (expected 1.0)")));
-                }
-                format = Some(match *f {
-                    "ascii" => Format::Ascii,
-                    "binary_little_endian" => Format::BinaryLe,
-                    other => return Err(PlyError::UnsupportedFormat(other.into())),
-                });
-            }
-            ["format", ..] => {
-                return Err(bad(format!(
-                    "expected `format <ascii|binary_little_endian> 1.0`, found `{text}`"
-                )))
-            }
-            ["element", name, count] => {
-                let count: u64 = count.parse().map_err(|_| {
-                    bad(format!(
-                        "element `{name}`: count `{count}` is not a non-negative integer"
-                    ))
-                })?;
-                if elements.iter().any(|e| e.name == *name) {
-                    return Err(bad(format!("a second element named `{name}`")));
-                }
-                elements.push(Element {
-                    name: (*name).into(),
-                    count,
-                    props: Vec::new(),
-                });
-            }
-            ["element", ..] => {
-                return Err(bad(format!(
-                    "expected `element <name> <count>`, found `{text}`"
-                )))
-            }
-            ["property", rest @ ..] => {
-                let Some(el) = elements.last_mut() else {
-                    return Err(bad("a property before any `element` line".into()));
-                };
-                let ty = |name: &str| {
-                    Scalar::parse(name).ok_or_else(|| PlyError::UnknownType {
-                        line,
-                        name: name.into(),
-                    })
-                };
-                let (kind, name) = match rest {
-                    ["list", count, item, name] => {
-                        let count = ty(count)?;
-                        if !count.is_integer() {
-                            return Err(bad(format!(
-                                "list `{name}`: the count type must be an integer type"
-                            )));
-                        }
-                        (
-                            PropKind::List {
-                                count,
-                                item: ty(item)?,
-                            },
-                            *name,
-                        )
-                    }
-                    [t, name] if *t != "list" => (PropKind::Scalar(ty(t)?), *name),
-                    _ => {
-                        return Err(bad(format!(
-                            "expected `property <type> <name>` or `property list <count type> <item type> <name>`, found `{text}`"
-                        )))
-                    }
-                };
-                if el.props.iter().any(|p| p.name == name) {
-                    return Err(bad(format!(
-                        "element `{}` has a second property `{name}`",
-                        el.name
-                    )));
-                }
-                el.props.push(Property {
-                    name: name.into(),
-                    kind,
-                });
-            }
-            ["end_header"] => break,
-            _ => return Err(bad(format!("unexpected header line `{text}`"))),
-        }
-    }
-    let format = format.ok_or(PlyError::Header {
-        line,
-        message: "no `format` line before `end_header`".into(),
-    })?;
-    Ok(Header {
-        format,
-        elements,
-        comments,
-    })
+/// Which of the vertex element's properties go where.
+struct VertexLayout {
+    /// Per property, in the element's order: its slot, or `None` to pass it over.
+    slots: Vec<Option<Slot>>,
+    /// Per entry of [`SLOTS`]: whether the element has it.
+    seen: [bool; SLOTS.len()],
 }
 
-/// Reads one instance of an element, giving each scalar property's value to `sink`
-/// (list properties are read past). `tokens` holds the current ascii line.
-struct BodyReader<R> {
-    r: R,
-    format: Format,
-    line: String,
-    bytes: [u8; 8],
+impl VertexLayout {
+    /// Maps the properties; refuses a vertex element without `x y z`, with part of
+    /// `vx vy vz`, or with a list where a known property should be.
+    fn of(vertex: &Element) -> Result<Self, PlyError> {
+        let mut slots = Vec::with_capacity(vertex.props.len());
+        let mut seen = [false; SLOTS.len()];
+        for p in &vertex.props {
+            let slot = SLOTS.iter().position(|(n, _)| *n == p.name);
+            if let (Some(_), PropKind::List { .. }) = (slot, &p.kind) {
+                return Err(PlyError::BadValue {
+                    element: "vertex".into(),
+                    index: 0,
+                    property: p.name.clone(),
+                    message: "declared as a list; a scalar is expected".into(),
+                });
+            }
+            if let Some(s) = slot {
+                seen[s] = true;
+            }
+            slots.push(slot.map(|s| SLOTS[s].1));
+        }
+        for (k, name) in ["x", "y", "z"].into_iter().enumerate() {
+            if !seen[k] {
+                return Err(PlyError::MissingProperty(name));
+            }
+        }
+        if seen[3] || seen[4] || seen[5] {
+            if let Some(k) = (3..6).find(|&k| !seen[k]) {
+                return Err(PlyError::MissingProperty(SLOTS[k].0));
+            }
+        }
+        Ok(Self { slots, seen })
+    }
+
+    /// Empty arrays for `n` particles: those of the properties the element has.
+    fn arrays(&self, n: u64, comments: Vec<String>) -> PlyParticles {
+        let cap = n.min(1 << 20) as usize;
+        PlyParticles {
+            pos: Vec::with_capacity(cap),
+            vel: self.seen[3].then(|| Vec::with_capacity(cap)),
+            density: self.seen[6].then(|| Vec::with_capacity(cap)),
+            pressure: self.seen[7].then(|| Vec::with_capacity(cap)),
+            id: self.seen[8].then(|| Vec::with_capacity(cap)),
+            spacing: None,
+            comments,
+        }
+    }
 }
 
-impl<R: BufRead> BodyReader<R> {
-    fn instance(
-        &mut self,
-        el: &Element,
-        index: u64,
-        mut sink: impl FnMut(usize, f64) -> Result<(), PlyError>,
-    ) -> Result<(), PlyError> {
-        let truncated = || PlyError::Truncated {
-            element: el.name.clone(),
-            index,
-            count: el.count,
-        };
-        let bad = |p: &Property, message: String| PlyError::BadValue {
-            element: el.name.clone(),
-            index,
-            property: p.name.clone(),
-            message,
-        };
-        match self.format {
-            Format::BinaryLe => {
-                for (k, p) in el.props.iter().enumerate() {
-                    match p.kind {
-                        PropKind::Scalar(t) => {
-                            let v = self.read_binary(t).map_err(|e| match e {
-                                PlyError::Io(e) if e.kind() == io::ErrorKind::UnexpectedEof => {
-                                    truncated()
-                                }
-                                e => e,
-                            })?;
-                            sink(k, v)?;
-                        }
-                        PropKind::List { count, item } => {
-                            let n = self.read_binary(count).map_err(|_| truncated())?;
-                            if n < 0.0 {
-                                return Err(bad(p, format!("negative list length {n}")));
-                            }
-                            let skip = n as u64 * item.size() as u64;
-                            let got = io::copy(&mut (&mut self.r).take(skip), &mut io::sink())?;
-                            if got < skip {
-                                return Err(truncated());
-                            }
-                        }
-                    }
+/// A vertex's values, gathered property by property.
+#[derive(Default)]
+struct Vertex {
+    pos: [f32; 3],
+    vel: [f32; 3],
+    density: f32,
+    pressure: f32,
+    id: u32,
+}
+
+impl Vertex {
+    fn set(&mut self, slot: Slot, v: f64, index: u64) -> Result<(), PlyError> {
+        match slot {
+            Slot::Pos(a) => self.pos[a] = v as f32,
+            Slot::Vel(a) => self.vel[a] = v as f32,
+            Slot::Density => self.density = v as f32,
+            Slot::Pressure => self.pressure = v as f32,
+            Slot::Id => {
+                if !(v >= 0.0 && v <= u32::MAX as f64 && v.fract() == 0.0) {
+                    return Err(PlyError::BadValue {
+                        element: "vertex".into(),
+                        index,
+                        property: "id".into(),
+                        message: format!("{v} is not an integer in 0..=4294967295"),
+                    });
                 }
-            }
-            Format::Ascii => {
-                let line = loop {
-                    self.line.clear();
-                    if self.r.read_line(&mut self.line)? == 0 {
-                        return Err(truncated());
-                    }
-                    if !self.line.trim().is_empty() {
-                        break std::mem::take(&mut self.line);
-                    }
-                };
-                let mut tokens = line.split_whitespace();
-                let mut used = 0usize;
-                let mut expected = 0usize;
-                let count_err = |expected: usize, found: usize| PlyError::WrongValueCount {
-                    element: el.name.clone(),
-                    index,
-                    expected,
-                    found,
-                };
-                for (k, p) in el.props.iter().enumerate() {
-                    let (t, is_list_count) = match p.kind {
-                        PropKind::Scalar(t) => (t, false),
-                        PropKind::List { count, .. } => (count, true),
-                    };
-                    expected += 1;
-                    let Some(tok) = tokens.next() else {
-                        return Err(count_err(expected + el.props.len() - k - 1, used));
-                    };
-                    used += 1;
-                    let v = t.parse_token(tok).map_err(|m| bad(p, m))?;
-                    if is_list_count {
-                        let PropKind::List { item, .. } = p.kind else {
-                            unreachable!()
-                        };
-                        if v < 0.0 {
-                            return Err(bad(p, format!("negative list length {v}")));
-                        }
-                        for _ in 0..v as u64 {
-                            expected += 1;
-                            let Some(tok) = tokens.next() else {
-                                return Err(count_err(expected, used));
-                            };
-                            used += 1;
-                            item.parse_token(tok).map_err(|m| bad(p, m))?;
-                        }
-                    } else {
-                        sink(k, v)?;
-                    }
-                }
-                let extra = tokens.count();
-                if extra > 0 {
-                    return Err(count_err(expected, used + extra));
-                }
-                self.line = line;
+                self.id = v as u32;
             }
         }
         Ok(())
     }
 
-    fn read_binary(&mut self, t: Scalar) -> Result<f64, PlyError> {
-        let b = &mut self.bytes[..t.size()];
-        self.r.read_exact(b)?;
-        Ok(t.decode(b))
+    fn push_to(&self, out: &mut PlyParticles) {
+        out.pos.push(Vec3::from_array(self.pos));
+        if let Some(v) = out.vel.as_mut() {
+            v.push(Vec3::from_array(self.vel));
+        }
+        if let Some(v) = out.density.as_mut() {
+            v.push(self.density);
+        }
+        if let Some(v) = out.pressure.as_mut() {
+            v.push(self.pressure);
+        }
+        if let Some(v) = out.id.as_mut() {
+            v.push(self.id);
+        }
     }
+}
+
+/// Reads the vertex element's instances into `out`.
+fn read_vertices<R: BufRead>(
+    body: &mut BodyReader<R>,
+    vertex: &Element,
+    layout: &VertexLayout,
+    out: &mut PlyParticles,
+) -> Result<(), PlyError> {
+    for index in 0..vertex.count {
+        let mut v = Vertex::default();
+        body.instance(vertex, index, |k, value| match layout.slots[k] {
+            Some(slot) => v.set(slot, value, index),
+            None => Ok(()),
+        })?;
+        v.push_to(out);
+    }
+    Ok(())
+}
+
+/// The spacing in the [`RUN_ELEMENT`] element among `after` (the elements after `vertex`,
+/// read past up to it); `None` where there is no such element or no positive, finite value.
+fn read_run_spacing<R: BufRead>(
+    body: &mut BodyReader<R>,
+    after: &[Element],
+) -> Result<Option<f32>, PlyError> {
+    let Some(at) = after.iter().position(|e| e.name == RUN_ELEMENT) else {
+        return Ok(None);
+    };
+    for el in &after[..at] {
+        body.skip(el)?;
+    }
+    let run = &after[at];
+    let Some(k) = run.props.iter().position(|p| p.name == "spacing") else {
+        return Ok(None);
+    };
+    let mut value = None;
+    if run.count > 0 {
+        body.instance(run, 0, |j, v| {
+            if j == k {
+                value = Some(v as f32);
+            }
+            Ok(())
+        })?;
+    }
+    Ok(value.filter(|s| spacing::plausible(*s)))
 }
 
 /// Reads particles from a PLY stream (see the module documentation for what is accepted).
@@ -669,94 +493,17 @@ pub fn read_particles<R: BufRead>(mut r: R) -> Result<PlyParticles, PlyError> {
         .position(|e| e.name == "vertex")
         .ok_or(PlyError::NoVertexElement)?;
     let vertex = &header.elements[vi];
-    // Map each vertex property to where its value goes.
-    let mut slots = Vec::with_capacity(vertex.props.len());
-    let mut seen = [false; SLOTS.len()];
-    for p in &vertex.props {
-        let slot = SLOTS.iter().position(|(n, _)| *n == p.name);
-        if let (Some(_), PropKind::List { .. }) = (slot, &p.kind) {
-            return Err(PlyError::BadValue {
-                element: "vertex".into(),
-                index: 0,
-                property: p.name.clone(),
-                message: "declared as a list; a scalar is expected".into(),
-            });
-        }
-        if let Some(s) = slot {
-            seen[s] = true;
-        }
-        slots.push(slot.map(|s| SLOTS[s].1));
-    }
-    for (k, name) in ["x", "y", "z"].into_iter().enumerate() {
-        if !seen[k] {
-            return Err(PlyError::MissingProperty(name));
-        }
-    }
-    let has_vel = seen[3] || seen[4] || seen[5];
-    if has_vel {
-        if let Some(k) = (3..6).find(|&k| !seen[k]) {
-            return Err(PlyError::MissingProperty(SLOTS[k].0));
-        }
-    }
-    let n = vertex.count;
-    let cap = n.min(1 << 20) as usize;
-    let mut out = PlyParticles {
-        pos: Vec::with_capacity(cap),
-        vel: has_vel.then(|| Vec::with_capacity(cap)),
-        density: seen[6].then(|| Vec::with_capacity(cap)),
-        pressure: seen[7].then(|| Vec::with_capacity(cap)),
-        id: seen[8].then(|| Vec::with_capacity(cap)),
-        comments: header.comments.clone(),
-    };
-    let mut body = BodyReader {
-        r,
-        format: header.format,
-        line: String::new(),
-        bytes: [0; 8],
-    };
+    let layout = VertexLayout::of(vertex)?;
+    let mut out = layout.arrays(vertex.count, header.comments);
+    let mut body = BodyReader::new(r, header.format);
     for el in &header.elements[..vi] {
-        for index in 0..el.count {
-            body.instance(el, index, |_, _| Ok(()))?;
-        }
+        body.skip(el)?;
     }
-    for index in 0..n {
-        let (mut pos, mut vel) = ([0f32; 3], [0f32; 3]);
-        let (mut density, mut pressure, mut id) = (0f32, 0f32, 0u32);
-        body.instance(vertex, index, |k, v| {
-            match slots[k] {
-                Some(Slot::Pos(a)) => pos[a] = v as f32,
-                Some(Slot::Vel(a)) => vel[a] = v as f32,
-                Some(Slot::Density) => density = v as f32,
-                Some(Slot::Pressure) => pressure = v as f32,
-                Some(Slot::Id) => {
-                    if !(v >= 0.0 && v <= u32::MAX as f64 && v.fract() == 0.0) {
-                        return Err(PlyError::BadValue {
-                            element: "vertex".into(),
-                            index,
-                            property: "id".into(),
-                            message: format!("{v} is not an integer in 0..=4294967295"),
-                        });
-                    }
-                    id = v as u32;
-                }
-                None => {}
-            }
-            Ok(())
-        })?;
-        out.pos.push(Vec3::from_array(pos));
-        if let Some(v) = out.vel.as_mut() {
-            v.push(Vec3::from_array(vel));
-        }
-        if let Some(v) = out.density.as_mut() {
-            v.push(density);
-        }
-        if let Some(v) = out.pressure.as_mut() {
-            v.push(pressure);
-        }
-        if let Some(v) = out.id.as_mut() {
-            v.push(id);
-        }
-    }
+    read_vertices(&mut body, vertex, &layout, &mut out)?;
+    out.spacing = match read_run_spacing(&mut body, &header.elements[vi + 1..])? {
+        Some(s) => Some(s),
+        None => spacing::from_comments(&out.comments),
+    };
     Ok(out)
 }
 
@@ -772,22 +519,12 @@ pub fn read_particles_file(path: &Path) -> Result<PlyParticles, PlyError> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::ply_header::Scalar;
+    use super::super::test_fixtures::{sample, scratch};
     use super::*;
 
-    fn sample(n: usize) -> (Vec<Vec3>, Vec<Vec3>, Vec<f32>, Vec<f32>) {
-        let pos = (0..n)
-            .map(|i| Vec3::new(i as f32 * 0.5, -(i as f32), 1e-7 * i as f32))
-            .collect();
-        let vel = (0..n)
-            .map(|i| Vec3::new(1.0 / (i as f32 + 1.0), 3.0, f32::MIN_POSITIVE))
-            .collect();
-        let density = (0..n).map(|i| 1000.0 + i as f32 * 0.25).collect();
-        let pressure = (0..n).map(|i| i as f32 * 1e5).collect();
-        (pos, vel, density, pressure)
-    }
-
     fn written(n: usize, ids: Option<&[u32]>) -> Vec<u8> {
-        let (pos, vel, density, pressure) = sample(n);
+        let (pos, vel, density, pressure, _) = sample(n);
         let f = ParticleFields::new(&pos, &vel, &density, &pressure, ids).unwrap();
         let mut bytes = Vec::new();
         write_particles(&mut bytes, &f, &["scene test", "two\nlines"]).unwrap();
@@ -809,7 +546,7 @@ mod tests {
             + 11;
         assert_eq!(bytes.len() - header_len, n * RECORD);
         let back = read(&bytes).unwrap();
-        let (pos, vel, density, pressure) = sample(n);
+        let (pos, vel, density, pressure, _) = sample(n);
         assert_eq!(back.pos, pos);
         assert_eq!(back.vel.unwrap(), vel);
         assert_eq!(back.density.unwrap(), density);
@@ -860,8 +597,64 @@ mod tests {
     }
 
     #[test]
+    fn the_spacing_is_data_in_an_element_after_the_vertices() {
+        let (pos, vel, density, pressure, _) = sample(3);
+        let f = ParticleFields::new(&pos, &vel, &density, &pressure, None).unwrap();
+        let with_spacing = |comments: &[&str]| {
+            let mut bytes = Vec::new();
+            write_particles(&mut bytes, &f.with_spacing(0.0125), comments).unwrap();
+            bytes
+        };
+        let bytes = with_spacing(&[]);
+        let text = String::from_utf8_lossy(&bytes);
+        let header = text.split("end_header\n").next().unwrap();
+        assert!(
+            header.ends_with("property uint id\nelement sph 1\nproperty float spacing\n"),
+            "{header}"
+        );
+        assert_eq!(bytes[bytes.len() - 4..], 0.0125f32.to_le_bytes());
+        let back = read(&bytes).unwrap();
+        assert_eq!(back.spacing, Some(0.0125));
+        assert_eq!(back.pos, pos);
+        assert_eq!(back.id.unwrap(), [0, 1, 2]);
+        // No spacing given, none read; the data wins over an earlier version's comment.
+        assert_eq!(read(&written(3, None)).unwrap().spacing, None);
+        let both = with_spacing(&["spacing 0.02 m"]);
+        assert_eq!(read(&both).unwrap().spacing, Some(0.0125));
+        // Found past other elements; a cut-off value is a truncated file.
+        let ascii = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n\
+            property float y\nproperty float z\nelement face 1\n\
+            property list uchar int vertex_indices\nelement sph 1\nproperty float spacing\n\
+            end_header\n1 2 3\n3 0 0 0\n";
+        assert_eq!(
+            read(format!("{ascii}0.5\n").as_bytes()).unwrap().spacing,
+            Some(0.5)
+        );
+        assert_eq!(
+            err(ascii.as_bytes()),
+            "the file ends in sph 0 of 1 (truncated?)"
+        );
+        assert_eq!(
+            err(&bytes[..bytes.len() - 2]),
+            "the file ends in sph 0 of 1 (truncated?)"
+        );
+    }
+
+    /// Earlier versions of `sph run` noted the spacing in a comment only: their frames still
+    /// give it.
+    #[test]
+    fn files_of_earlier_versions_give_the_spacing_of_their_comment() {
+        let (pos, vel, density, pressure, _) = sample(2);
+        let f = ParticleFields::new(&pos, &vel, &density, &pressure, None).unwrap();
+        let mut old = Vec::new();
+        write_particles(&mut old, &f, &["scene dam_break", "spacing 0.005 m"]).unwrap();
+        assert!(!String::from_utf8_lossy(&old).contains("element sph"));
+        assert_eq!(read(&old).unwrap().spacing, Some(0.005));
+    }
+
+    #[test]
     fn mismatched_lengths_are_refused() {
-        let (pos, vel, density, pressure) = sample(3);
+        let (pos, vel, density, pressure, _) = sample(3);
         let e = ParticleFields::new(&pos, &vel[..2], &density, &pressure, None).unwrap_err();
         assert!(matches!(
             e,
@@ -1030,8 +823,7 @@ mod tests {
 
     #[test]
     fn file_errors_name_the_file() {
-        let dir = std::env::temp_dir().join(format!("sph-ply-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch("ply");
         let path = dir.join("bad.ply");
         std::fs::write(&path, b"ply\nformat ascii 1.0\n").unwrap();
         let e = read_particles_file(&path).unwrap_err().to_string();
@@ -1043,7 +835,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("none.ply: read error"), "{e}");
-        let (pos, vel, density, pressure) = sample(5);
+        let (pos, vel, density, pressure, _) = sample(5);
         let f = ParticleFields::new(&pos, &vel, &density, &pressure, None).unwrap();
         let good = dir.join("good.ply");
         write_particles_file(&good, &f, &[]).unwrap();

@@ -6,6 +6,7 @@
 //! outside). Blender, ParaView and MeshLab read these files as they are.
 
 use super::atomic::{atomic_write, WriteError};
+use super::ply::binary_preamble;
 use crate::surface::Mesh;
 use std::io::{self, Write};
 use std::path::Path;
@@ -16,13 +17,10 @@ const FACE: usize = 1 + 3 * 4;
 /// Writes `mesh` as binary little-endian PLY. Each of `comments` becomes one `comment` header
 /// line (line breaks in it are replaced by spaces).
 pub fn write_mesh_ply<W: Write>(w: &mut W, mesh: &Mesh, comments: &[&str]) -> io::Result<()> {
-    let mut header = String::from("ply\nformat binary_little_endian 1.0\n");
-    header.push_str("comment sph surface mesh: x y z [m], nx ny nz outward unit normal\n");
-    for c in comments {
-        header.push_str("comment ");
-        header.push_str(&c.replace(['\r', '\n'], " "));
-        header.push('\n');
-    }
+    let mut header = binary_preamble(
+        "sph surface mesh: x y z [m], nx ny nz outward unit normal",
+        comments,
+    );
     header.push_str(&format!("element vertex {}\n", mesh.positions.len()));
     for name in ["x", "y", "z", "nx", "ny", "nz"] {
         header.push_str(&format!("property float {name}\n"));
@@ -76,8 +74,8 @@ pub fn write_mesh_ply_file(path: &Path, mesh: &Mesh, comments: &[&str]) -> Resul
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_fixtures::{lattice_mesh, scratch};
     use super::*;
-    use crate::surface::{reconstruct, SurfaceParams};
     use glam::Vec3;
 
     /// An independent reader for exactly the layout written above: checks the header line by
@@ -139,12 +137,7 @@ mod tests {
     }
 
     fn mesh() -> Mesh {
-        let dx = 0.01;
-        let pos: Vec<Vec3> = (0..512)
-            .map(|i| Vec3::new((i % 8) as f32, (i / 8 % 8) as f32, (i / 64) as f32) * dx)
-            .filter(|p| p.y < 0.03 || p.x < 0.04)
-            .collect();
-        reconstruct(&pos, dx, &SurfaceParams::default()).unwrap()
+        lattice_mesh(8, |p| p.y < 0.03 || p.x < 0.04)
     }
 
     #[test]
@@ -167,8 +160,7 @@ mod tests {
     #[test]
     fn ply_mesh_file_is_written_atomically() {
         let m = mesh();
-        let dir = std::env::temp_dir().join(format!("sph-plymesh-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch("plymesh");
         let path = dir.join("mesh_0000.ply");
         write_mesh_ply_file(&path, &m, &[]).unwrap();
         assert_eq!(parse(&std::fs::read(&path).unwrap()).1, m);

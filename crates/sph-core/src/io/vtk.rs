@@ -4,10 +4,13 @@
 //! requires), `DATASET POLYDATA`: `POINTS n float`, one `VERTICES` cell per particle (so
 //! ParaView draws the points without a filter), then `POINT_DATA n` with `VECTORS velocity
 //! float` \[m/s\], `SCALARS density float` \[kg/m³\], `SCALARS pressure float` \[Pa\] and
-//! `SCALARS id unsigned_int`. The title line holds the comments, joined by `; `.
+//! `SCALARS id unsigned_int`. The title line holds the comments, joined by `; `. Where the
+//! spacing is given, the dataset's field data holds it before the points: `FIELD FieldData 1`,
+//! `spacing 1 1 float` (ParaView shows it under Field Data).
 //!
 //! [`read_vtk_particles`] reads such files back: binary POLYDATA or UNSTRUCTURED_GRID with
-//! `POINTS` as float or double, the point data above where present, other sections skipped.
+//! `POINTS` as float or double, the point data above and the field `spacing` where present,
+//! other sections and fields skipped.
 
 use super::atomic::{atomic_write, WriteError};
 use super::ply::{ParticleFields, PlyParticles};
@@ -74,8 +77,14 @@ pub fn write_vtk_particles<W: Write>(
     }
     write!(
         w,
-        "# vtk DataFile Version 3.0\n{title}\nBINARY\nDATASET POLYDATA\nPOINTS {n} float\n"
+        "# vtk DataFile Version 3.0\n{title}\nBINARY\nDATASET POLYDATA\n"
     )?;
+    if let Some(spacing) = p.spacing {
+        write!(w, "FIELD FieldData 1\nspacing 1 1 float\n")?;
+        be_floats(w, std::iter::once(spacing))?;
+        w.write_all(b"\n")?;
+    }
+    write!(w, "POINTS {n} float\n")?;
     be_floats(w, p.pos.iter().flat_map(|v| v.to_array()))?;
     if n > 0 {
         write!(w, "\nVERTICES {n} {}\n", 2 * n)?;
@@ -170,9 +179,29 @@ fn number(l: &Lines<impl BufRead>, s: Option<&str>, what: &str) -> Result<usize,
         .ok_or_else(|| l.err(format!("expected {what}")))
 }
 
-/// Reads particles from a binary legacy VTK stream (see the module documentation).
-pub fn read_vtk_particles<R: BufRead>(r: R) -> Result<PlyParticles, VtkError> {
-    let mut l = Lines { r, line: 0 };
+/// Reads the `arrays` arrays of a `FIELD` section (each `name components tuples type`, then
+/// its values); returns the value of a one-value array `spacing`, the others read past.
+fn read_field(l: &mut Lines<impl BufRead>, arrays: usize) -> Result<Option<f32>, VtkError> {
+    let mut spacing = None;
+    for _ in 0..arrays {
+        let line = l
+            .next()?
+            .ok_or_else(|| VtkError::Truncated("FIELD".into()))?;
+        let mut it = line.split_whitespace();
+        let name = it.next().unwrap_or_default().to_owned();
+        let comps = number(l, it.next(), "the field array's component count")?;
+        let tuples = number(l, it.next(), "the field array's tuple count")?;
+        let ty = it.next().unwrap_or("float").to_owned();
+        let v = l.values(&ty, comps * tuples, &name)?;
+        if name == "spacing" && v.len() == 1 {
+            spacing = Some(v[0] as f32).filter(|s| super::spacing::plausible(*s));
+        }
+    }
+    Ok(spacing)
+}
+
+/// The first three lines: the magic, the title (returned), `BINARY`.
+fn read_preamble(l: &mut Lines<impl BufRead>) -> Result<String, VtkError> {
     let magic = l.next()?.unwrap_or_default();
     if !magic.starts_with("# vtk DataFile") {
         return Err(l.err(format!(
@@ -182,16 +211,29 @@ pub fn read_vtk_particles<R: BufRead>(r: R) -> Result<PlyParticles, VtkError> {
     }
     let title = l.next()?.unwrap_or_default();
     match l.next()?.as_deref() {
-        Some("BINARY") => {}
-        Some("ASCII") => return Err(l.err("ASCII VTK files are not read; only BINARY")),
-        other => return Err(l.err(format!("expected BINARY, found {other:?}"))),
+        Some("BINARY") => Ok(title),
+        Some("ASCII") => Err(l.err("ASCII VTK files are not read; only BINARY")),
+        other => Err(l.err(format!("expected BINARY, found {other:?}"))),
     }
-    let mut out = PlyParticles {
-        comments: vec![title],
-        ..PlyParticles::default()
-    };
-    let mut points: Option<usize> = None;
-    while let Some(line) = l.next()? {
+}
+
+fn vectors(v: &[f64]) -> Vec<Vec3> {
+    v.chunks_exact(3)
+        .map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32))
+        .collect()
+}
+
+/// The particles as far as the sections read so far give them.
+struct Sections {
+    out: PlyParticles,
+    /// The point count, once `POINTS` is read.
+    points: Option<usize>,
+}
+
+impl Sections {
+    /// Reads the section that starts with `line`; false at `CELL_DATA`, past which nothing is
+    /// per particle.
+    fn read(&mut self, l: &mut Lines<impl BufRead>, line: &str) -> Result<bool, VtkError> {
         let mut it = line.split_whitespace();
         let key = it.next().unwrap_or_default().to_ascii_uppercase();
         match key.as_str() {
@@ -200,70 +242,99 @@ pub fn read_vtk_particles<R: BufRead>(r: R) -> Result<PlyParticles, VtkError> {
                 other => return Err(l.err(format!("dataset {other:?} holds no particles"))),
             },
             "POINTS" => {
-                let n = number(&l, it.next(), "the point count")?;
+                let n = number(l, it.next(), "the point count")?;
                 let ty = it.next().unwrap_or("float").to_owned();
-                let v = l.values(&ty, 3 * n, "POINTS")?;
-                out.pos = v
-                    .chunks_exact(3)
-                    .map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32))
-                    .collect();
-                points = Some(n);
+                self.out.pos = vectors(&l.values(&ty, 3 * n, "POINTS")?);
+                self.points = Some(n);
             }
             "VERTICES" | "LINES" | "POLYGONS" | "TRIANGLE_STRIPS" | "CELLS" => {
-                let _cells = number(&l, it.next(), "the cell count")?;
-                let size = number(&l, it.next(), "the cell list size")?;
+                let _cells = number(l, it.next(), "the cell count")?;
+                let size = number(l, it.next(), "the cell list size")?;
                 l.bytes(4 * size, &key)?;
             }
             "CELL_TYPES" => {
-                let n = number(&l, it.next(), "the cell count")?;
+                let n = number(l, it.next(), "the cell count")?;
                 l.bytes(4 * n, &key)?;
             }
             "POINT_DATA" | "CELL_DATA" => {
-                number(&l, it.next(), "the count")?;
-                if key == "CELL_DATA" {
-                    // Per-cell arrays are not per-particle: read past the rest of the file.
-                    break;
+                number(l, it.next(), "the count")?;
+                return Ok(key == "POINT_DATA");
+            }
+            "VECTORS" | "NORMALS" | "SCALARS" => self.attribute(l, &key, it)?,
+            "FIELD" => {
+                let _name = it.next();
+                let arrays = number(l, it.next(), "the field's array count")?;
+                let spacing = read_field(l, arrays)?;
+                // Only the dataset's own field data, before the points, speaks for the file.
+                if self.points.is_none() {
+                    self.out.spacing = self.out.spacing.or(spacing);
                 }
             }
-            "VECTORS" | "NORMALS" | "SCALARS" => {
-                let name = it.next().unwrap_or_default().to_owned();
-                let ty = it.next().unwrap_or("float").to_owned();
-                let n = points.ok_or_else(|| l.err("point data before POINTS"))?;
-                let comps = if key == "SCALARS" {
-                    let c = it
-                        .next()
-                        .map_or(Ok(1), |s| number(&l, Some(s), "a count"))?;
-                    match l.next()? {
-                        Some(t) if t.starts_with("LOOKUP_TABLE") => {}
-                        other => {
-                            return Err(l.err(format!("expected LOOKUP_TABLE, found {other:?}")))
-                        }
-                    }
-                    c
-                } else {
-                    3
-                };
-                let v = l.values(&ty, comps * n, &name)?;
-                match (name.as_str(), comps) {
-                    ("velocity", 3) => {
-                        out.vel = Some(
-                            v.chunks_exact(3)
-                                .map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32))
-                                .collect(),
-                        )
-                    }
-                    ("density", 1) => out.density = Some(v.iter().map(|&x| x as f32).collect()),
-                    ("pressure", 1) => out.pressure = Some(v.iter().map(|&x| x as f32).collect()),
-                    ("id", 1) => out.id = Some(v.iter().map(|&x| x as u32).collect()),
-                    _ => {}
-                }
-            }
-            "FIELD" => return Err(l.err("FIELD data is not read")),
             _ => return Err(l.err(format!("unknown section `{key}`"))),
         }
+        Ok(true)
     }
-    if points.is_none() {
+
+    /// A point data array (`VECTORS`, `NORMALS` or `SCALARS`, `words` the rest of its line):
+    /// velocity, density, pressure and id are kept, others read past.
+    fn attribute<'w>(
+        &mut self,
+        l: &mut Lines<impl BufRead>,
+        key: &str,
+        mut words: impl Iterator<Item = &'w str>,
+    ) -> Result<(), VtkError> {
+        let name = words.next().unwrap_or_default().to_owned();
+        let ty = words.next().unwrap_or("float").to_owned();
+        let n = self
+            .points
+            .ok_or_else(|| l.err("point data before POINTS"))?;
+        let comps = if key == "SCALARS" {
+            let c = words
+                .next()
+                .map_or(Ok(1), |s| number(l, Some(s), "a count"))?;
+            match l.next()? {
+                Some(t) if t.starts_with("LOOKUP_TABLE") => {}
+                other => return Err(l.err(format!("expected LOOKUP_TABLE, found {other:?}"))),
+            }
+            c
+        } else {
+            3
+        };
+        let v = l.values(&ty, comps * n, &name)?;
+        let out = &mut self.out;
+        match (name.as_str(), comps) {
+            ("velocity", 3) => out.vel = Some(vectors(&v)),
+            ("density", 1) => out.density = Some(v.iter().map(|&x| x as f32).collect()),
+            ("pressure", 1) => out.pressure = Some(v.iter().map(|&x| x as f32).collect()),
+            ("id", 1) => out.id = Some(v.iter().map(|&x| x as u32).collect()),
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+/// Reads particles from a binary legacy VTK stream (see the module documentation).
+pub fn read_vtk_particles<R: BufRead>(r: R) -> Result<PlyParticles, VtkError> {
+    let mut l = Lines { r, line: 0 };
+    let title = read_preamble(&mut l)?;
+    let mut sections = Sections {
+        out: PlyParticles {
+            comments: vec![title],
+            ..PlyParticles::default()
+        },
+        points: None,
+    };
+    while let Some(line) = l.next()? {
+        if !sections.read(&mut l, &line)? {
+            break;
+        }
+    }
+    if sections.points.is_none() {
         return Err(l.err("the file has no POINTS section"));
+    }
+    let mut out = sections.out;
+    if out.spacing.is_none() {
+        out.spacing = super::spacing::from_comments(&out.comments);
     }
     Ok(out)
 }
@@ -280,21 +351,8 @@ pub fn read_vtk_particles_file(path: &Path) -> Result<PlyParticles, VtkError> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_fixtures::{sample, scratch};
     use super::*;
-
-    type Sample = (Vec<Vec3>, Vec<Vec3>, Vec<f32>, Vec<f32>, Vec<u32>);
-
-    fn sample(n: usize) -> Sample {
-        (
-            (0..n)
-                .map(|i| Vec3::new(i as f32 * 0.5, -(i as f32), 1e-7 * i as f32))
-                .collect(),
-            (0..n).map(|i| Vec3::new(1.0, 2.0, -(i as f32))).collect(),
-            (0..n).map(|i| 1000.0 + i as f32).collect(),
-            (0..n).map(|i| -3.5 * i as f32).collect(),
-            (0..n as u32).map(|i| 7 * i + 3).collect(),
-        )
-    }
 
     #[test]
     fn writes_and_reads_back_every_field() {
@@ -313,6 +371,44 @@ mod tests {
             assert_eq!(back.id.unwrap(), id);
             assert_eq!(back.comments, ["sph particles; scene x; frame 3"]);
         }
+    }
+
+    #[test]
+    fn the_spacing_is_the_datasets_field_data() {
+        let (pos, vel, rho, p, _) = sample(4);
+        let f = ParticleFields::new(&pos, &vel, &rho, &p, None).unwrap();
+        let mut buf = Vec::new();
+        write_vtk_particles(&mut buf, &f.with_spacing(0.0125), &["frame 1"]).unwrap();
+        let field = b"DATASET POLYDATA\nFIELD FieldData 1\nspacing 1 1 float\n";
+        let at = buf.windows(field.len()).position(|w| w == field).unwrap() + field.len();
+        assert_eq!(buf[at..at + 4], 0.0125f32.to_be_bytes());
+        let back = read_vtk_particles(&buf[..]).unwrap();
+        assert_eq!(back.spacing, Some(0.0125));
+        assert_eq!(back.pos, pos);
+        assert_eq!(back.density.unwrap(), rho);
+        // None given, none read; a file of an earlier version gives its title's note.
+        buf.clear();
+        write_vtk_particles(&mut buf, &f, &["frame 1"]).unwrap();
+        assert_eq!(read_vtk_particles(&buf[..]).unwrap().spacing, None);
+        buf.clear();
+        write_vtk_particles(&mut buf, &f, &["frame 1", "spacing 0.02 m"]).unwrap();
+        assert_eq!(read_vtk_particles(&buf[..]).unwrap().spacing, Some(0.02));
+        // Other field arrays are read past.
+        let mut other = b"# vtk DataFile Version 3.0\nt\nBINARY\nDATASET POLYDATA\n\
+            FIELD FieldData 2\ntime 1 1 double\n"
+            .to_vec();
+        other.extend_from_slice(&2.5f64.to_be_bytes());
+        other.extend_from_slice(b"\nspacing 1 1 float\n");
+        other.extend_from_slice(&0.5f32.to_be_bytes());
+        other.extend_from_slice(b"\nPOINTS 1 float\n");
+        for v in [1f32, 2.0, 3.0] {
+            other.extend_from_slice(&v.to_be_bytes());
+        }
+        let back = read_vtk_particles(&other[..]).unwrap();
+        assert_eq!(
+            (back.pos[0], back.spacing),
+            (Vec3::new(1.0, 2.0, 3.0), Some(0.5))
+        );
     }
 
     #[test]
@@ -352,8 +448,7 @@ mod tests {
 
     #[test]
     fn the_file_writer_is_atomic_and_errors_name_the_file() {
-        let dir = std::env::temp_dir().join(format!("sph-vtk-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch("vtk");
         let path = dir.join("frame.vtk");
         let (pos, vel, rho, p, _) = sample(10);
         let f = ParticleFields::new(&pos, &vel, &rho, &p, None).unwrap();

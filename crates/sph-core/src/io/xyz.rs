@@ -73,6 +73,7 @@ pub fn read_xyz_file(path: &Path) -> Result<Vec<Vec3>, XyzError> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_fixtures::scratch;
     use super::*;
 
     #[test]
@@ -91,8 +92,7 @@ mod tests {
 
     #[test]
     fn the_file_writer_is_atomic_and_a_bad_length_is_named() {
-        let dir = std::env::temp_dir().join(format!("sph-xyz-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch("xyz");
         let path = dir.join("frame_0.xyz");
         let pos = [Vec3::new(1.0, 2.0, 3.0), Vec3::new(-4.0, 5.5, 0.0)];
         write_xyz_file(&path, &pos).unwrap();

@@ -1,0 +1,180 @@
+//! The body of a PLY file: one element instance at a time, ascii or binary little-endian,
+//! each scalar property's value handed to a sink (list properties are read past).
+
+use super::ply::PlyError;
+use super::ply_header::{Element, Format, PropKind, Property, Scalar};
+use std::io::{self, BufRead, Read};
+
+/// Reads element instances in file order. `line` keeps the ascii line buffer between calls.
+pub(super) struct BodyReader<R> {
+    pub(super) r: R,
+    pub(super) format: Format,
+    pub(super) line: String,
+    pub(super) bytes: [u8; 8],
+}
+
+/// Where in the file an instance stands, for its errors.
+struct At<'e> {
+    el: &'e Element,
+    index: u64,
+}
+
+impl At<'_> {
+    fn truncated(&self) -> PlyError {
+        PlyError::Truncated {
+            element: self.el.name.clone(),
+            index: self.index,
+            count: self.el.count,
+        }
+    }
+
+    fn bad(&self, p: &Property, message: String) -> PlyError {
+        PlyError::BadValue {
+            element: self.el.name.clone(),
+            index: self.index,
+            property: p.name.clone(),
+            message,
+        }
+    }
+
+    fn count(&self, expected: usize, found: usize) -> PlyError {
+        PlyError::WrongValueCount {
+            element: self.el.name.clone(),
+            index: self.index,
+            expected,
+            found,
+        }
+    }
+}
+
+impl<R: BufRead> BodyReader<R> {
+    pub(super) fn new(r: R, format: Format) -> Self {
+        Self {
+            r,
+            format,
+            line: String::new(),
+            bytes: [0; 8],
+        }
+    }
+
+    /// Reads instance `index` of `el`, giving `sink` each scalar property's position in the
+    /// element and value.
+    pub(super) fn instance(
+        &mut self,
+        el: &Element,
+        index: u64,
+        sink: impl FnMut(usize, f64) -> Result<(), PlyError>,
+    ) -> Result<(), PlyError> {
+        let at = At { el, index };
+        match self.format {
+            Format::BinaryLe => self.binary_instance(&at, sink),
+            Format::Ascii => self.ascii_instance(&at, sink),
+        }
+    }
+
+    /// Reads every instance of `el`, keeping none of it.
+    pub(super) fn skip(&mut self, el: &Element) -> Result<(), PlyError> {
+        for index in 0..el.count {
+            self.instance(el, index, |_, _| Ok(()))?;
+        }
+        Ok(())
+    }
+
+    fn binary_instance(
+        &mut self,
+        at: &At,
+        mut sink: impl FnMut(usize, f64) -> Result<(), PlyError>,
+    ) -> Result<(), PlyError> {
+        for (k, p) in at.el.props.iter().enumerate() {
+            match p.kind {
+                PropKind::Scalar(t) => {
+                    let v = self.read_binary(t).map_err(|e| match e {
+                        PlyError::Io(e) if e.kind() == io::ErrorKind::UnexpectedEof => {
+                            at.truncated()
+                        }
+                        e => e,
+                    })?;
+                    sink(k, v)?;
+                }
+                PropKind::List { count, item } => {
+                    let n = self.read_binary(count).map_err(|_| at.truncated())?;
+                    if n < 0.0 {
+                        return Err(at.bad(p, format!("negative list length {n}")));
+                    }
+                    let skip = n as u64 * item.size() as u64;
+                    let got = io::copy(&mut (&mut self.r).take(skip), &mut io::sink())?;
+                    if got < skip {
+                        return Err(at.truncated());
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The next line that is not blank, moved out of the buffer.
+    fn ascii_line(&mut self, at: &At) -> Result<String, PlyError> {
+        loop {
+            self.line.clear();
+            if self.r.read_line(&mut self.line)? == 0 {
+                return Err(at.truncated());
+            }
+            if !self.line.trim().is_empty() {
+                return Ok(std::mem::take(&mut self.line));
+            }
+        }
+    }
+
+    fn ascii_instance(
+        &mut self,
+        at: &At,
+        mut sink: impl FnMut(usize, f64) -> Result<(), PlyError>,
+    ) -> Result<(), PlyError> {
+        let line = self.ascii_line(at)?;
+        let props = &at.el.props;
+        let mut tokens = line.split_whitespace();
+        // Values taken from the line, and values the header declares so far.
+        let mut used = 0usize;
+        let mut expected = 0usize;
+        for (k, p) in props.iter().enumerate() {
+            let t = match p.kind {
+                PropKind::Scalar(t) => t,
+                PropKind::List { count, .. } => count,
+            };
+            expected += 1;
+            let Some(tok) = tokens.next() else {
+                return Err(at.count(expected + props.len() - k - 1, used));
+            };
+            used += 1;
+            let v = t.parse_token(tok).map_err(|m| at.bad(p, m))?;
+            let PropKind::List { item, .. } = p.kind else {
+                sink(k, v)?;
+                continue;
+            };
+            if v < 0.0 {
+                return Err(at.bad(p, format!("negative list length {v}")));
+            }
+            for _ in 0..v as u64 {
+                expected += 1;
+                let Some(tok) = tokens.next() else {
+                    return Err(at.count(expected, used));
+                };
+                used += 1;
+                item.parse_token(tok).map_err(|m| at.bad(p, m))?;
+            }
+        }
+        let extra = tokens.count();
+        if extra > 0 {
+            return Err(at.count(expected, used + extra));
+        }
+        // Hand the buffer back, so that the next line reuses its allocation.
+        self.line = line;
+        Ok(())
+    }
+
+    fn read_binary(&mut self, t: Scalar) -> Result<f64, PlyError> {
+        let b = &mut self.bytes[..t.size()];
+        self.r.read_exact(b)?;
+        Ok(t.decode(b))
+    }
+}
