@@ -1,9 +1,10 @@
 //! The solvers `sph` can drive, behind one trait.
 //!
-//! A backend is a [`BackendKind`] (the `--backend` value) and a [`Solver`] that it makes for a
-//! scene with [`create`]. Today there is the CPU reference solver; a GPU backend adds a
-//! variant, a `Solver` implementation and an arm in [`create`], and the subcommands need no
-//! change.
+//! A backend is a [`BackendKind`] (the `--backend` value) and a [`Solver`] that [`create`]
+//! makes for a scene: the CPU reference solver (here) or sph-wgpu's compute passes
+//! (`gpu.rs`). `auto` takes a hardware GPU where wgpu finds one ([`auto_context`], which
+//! `sph mesh` shares), else the CPU. Another backend adds a variant, a `Solver`
+//! implementation and an arm in [`create`]; the subcommands need no change.
 
 use anyhow::Result;
 use clap::ValueEnum;
@@ -39,18 +40,44 @@ impl BackendKind {
     }
 }
 
+/// What a solver is and runs, fixed when it is made.
+pub struct SolverInfo {
+    /// The backend's name, as on the command line.
+    pub backend: &'static str,
+    /// What computes it: a CPU model and thread count, or a GPU adapter.
+    pub adapter: String,
+    /// Number of particles.
+    pub particles: usize,
+    /// The parameters in use.
+    pub params: SimParams,
+    /// Mass, time step, sound speed.
+    pub derived: Derived,
+}
+
 /// A running simulation, whatever computes it.
 pub trait Solver {
+    /// The backend, the adapter, the particle count and the parameters.
+    fn info(&self) -> &SolverInfo;
     /// The backend's name, as on the command line.
-    fn backend(&self) -> &'static str;
+    fn backend(&self) -> &'static str {
+        self.info().backend
+    }
     /// What computes it: a CPU model and thread count, or a GPU adapter.
-    fn adapter(&self) -> &str;
+    fn adapter(&self) -> &str {
+        &self.info().adapter
+    }
     /// Number of particles.
-    fn len(&self) -> usize;
+    fn len(&self) -> usize {
+        self.info().particles
+    }
     /// The parameters in use.
-    fn params(&self) -> &SimParams;
+    fn params(&self) -> &SimParams {
+        &self.info().params
+    }
     /// Mass, time step, sound speed.
-    fn derived(&self) -> &Derived;
+    fn derived(&self) -> &Derived {
+        &self.info().derived
+    }
     /// Advances `n` time steps.
     fn step(&mut self, n: u64) -> Result<()>;
     /// Steps taken.
@@ -77,14 +104,26 @@ pub trait Solver {
     }
 }
 
+/// Wall time per step of each pass \[ms\] over `steps` steps, from the pass times before and
+/// after them.
+pub fn pass_ms_per_step(
+    before: &[(String, Duration)],
+    after: Vec<(String, Duration)>,
+    steps: u64,
+) -> Vec<(String, f64)> {
+    after
+        .into_iter()
+        .zip(before)
+        .map(|((name, after), (_, before))| {
+            let ms = (after - *before).as_secs_f64() * 1e3 / steps.max(1) as f64;
+            (name, ms)
+        })
+        .collect()
+}
+
 /// Makes the solver of `kind` for `scene` (the scene is validated here).
 pub fn create(kind: BackendKind, scene: &Scene) -> Result<Box<dyn Solver>> {
-    let cpu = || -> Result<Box<dyn Solver>> {
-        Ok(Box::new(Cpu {
-            solver: CpuSolver::new(scene)?,
-            adapter: cpu_adapter(),
-        }))
-    };
+    let cpu = || -> Result<Box<dyn Solver>> { Ok(Box::new(Cpu::new(CpuSolver::new(scene)?))) };
     match kind {
         BackendKind::Cpu => cpu(),
         BackendKind::Gpu => Ok(Box::new(crate::gpu::Gpu::new(
@@ -139,24 +178,25 @@ pub fn cpu_adapter() -> String {
 
 struct Cpu {
     solver: CpuSolver,
-    adapter: String,
+    info: SolverInfo,
+}
+
+impl Cpu {
+    fn new(solver: CpuSolver) -> Self {
+        let info = SolverInfo {
+            backend: BackendKind::Cpu.name(),
+            adapter: cpu_adapter(),
+            particles: solver.len(),
+            params: *solver.params(),
+            derived: *solver.derived(),
+        };
+        Self { solver, info }
+    }
 }
 
 impl Solver for Cpu {
-    fn backend(&self) -> &'static str {
-        BackendKind::Cpu.name()
-    }
-    fn adapter(&self) -> &str {
-        &self.adapter
-    }
-    fn len(&self) -> usize {
-        self.solver.len()
-    }
-    fn params(&self) -> &SimParams {
-        self.solver.params()
-    }
-    fn derived(&self) -> &Derived {
-        self.solver.derived()
+    fn info(&self) -> &SolverInfo {
+        &self.info
     }
     fn step(&mut self, n: u64) -> Result<()> {
         self.solver.run(n);

@@ -91,11 +91,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     solver.step(args.steps)?;
     let wall = t.elapsed().as_secs_f64();
     let after = solver.pass_times();
-    let passes: Vec<(String, f64)> = after
-        .into_iter()
-        .zip(before)
-        .map(|((name, a), (_, b))| (name, (a - b).as_secs_f64() * 1e3 / args.steps as f64))
-        .collect();
+    let passes = backend::pass_ms_per_step(&before, after, args.steps);
     let ms_per_step = wall * 1e3 / args.steps as f64;
     let untimed = if solver.pass_timing_costs() {
         solver.stop_pass_timing();

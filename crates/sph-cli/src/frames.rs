@@ -1,5 +1,6 @@
 //! The files `sph run` writes per frame: particles as PLY, VTK or XYZ (`--format`), and with
-//! `--mesh` the surface as `mesh_0000.obj` (or binary `mesh_0000.ply`, `--mesh-format`).
+//! `--mesh` the surface as `mesh_0000.obj` (or binary `mesh_0000.ply`, `--mesh-format`); what
+//! they say about the frame ([`FrameNotes`]).
 
 use anyhow::Result;
 use clap::ValueEnum;
@@ -7,6 +8,7 @@ use sph_core::io::{
     write_particles_file, write_vtk_particles_file, write_xyz_file, ParticleFields,
 };
 use sph_core::reference::ParticleSnapshot;
+use sph_core::surface::Mesh;
 use std::path::Path;
 
 /// `--format` values.
@@ -58,18 +60,54 @@ pub fn mesh_name(k: u32, format: MeshFormat) -> String {
     format!("mesh_{k:04}.{}", format.name())
 }
 
-/// Writes one frame's particles atomically in `format` (XYZ holds no comments).
+/// What a frame's files say about it besides the particles.
+pub struct FrameNotes {
+    pub scene: String,
+    pub frame: u32,
+    /// \[s\]
+    pub time: f64,
+    pub backend: &'static str,
+    pub formulation: &'static str,
+    /// The particles' lattice spacing \[m\]: data in the particle files (XYZ holds none; the
+    /// summary.json beside them does), a comment in the mesh files.
+    pub spacing: f32,
+}
+
+impl FrameNotes {
+    /// The header comments (PLY comment lines, the VTK title, OBJ `#` lines).
+    fn comments(&self) -> Vec<String> {
+        vec![
+            format!("scene {}", self.scene),
+            format!("frame {}", self.frame),
+            format!("time {} s", self.time),
+            format!("backend {}", self.backend),
+            format!("formulation {}", self.formulation),
+        ]
+    }
+}
+
+/// Writes one frame's particles atomically in `format` (XYZ holds positions only).
 pub fn write_particles(
     format: ParticleFormat,
     path: &Path,
     snap: &ParticleSnapshot,
-    comments: &[&str],
+    notes: &FrameNotes,
 ) -> Result<()> {
-    let fields = ParticleFields::from(snap);
+    let fields = ParticleFields::from(snap).with_spacing(notes.spacing);
+    let comments = notes.comments();
+    let comments: Vec<&str> = comments.iter().map(String::as_str).collect();
     match format {
-        ParticleFormat::Ply => write_particles_file(path, &fields, comments)?,
-        ParticleFormat::Vtk => write_vtk_particles_file(path, &fields, comments)?,
+        ParticleFormat::Ply => write_particles_file(path, &fields, &comments)?,
+        ParticleFormat::Vtk => write_vtk_particles_file(path, &fields, &comments)?,
         ParticleFormat::Xyz => write_xyz_file(path, &snap.pos)?,
     }
     Ok(())
+}
+
+/// Writes one frame's surface mesh atomically, OBJ or PLY by the extension of `path`.
+pub fn write_frame_mesh(path: &Path, mesh: &Mesh, notes: &FrameNotes) -> Result<()> {
+    let mut comments = notes.comments();
+    comments.push(format!("spacing {} m", notes.spacing));
+    let comments: Vec<&str> = comments.iter().map(String::as_str).collect();
+    crate::mesh::write_mesh(path, mesh, &comments)
 }

@@ -1,13 +1,12 @@
 //! The GPU backend: sph-wgpu's [`Simulation`] behind the [`Solver`] trait. Pass times come
 //! from timestamp queries where the adapter has them.
 
-use crate::backend::{BackendKind, Solver};
+use crate::backend::{BackendKind, Solver, SolverInfo};
 use anyhow::Result;
 use sph_core::diagnostics::Diagnostics;
 use sph_core::reference::ParticleSnapshot;
 use sph_core::scene::Scene;
 use sph_core::surface::{Mesh, SurfaceParams};
-use sph_core::{Derived, SimParams};
 use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
 use sph_wgpu::{context, GpuContext, Pipelines, Simulation, Stage};
 use std::time::Duration;
@@ -21,7 +20,7 @@ pub struct Gpu {
     pipelines: Pipelines,
     /// Made at the first mesh (its shaders compile only when meshes are asked for).
     surface: Option<GpuSurface>,
-    adapter: String,
+    info: SolverInfo,
     timed: bool,
     times: Vec<(String, Duration)>,
 }
@@ -31,8 +30,15 @@ impl Gpu {
         let pipelines = Pipelines::new(&ctx.device);
         let mut sim = Simulation::new(&ctx.device, &pipelines, scene)?;
         let timed = sim.enable_timestamps(&ctx.device, &ctx.queue, CHUNK as u32);
-        Ok(Self {
+        let info = SolverInfo {
+            backend: BackendKind::Gpu.name(),
             adapter: context::describe(&ctx.info),
+            particles: sim.len(),
+            params: *sim.params(),
+            derived: *sim.derived(),
+        };
+        Ok(Self {
+            info,
             ctx,
             sim,
             pipelines,
@@ -47,20 +53,8 @@ impl Gpu {
 }
 
 impl Solver for Gpu {
-    fn backend(&self) -> &'static str {
-        BackendKind::Gpu.name()
-    }
-    fn adapter(&self) -> &str {
-        &self.adapter
-    }
-    fn len(&self) -> usize {
-        self.sim.len()
-    }
-    fn params(&self) -> &SimParams {
-        self.sim.params()
-    }
-    fn derived(&self) -> &Derived {
-        self.sim.derived()
+    fn info(&self) -> &SolverInfo {
+        &self.info
     }
     fn step(&mut self, n: u64) -> Result<()> {
         let mut left = n;

@@ -9,7 +9,7 @@ mod mesh;
 mod png;
 mod run;
 mod scenes;
-mod writer;
+mod writer_thread;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

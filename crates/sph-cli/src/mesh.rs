@@ -5,12 +5,12 @@
 use crate::backend::BackendKind;
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use glam::{IVec3, Vec3};
+use glam::Vec3;
 use sph_core::io::{read_particles_file, read_vtk_particles_file, read_xyz_file};
+use sph_core::measures;
 use sph_core::surface::{reconstruct, surface_grid, Mesh, SurfaceParams};
 use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
 use sph_wgpu::{GpuContext, Pipelines};
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -56,7 +56,8 @@ pub struct MeshArgs {
     #[command(flatten)]
     pub surface: SurfaceArgs,
     /// The particles' lattice spacing Δx [m]; the unit of --cell and --radius. Default: the
-    /// `spacing` comment `sph run` writes, else the median distance to the nearest neighbour.
+    /// spacing `sph run` writes into its PLY and VTK frames (for XYZ frames, into the
+    /// summary.json beside them), else the median distance to the nearest neighbour.
     #[arg(long)]
     pub spacing: Option<f32>,
     /// Where to compute the mesh.
@@ -88,84 +89,40 @@ impl GpuMesher {
     }
 }
 
-/// Positions and header comments of a particle file, by its extension.
-fn read_positions(path: &Path) -> Result<(Vec<Vec3>, Vec<String>)> {
+/// Positions of a particle file, by its extension, and the spacing it gives, with where that
+/// came from.
+fn read_positions(path: &Path) -> Result<(Vec<Vec3>, Option<(f32, &'static str)>)> {
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
+    let from_file = |s: Option<f32>| s.map(|s| (s, "from the file"));
     Ok(match ext.as_str() {
         "vtk" => {
             let p = read_vtk_particles_file(path)?;
-            (p.pos, p.comments)
+            (p.pos, from_file(p.spacing))
         }
-        "xyz" => (read_xyz_file(path)?, Vec::new()),
+        "xyz" => (
+            read_xyz_file(path)?,
+            spacing_beside(path).map(|s| (s, "from the summary.json beside it")),
+        ),
         _ => {
             let p = read_particles_file(path)?;
-            (p.pos, p.comments)
+            (p.pos, from_file(p.spacing))
         }
     })
 }
 
-/// The spacing `sph run` notes in its particle files ("spacing 0.01 m": a PLY comment, or a
-/// part of the VTK title, whose parts are joined by "; ").
-fn spacing_comment(comments: &[String]) -> Option<f32> {
-    comments.iter().flat_map(|c| c.split("; ")).find_map(|c| {
-        c.strip_prefix("spacing ")
-            .and_then(|s| s.trim_end_matches(" m").trim().parse::<f32>().ok())
-            .filter(|s| s.is_finite() && *s > 0.0)
-    })
-}
-
-/// Median distance to the nearest neighbour over (up to) 20 000 particles: Δx for a
-/// lattice-like fluid, a few percent less once jittered or compressed.
-pub fn estimate_spacing(pos: &[Vec3]) -> Option<f32> {
-    if pos.len() < 2 {
+/// The spacing in the summary.json of the `sph run` that wrote the XYZ frames in the folder
+/// of `xyz` (raw positions carry nothing else).
+fn spacing_beside(xyz: &Path) -> Option<f32> {
+    let text = std::fs::read_to_string(folder_of(xyz).join("summary.json")).ok()?;
+    let summary: serde_json::Value = serde_json::from_str(&text).ok()?;
+    if summary["particle_format"] != "xyz" {
         return None;
     }
-    let (lo, hi) = pos
-        .iter()
-        .fold((pos[0], pos[0]), |(lo, hi), &p| (lo.min(p), hi.max(p)));
-    let ext = (hi - lo).max(Vec3::splat(1e-12));
-    // Buckets of about two particles: a neighbour within one bucket is found in the 27 around.
-    let bucket = (ext.x * ext.y * ext.z * 2.0 / pos.len() as f32)
-        .cbrt()
-        .max(ext.max_element() / 1024.0);
-    let key = |p: Vec3| ((p - lo) / bucket).floor().as_ivec3();
-    let mut grid: HashMap<IVec3, Vec<u32>> = HashMap::new();
-    for (i, p) in pos.iter().enumerate() {
-        grid.entry(key(*p)).or_default().push(i as u32);
-    }
-    let step = (pos.len() / 20_000).max(1);
-    let mut d: Vec<f32> = (0..pos.len())
-        .step_by(step)
-        .filter_map(|i| {
-            let k = key(pos[i]);
-            let mut best = f32::INFINITY;
-            for dz in -1..=1 {
-                for dy in -1..=1 {
-                    for dx in -1..=1 {
-                        for &j in grid
-                            .get(&(k + IVec3::new(dx, dy, dz)))
-                            .into_iter()
-                            .flatten()
-                        {
-                            let dist = pos[j as usize].distance(pos[i]);
-                            if j as usize != i && dist > 0.0 {
-                                best = best.min(dist);
-                            }
-                        }
-                    }
-                }
-            }
-            best.is_finite().then_some(best)
-        })
-        .collect();
-    if d.is_empty() {
-        return None;
-    }
-    d.sort_by(f32::total_cmp);
-    Some(d[d.len() / 2])
+    let s = summary["spacing"].as_f64()? as f32;
+    sph_core::io::spacing::plausible(s).then_some(s)
 }
 
 /// Writes `mesh` as OBJ or binary PLY, by the extension of `path`.
@@ -327,14 +284,14 @@ fn mesh_file(
     verbose: bool,
 ) -> Result<Spent> {
     let t = Instant::now();
-    let (pos, comments) = read_positions(particles)
+    let (pos, noted) = read_positions(particles)
         .with_context(|| format!("cannot read particles from {}", particles.display()))?;
     let read_s = t.elapsed().as_secs_f64();
-    let (spacing, how) = match (args.spacing, spacing_comment(&comments)) {
+    let (spacing, how) = match (args.spacing, noted) {
         (Some(s), _) => (s, "given"),
-        (None, Some(s)) => (s, "from the file"),
+        (None, Some(noted)) => noted,
         (None, None) => (
-            estimate_spacing(&pos).with_context(|| {
+            measures::estimate_spacing(&pos).with_context(|| {
                 format!(
                     "{} holds {} particles: too few to estimate their spacing; pass --spacing",
                     particles.display(),
@@ -501,37 +458,4 @@ pub fn mesh(args: MeshArgs) -> Result<()> {
         total.write_s
     );
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn spacing_is_found_from_a_jittered_lattice() {
-        let mut s = 5u64;
-        let mut r = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
-            (s >> 40) as f32 / (1u64 << 24) as f32 - 0.5
-        };
-        let dx = 0.013;
-        let pos: Vec<Vec3> = (0..8000)
-            .map(|i| {
-                let c = Vec3::new((i % 20) as f32, (i / 20 % 20) as f32, (i / 400) as f32);
-                (c + 0.04 * Vec3::new(r(), r(), r())) * dx
-            })
-            .collect();
-        let est = estimate_spacing(&pos).unwrap();
-        assert!((est / dx - 1.0).abs() < 0.05, "{est}");
-        assert_eq!(estimate_spacing(&pos[..1]), None);
-        assert_eq!(
-            spacing_comment(&["frame 3".into(), "spacing 0.0125 m".into()]),
-            Some(0.0125)
-        );
-        assert_eq!(
-            spacing_comment(&["sph particles; frame 3; spacing 0.02 m; backend gpu".into()]),
-            Some(0.02)
-        );
-        assert_eq!(spacing_comment(&["spacing fine".into()]), None);
-    }
 }

@@ -61,7 +61,10 @@ fn scenes_show_prints_a_scene_file_that_runs_as_the_builtin() {
     // The file runs the same scene as the name: the same particles, frame for frame.
     let file = dir.join("my_still_water.toml");
     let (by_name, by_file) = (dir.join("by_name"), dir.join("by_file"));
-    for (scene, out) in [("still_water", &by_name), (file.to_str().unwrap(), &by_file)] {
+    for (scene, out) in [
+        ("still_water", &by_name),
+        (file.to_str().unwrap(), &by_file),
+    ] {
         let o = sph(&[&["run", scene, "--out", out.to_str().unwrap()], &SHORT[..]].concat());
         assert!(o.status.success(), "{}", text(&o.stderr));
     }

@@ -78,9 +78,11 @@ fn run_with_mesh_writes_a_closed_mesh_beside_every_vtk_frame() {
     assert_eq!(s["mesh_files"], 3);
     assert!(s["mesh_s"].as_f64().unwrap() > 0.0);
     let n = s["particles"].as_u64().unwrap() as usize;
+    let spacing = s["spacing"].as_f64().unwrap() as f32;
     for k in 0..=2 {
         let p = read_vtk_particles_file(&dir.join(format!("particles_{k:04}.vtk"))).unwrap();
         assert_eq!(p.pos.len(), n);
+        assert_eq!(p.spacing, Some(spacing), "the spacing is data in the file");
         assert_eq!(p.density.unwrap().len(), n);
         assert!(
             p.comments[0].contains(&format!("frame {k}")),
@@ -134,6 +136,7 @@ fn mesh_subcommand_meshes_frames_and_foreign_files_on_both_backends() {
     let dir = scratch("mesh");
     run(&dir, &[]);
     let frame = dir.join("particles_0002.ply");
+    let spacing = read_particles_file(&frame).unwrap().spacing.unwrap();
     let frame = frame.to_str().unwrap();
     let cpu_obj = dir.join("cpu.obj");
     let out = ok(&sph(&["mesh", frame, cpu_obj.to_str().unwrap()]));
@@ -141,6 +144,7 @@ fn mesh_subcommand_meshes_frames_and_foreign_files_on_both_backends() {
         out.contains("(from the file)") && out.contains("closed manifold"),
         "{out}"
     );
+    assert!(out.contains(&format!("spacing {spacing} m")), "{out}");
     let cpu = read_obj_file(&cpu_obj).unwrap();
     closed(&cpu, "cpu");
     for backend in ["gpu", "auto"] {
@@ -307,7 +311,7 @@ fn bad_input_fails_clearly_and_leaves_the_earlier_mesh() {
 fn mesh_subcommand_meshes_a_whole_sequence_in_frame_order() {
     let dir = scratch("sequence");
     let frames = dir.join("frames");
-    run(&frames, &["--format", "xyz"]);
+    let summary = run(&frames, &["--format", "xyz"]);
     // Files the pattern must pass over: another extension, a name that is not a number.
     fs::write(frames.join("particles_0001.ply"), b"not this one").unwrap();
     fs::write(frames.join("particles_last.xyz"), b"nor this").unwrap();
@@ -352,6 +356,22 @@ fn mesh_subcommand_meshes_a_whole_sequence_in_frame_order() {
         assert_eq!(faces(&seq), faces(&one), "frame {k}");
         assert!(faces(&seq) > 1000);
     }
+
+    // Without --spacing, an XYZ frame of `sph run` takes it from the summary.json beside it.
+    let noted = ok(&sph(&[
+        "mesh",
+        frames.join("particles_0001.xyz").to_str().unwrap(),
+        dir.join("noted.obj").to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]));
+    let spacing = summary["spacing"].as_f64().unwrap() as f32;
+    assert!(
+        noted.contains(&format!(
+            "spacing {spacing} m (from the summary.json beside it)"
+        )),
+        "{noted}"
+    );
 
     // Frame numbers sort by value: 9 before 10.
     let loose = dir.join("loose");

@@ -3,11 +3,15 @@
 //! dam-break tests compare them with the experiments of `../shared/VALIDATION.md`; both
 //! call these functions, so a frame log and a test measure alike.
 //!
-//! Each measure counts only the fluid body: particles with at least [`BODY_NEIGHBOURS`]
+//! Each of these counts only the fluid body: particles with at least [`BODY_NEIGHBOURS`]
 //! neighbours. A drop of spray ahead of the front, or thrown above the pool, has fewer and
 //! would otherwise set the front or the height on its own.
+//!
+//! [`estimate_spacing`] recovers the lattice spacing of particles that come without it (another
+//! tool's file), for the surface settings, which are in spacings.
 
-use glam::Vec3;
+use glam::{IVec3, Vec3};
+use std::collections::HashMap;
 
 /// Neighbours a particle needs to count as part of the fluid body rather than spray.
 pub const BODY_NEIGHBOURS: u32 = 5;
@@ -56,6 +60,82 @@ pub fn column_height(
         .fold(0.0, f32::max)
 }
 
+/// Particle indices by bucket of a uniform grid, for nearest-neighbour searches.
+struct Buckets {
+    lo: Vec3,
+    size: f32,
+    members: HashMap<IVec3, Vec<u32>>,
+}
+
+impl Buckets {
+    /// Buckets of about two particles each: a particle's nearest neighbour then lies in the
+    /// 27 buckets around its own.
+    fn new(pos: &[Vec3]) -> Self {
+        let (lo, hi) = pos
+            .iter()
+            .fold((pos[0], pos[0]), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+        let ext = (hi - lo).max(Vec3::splat(1e-12));
+        let size = (ext.x * ext.y * ext.z * 2.0 / pos.len() as f32)
+            .cbrt()
+            .max(ext.max_element() / 1024.0);
+        let mut b = Buckets {
+            lo,
+            size,
+            members: HashMap::new(),
+        };
+        for (i, p) in pos.iter().enumerate() {
+            b.members.entry(b.key(*p)).or_default().push(i as u32);
+        }
+        b
+    }
+
+    fn key(&self, p: Vec3) -> IVec3 {
+        ((p - self.lo) / self.size).floor().as_ivec3()
+    }
+
+    /// Distance from particle `i` to its nearest other particle at a distance above 0
+    /// (infinite when the 27 buckets around it hold none).
+    fn nearest(&self, pos: &[Vec3], i: usize) -> f32 {
+        let k = self.key(pos[i]);
+        let mut best = f32::INFINITY;
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let around = self.members.get(&(k + IVec3::new(dx, dy, dz)));
+                    for &j in around.into_iter().flatten() {
+                        let dist = pos[j as usize].distance(pos[i]);
+                        if j as usize != i && dist > 0.0 {
+                            best = best.min(dist);
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
+/// The lattice spacing of particles given without it: the median distance to the nearest
+/// neighbour over (up to) 20 000 of them. Δx for a lattice-like fluid, a few percent less once
+/// jittered or compressed; `None` for fewer than two particles.
+pub fn estimate_spacing(pos: &[Vec3]) -> Option<f32> {
+    if pos.len() < 2 {
+        return None;
+    }
+    let buckets = Buckets::new(pos);
+    let step = (pos.len() / 20_000).max(1);
+    let mut d: Vec<f32> = (0..pos.len())
+        .step_by(step)
+        .map(|i| buckets.nearest(pos, i))
+        .filter(|d| d.is_finite())
+        .collect();
+    if d.is_empty() {
+        return None;
+    }
+    d.sort_by(f32::total_cmp);
+    Some(d[d.len() / 2])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -90,6 +170,28 @@ mod tests {
         assert_eq!(fluid_height(&pos, &nb, 1.0), pos[999].y - 1.0);
         assert_eq!(column_height(&pos, &nb, 0.0, 0.0, 0.0105), pos[10].y);
         assert_eq!(fluid_height(&[], &[], 0.0), 0.0);
-        assert_eq!(column_height(&pos[1000..], &nb[1000..], 0.0, 0.0, 10.0), 0.0);
+        assert_eq!(
+            column_height(&pos[1000..], &nb[1000..], 0.0, 0.0, 10.0),
+            0.0
+        );
+    }
+
+    #[test]
+    fn spacing_is_found_from_a_jittered_lattice() {
+        let mut s = 5u64;
+        let mut r = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
+            (s >> 40) as f32 / (1u64 << 24) as f32 - 0.5
+        };
+        let dx = 0.013;
+        let pos: Vec<Vec3> = (0..8000)
+            .map(|i| {
+                let c = Vec3::new((i % 20) as f32, (i / 20 % 20) as f32, (i / 400) as f32);
+                (c + 0.04 * Vec3::new(r(), r(), r())) * dx
+            })
+            .collect();
+        let est = estimate_spacing(&pos).unwrap();
+        assert!((est / dx - 1.0).abs() < 0.05, "{est}");
+        assert_eq!(estimate_spacing(&pos[..1]), None);
     }
 }

@@ -138,7 +138,10 @@ pub enum SceneError {
 /// `sph scenes`, `sph run NAME` and the viewer's number keys.
 const BUILTIN_FILES: [(&str, &str); 4] = [
     ("dam_break", include_str!("../../../scenes/dam_break.toml")),
-    ("still_water", include_str!("../../../scenes/still_water.toml")),
+    (
+        "still_water",
+        include_str!("../../../scenes/still_water.toml"),
+    ),
     ("drop", include_str!("../../../scenes/drop.toml")),
     ("original", include_str!("../../../scenes/original.toml")),
 ];

@@ -1,6 +1,7 @@
-//! Frame files written on a thread of their own: the solver steps on to the next frame while
-//! the last one's particles and mesh go to disk. Each file is still written atomically (by
-//! the writers of `sph_core::io`), and a failed write stops the run at the next frame.
+//! [`WriterThread`]: frame files written on a thread of their own, so that the solver steps
+//! on to the next frame while the last one's particles and mesh go to disk. Each file is
+//! still written atomically (by the writers of `sph_core::io`), and a failed write stops the
+//! run at the next frame. (The viewer's `FrameWriter` is another thing: it renders pictures.)
 
 use anyhow::{anyhow, Result};
 use std::sync::mpsc::{sync_channel, SyncSender};
@@ -19,12 +20,13 @@ pub struct Written {
     pub error: Option<anyhow::Error>,
 }
 
-pub struct FrameWriter {
+/// The thread that writes `sph run`'s frame files, one frame at a time, in order.
+pub struct WriterThread {
     jobs: Option<SyncSender<Job>>,
     thread: Option<JoinHandle<Written>>,
 }
 
-impl FrameWriter {
+impl WriterThread {
     pub fn new() -> Result<Self> {
         // A rendezvous channel: the thread takes a frame only once it has written the last,
         // so no more than one frame waits in memory besides the one being written.
@@ -93,7 +95,7 @@ impl FrameWriter {
     }
 }
 
-impl Drop for FrameWriter {
+impl Drop for WriterThread {
     /// A run that ends on an error still lets the frames handed over reach their files.
     fn drop(&mut self) {
         if self.thread.is_some() {
@@ -110,7 +112,7 @@ mod tests {
     #[test]
     fn frames_are_written_in_order_and_a_failure_stops_the_rest() {
         let log = Arc::new(Mutex::new(Vec::new()));
-        let mut w = FrameWriter::new().unwrap();
+        let mut w = WriterThread::new().unwrap();
         for k in 0..5u32 {
             let log = log.clone();
             w.write(move || {
@@ -128,7 +130,7 @@ mod tests {
 
         // Frame 1 fails: frame 2 may still be taken, never written; the error comes back by
         // the next hand-over or by finish, and the frames before it count.
-        let mut w = FrameWriter::new().unwrap();
+        let mut w = WriterThread::new().unwrap();
         let ran = Arc::new(Mutex::new(Vec::new()));
         let mut first_error = None;
         for k in 0..4u32 {

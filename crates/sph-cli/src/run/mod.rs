@@ -1,0 +1,313 @@
+//! `sph run`: simulate a scene, write one particle file per frame and a summary.
+//!
+//! [`run`] reads as its steps: load the scene, prepare the output folder, start the solver,
+//! plan the frames and say so, run the frame loop ([`frame_loop`]), write summary.json
+//! ([`summary`]) and report. Ctrl-C is handled in [`interrupt`], the folder in [`output`].
+
+mod frame_loop;
+mod interrupt;
+mod output;
+mod summary;
+
+use crate::backend::{self, BackendKind, Solver};
+use crate::frames::{self, MeshFormat, ParticleFormat};
+use crate::mesh::SurfaceArgs;
+use crate::png::{PngFrames, PngView};
+use anyhow::{ensure, Context, Result};
+use clap::{Args, ValueEnum};
+use frame_loop::FrameLoop;
+pub use interrupt::Interrupted;
+use sph_core::scene::Scene;
+use sph_core::surface::SurfaceParams;
+use sph_core::Formulation;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use summary::{Outcome, Summary};
+
+/// `--formulation` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum FormulationArg {
+    /// One kernel (Wendland C2) for density and pressure gradient, symmetric pressure term.
+    Consistent,
+    /// The original program's equations (poly6 density, spiky gradient).
+    Classic,
+}
+
+impl From<FormulationArg> for Formulation {
+    fn from(f: FormulationArg) -> Self {
+        match f {
+            FormulationArg::Consistent => Formulation::Consistent,
+            FormulationArg::Classic => Formulation::Classic,
+        }
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// A built-in scene name (see `sph scenes`) or a scene TOML file.
+    #[arg(default_value = "dam_break")]
+    pub scene: String,
+    /// Frames to simulate after the initial state; frame 0 (the initial state) is written too.
+    #[arg(long, default_value_t = 60)]
+    pub frames: u32,
+    /// Frames per simulated second: each frame advances round((1/fps)/dt) steps.
+    #[arg(long, default_value_t = 60.0)]
+    pub fps: f64,
+    /// Output folder [default: output/SCENE, SCENE the scene's name].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Which solver computes the run.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: BackendKind,
+    /// Time step in seconds, instead of the one chosen from the stability limits (a step past
+    /// those limits is refused).
+    #[arg(long)]
+    pub dt: Option<f32>,
+    /// Rescale the scene's spacing (and h) to hold about this many particles.
+    #[arg(long)]
+    pub particles: Option<usize>,
+    /// SPH equations, instead of the scene's.
+    #[arg(long, value_enum)]
+    pub formulation: Option<FormulationArg>,
+    /// Format of the particle files.
+    #[arg(long, value_enum, default_value = "ply")]
+    pub format: ParticleFormat,
+    /// Also write each frame's surface mesh, mesh_0000.obj … (on the GPU with --backend gpu).
+    #[arg(long)]
+    pub mesh: bool,
+    /// Format of the --mesh files.
+    #[arg(long, value_enum, default_value = "obj", requires = "mesh")]
+    pub mesh_format: MeshFormat,
+    #[command(flatten)]
+    pub surface: SurfaceArgs,
+    /// Also write each frame rendered as sph-viewer draws it, frame_0000.png … (needs an adapter).
+    #[arg(long)]
+    pub png: bool,
+    /// Size of the --png pictures, WxH.
+    #[arg(long, default_value = "1280x720", value_parser = sph_viewer::parse_size)]
+    pub png_size: (u32, u32),
+    /// What the --png pictures show.
+    #[arg(long, value_enum, default_value = "particles", requires = "png")]
+    pub png_view: crate::png::PngView,
+}
+
+/// Loads a scene and applies `--particles`, `--formulation` and `--dt` (in that order, so
+/// that a given dt is used as given).
+pub fn load_scene(
+    name: &str,
+    particles: Option<usize>,
+    formulation: Option<FormulationArg>,
+    dt: Option<f32>,
+) -> Result<Scene> {
+    let mut scene = Scene::load(name).with_context(|| format!("cannot load scene '{name}'"))?;
+    if let Some(n) = particles {
+        ensure!(n > 0, "--particles must be at least 1");
+        scene = scene.with_particles(n);
+    }
+    if let Some(f) = formulation {
+        scene.params.formulation = f.into();
+    }
+    if let Some(dt) = dt {
+        scene.params.dt = Some(dt);
+    }
+    // Scene::particles checks the parameters too (a bad dt may be refused there already).
+    let invalid = || match dt {
+        Some(dt) => format!("scene '{name}' with --dt {dt} is not valid"),
+        None => format!("scene '{name}' is not valid"),
+    };
+    let initial = scene.particles().with_context(invalid)?;
+    scene.derive(&initial).with_context(invalid)?;
+    Ok(scene)
+}
+
+/// How the run's frames fall on the solver's steps.
+struct Plan {
+    /// The solver's time step \[s\].
+    dt: f32,
+    /// round((1/fps)/dt), at least 1.
+    steps_per_frame: u64,
+    /// Simulated time between frames: steps_per_frame · dt \[s\].
+    frame_interval: f64,
+    total_steps: u64,
+}
+
+impl Plan {
+    fn new(args: &RunArgs, dt: f32) -> Self {
+        let steps_per_frame = ((1.0 / args.fps) / dt as f64).round().max(1.0) as u64;
+        Self {
+            dt,
+            steps_per_frame,
+            frame_interval: steps_per_frame as f64 * dt as f64,
+            total_steps: steps_per_frame * args.frames as u64,
+        }
+    }
+}
+
+/// Says what the run will do: scene, particles, time step, frames, backend, files.
+fn print_plan(
+    args: &RunArgs,
+    scene: &Scene,
+    solver: &dyn Solver,
+    plan: &Plan,
+    out: &Path,
+    surface: &SurfaceParams,
+) {
+    let (p, d) = (solver.params(), solver.derived());
+    let source = if scene.name != args.scene {
+        format!(" from {}", args.scene)
+    } else {
+        String::new()
+    };
+    println!(
+        "sph run: scene {} ({}){source}",
+        scene.name, scene.description
+    );
+    println!(
+        "  {} particles, spacing {} m, h {} m, mass {:.4e} kg, formulation {}",
+        solver.len(),
+        p.spacing,
+        p.h,
+        d.mass,
+        p.formulation.name()
+    );
+    let (limit, which) = d.limits.tightest();
+    println!(
+        "  dt {:.4e} s ({}; {which} limit {limit:.4e} s), sound speed {:.2} m/s",
+        plan.dt,
+        if p.dt.is_some() { "given" } else { "chosen" },
+        d.sound_speed
+    );
+    println!(
+        "  {} frames at {} fps: {} steps per frame, {} steps, {:.4} s simulated",
+        args.frames,
+        args.fps,
+        plan.steps_per_frame,
+        plan.total_steps,
+        plan.frame_interval * args.frames as f64
+    );
+    println!("  backend {}: {}", solver.backend(), solver.adapter());
+    println!(
+        "  output {}: {} … {}, summary.json",
+        out.display(),
+        frames::particle_name(0, args.format),
+        frames::particle_name(args.frames, args.format)
+    );
+    if args.mesh {
+        println!(
+            "  meshes {} … {} (radius {} Δx, cell {} Δx, iso {})",
+            frames::mesh_name(0, args.mesh_format),
+            frames::mesh_name(args.frames, args.mesh_format),
+            surface.radius,
+            surface.cell,
+            surface.iso
+        );
+    }
+}
+
+/// The renderer of `--png`, its line of the plan printed first.
+fn png_frames(
+    args: &RunArgs,
+    solver: &dyn Solver,
+    surface: &SurfaceParams,
+) -> Result<Option<PngFrames>> {
+    if !args.png {
+        return Ok(None);
+    }
+    println!(
+        "  pictures {} … {} ({}x{}, {})",
+        crate::png::png_name(0),
+        crate::png::png_name(args.frames),
+        args.png_size.0,
+        args.png_size.1,
+        match args.png_view {
+            PngView::Particles => "particles",
+            PngView::Surface => "surface",
+        }
+    );
+    let pngs = PngFrames::new(solver.params(), args.png_size, args.png_view, surface)?;
+    Ok(Some(pngs))
+}
+
+/// The last lines: steps, times, files, the final state, and frames of an earlier run.
+fn print_result(summary: &Summary, summary_path: &Path, out: &Path, frames: u32) {
+    let d = &summary.diagnostics;
+    println!(
+        "{}: {} steps in {:.2} s ({:.3e} particle·steps/s), frames {:.2} s (files {:.2} s, beside the steps); {} particle files and {}",
+        if summary.interrupted { "interrupted" } else { "done" },
+        summary.steps,
+        summary.wall_s,
+        summary.psps,
+        summary.io_s,
+        summary.write_s,
+        summary.particle_files,
+        summary_path.display()
+    );
+    println!(
+        "  final: v_max {:.3} m/s, density {:.1}/{:.1}/{:.1} kg/m³ (min/mean/max), {} outside the box, {:.1} neighbours",
+        d.v_max,
+        d.density_min,
+        d.density_mean,
+        d.density_max,
+        d.outside_box,
+        summary.mean_neighbours
+    );
+    let stale = output::stale_frames(out, frames);
+    if stale > 0 {
+        println!(
+            "  note: {} holds {stale} particles_*.ply files past frame {frames} from an earlier run",
+            out.display(),
+        );
+    }
+}
+
+pub fn run(args: RunArgs) -> Result<()> {
+    ensure!(
+        args.fps.is_finite() && args.fps > 0.0,
+        "--fps must be a positive number, got {}",
+        args.fps
+    );
+    let scene = load_scene(&args.scene, args.particles, args.formulation, args.dt)?;
+    let surface = args.surface.params()?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| output::default_folder(&scene.name));
+    output::prepare(&out)?;
+    let mut solver = backend::create(args.backend, &scene)
+        .with_context(|| format!("cannot start the {} backend", args.backend.name()))?;
+    let plan = Plan::new(&args, solver.derived().dt);
+    print_plan(&args, &scene, solver.as_ref(), &plan, &out, &surface);
+    let pngs = png_frames(&args, solver.as_ref(), &surface)?;
+    std::io::stdout().flush().ok();
+
+    let initial = solver.diagnostics()?;
+    let frames = FrameLoop::new(
+        &args,
+        &scene.name,
+        &out,
+        &surface,
+        &plan,
+        solver.as_mut(),
+        pngs,
+    );
+    let recorded = frames.run()?;
+    // A Ctrl-C after the last frame's files changes nothing.
+    let stopped = interrupt::interrupted() && recorded.written <= args.frames;
+    let outcome = Outcome {
+        initial,
+        recorded,
+        stopped,
+    };
+    let summary = Summary::new(&args, &scene, solver.as_mut(), &plan, outcome)?;
+    let summary_path = summary.write(&out)?;
+    print_result(&summary, &summary_path, &out, args.frames);
+    if stopped {
+        return Err(Interrupted {
+            files: summary.particle_files,
+            planned: args.frames + 1,
+            out,
+        }
+        .into());
+    }
+    Ok(())
+}

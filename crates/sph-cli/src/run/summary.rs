@@ -1,0 +1,227 @@
+//! summary.json: what `sph run` ran (scene, backend, parameters), how its frames fell on the
+//! steps, what it wrote, what it took, and the measures of each frame.
+
+use super::frame_loop::Recorded;
+use super::{Plan, RunArgs};
+use crate::backend::{pass_ms_per_step, Solver};
+use anyhow::Result;
+use serde::Serialize;
+use sph_core::diagnostics::Diagnostics;
+use sph_core::io::atomic_write;
+use sph_core::measures;
+use sph_core::reference::ParticleSnapshot;
+use sph_core::scene::Scene;
+use sph_core::SimParams;
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Measures of one written frame.
+#[derive(Serialize)]
+pub struct FrameRecord {
+    frame: u32,
+    /// \[s\]
+    time_s: f64,
+    /// \[J\]
+    kinetic_energy: f64,
+    /// Kinetic + potential + internal \[J\].
+    total_energy: f64,
+    /// \[m/s\]
+    v_max: f32,
+    /// \[kg/m³\]
+    density_max: f32,
+    /// Surge front: how far the fluid body reaches from the wall at box_min.x
+    /// (`sph_core::measures::surge_front`, VALIDATION.md's measure, sprays left out) \[m\].
+    front_x: f32,
+    /// Highest y − box_min.y over the fluid body (`sph_core::measures::fluid_height`) \[m\].
+    height: f32,
+}
+
+impl FrameRecord {
+    pub fn new(
+        frame: u32,
+        time_s: f64,
+        snap: &ParticleSnapshot,
+        d: &Diagnostics,
+        p: &SimParams,
+    ) -> Self {
+        Self {
+            frame,
+            time_s,
+            kinetic_energy: d.kinetic_energy,
+            total_energy: d.total_energy(),
+            v_max: d.v_max,
+            density_max: d.density_max,
+            front_x: measures::surge_front(&snap.pos, &snap.neighbours, p.box_min.x),
+            height: measures::fluid_height(&snap.pos, &snap.neighbours, p.box_min.y),
+        }
+    }
+}
+
+/// What summary.json holds.
+#[derive(Serialize)]
+pub struct Summary<'a> {
+    scene: &'a str,
+    scene_source: &'a str,
+    description: &'a str,
+    backend: &'a str,
+    adapter: &'a str,
+    formulation: &'static str,
+    particles: usize,
+    /// \[m\]
+    h: f32,
+    /// The particles' lattice spacing Δx, the unit of the surface settings (`sph mesh` takes
+    /// it from here for XYZ frames, which hold positions only) \[m\].
+    spacing: f32,
+    /// \[kg\]
+    mass: f32,
+    /// \[kg/m³\]
+    rest_density: f32,
+    /// \[m²/s²\]
+    stiffness: f32,
+    /// \[m/s\]
+    sound_speed: f32,
+    /// \[Pa·s\]
+    viscosity: f32,
+    /// \[s\]
+    dt: f32,
+    dt_given: bool,
+    pub steps: u64,
+    steps_per_frame: u64,
+    /// Frames simulated and written after the initial state.
+    frames: u32,
+    /// Frames asked for (`--frames`); more than `frames` only when interrupted.
+    frames_planned: u32,
+    /// True when Ctrl-C stopped the run: `steps` and the final diagnostics may then lie past
+    /// the last written frame, within its interval.
+    pub interrupted: bool,
+    /// Particle files written (frames + 1).
+    pub particle_files: u32,
+    particle_format: &'static str,
+    /// Surface meshes written (frames + 1 with --mesh, else 0).
+    mesh_files: u32,
+    /// Their format, "obj" or "ply" (null without --mesh).
+    mesh_format: Option<&'static str>,
+    /// Wall time spent meshing, part of io_s \[s\].
+    mesh_s: f64,
+    /// Wall time the writer thread spent writing the particle and mesh files, while the
+    /// solver stepped on (only the part it had to wait for is in io_s) \[s\].
+    pub write_s: f64,
+    fps: f64,
+    /// Simulated time between frames: steps_per_frame · dt \[s\].
+    frame_interval_s: f64,
+    /// \[s\]
+    simulated_time_s: f64,
+    /// Wall time spent stepping \[s\].
+    pub wall_s: f64,
+    /// Wall time spent on the frames: read-back, meshing, measures, pictures, and waiting
+    /// for the writer thread \[s\].
+    pub io_s: f64,
+    /// particles · steps / wall_s.
+    pub psps: f64,
+    pub mean_neighbours: f64,
+    /// Wall time per step of each pass \[ms\], over the first `passes_steps` steps.
+    passes_ms_per_step: BTreeMap<String, f64>,
+    /// Steps the pass times come from: all of them on the CPU; on the GPU the first frame's
+    /// (timing splits a GPU step into a compute pass per stage, so later frames run untimed).
+    passes_steps: u64,
+    initial: Diagnostics,
+    /// One record per particle file.
+    frame_log: Vec<FrameRecord>,
+    /// Final diagnostics.
+    pub diagnostics: Diagnostics,
+}
+
+/// How the run went, beside the settings: what the solver says at the end and what the
+/// frames recorded.
+pub struct Outcome {
+    pub initial: Diagnostics,
+    pub recorded: Recorded,
+    /// Whether Ctrl-C stopped the run before its last frame.
+    pub stopped: bool,
+}
+
+impl<'a> Summary<'a> {
+    /// The summary of a run that has ended (the solver is asked for its final state).
+    pub fn new(
+        args: &'a RunArgs,
+        scene: &'a Scene,
+        solver: &'a mut dyn Solver,
+        plan: &Plan,
+        outcome: Outcome,
+    ) -> Result<Self> {
+        let Outcome {
+            initial,
+            recorded: rec,
+            stopped,
+        } = outcome;
+        let diagnostics = solver.diagnostics()?;
+        let mean_neighbours = solver.mean_neighbours()?;
+        let steps = solver.steps();
+        let wall_s = rec.sim.as_secs_f64();
+        let n = solver.len();
+        let psps = if wall_s > 0.0 {
+            n as f64 * steps as f64 / wall_s
+        } else {
+            0.0
+        };
+        let passes_steps = rec.timed_steps.unwrap_or(steps);
+        let passes_ms_per_step =
+            pass_ms_per_step(&rec.passes_before, solver.pass_times(), passes_steps)
+                .into_iter()
+                .collect();
+        let solver: &'a dyn Solver = solver;
+        let (p, d) = (solver.params(), solver.derived());
+        Ok(Self {
+            scene: &scene.name,
+            scene_source: &args.scene,
+            description: &scene.description,
+            backend: solver.backend(),
+            adapter: solver.adapter(),
+            formulation: p.formulation.name(),
+            particles: n,
+            h: p.h,
+            spacing: p.spacing,
+            mass: d.mass,
+            rest_density: p.rest_density,
+            stiffness: p.stiffness,
+            sound_speed: d.sound_speed,
+            viscosity: p.viscosity,
+            dt: plan.dt,
+            dt_given: p.dt.is_some(),
+            steps,
+            steps_per_frame: plan.steps_per_frame,
+            frames: rec.written.saturating_sub(1),
+            frames_planned: args.frames,
+            interrupted: stopped,
+            particle_files: rec.written,
+            particle_format: args.format.name(),
+            mesh_files: if args.mesh { rec.written } else { 0 },
+            mesh_format: args.mesh.then(|| args.mesh_format.name()),
+            mesh_s: rec.mesh.as_secs_f64(),
+            write_s: rec.write_busy.as_secs_f64(),
+            fps: args.fps,
+            frame_interval_s: plan.frame_interval,
+            simulated_time_s: steps as f64 * plan.dt as f64,
+            wall_s,
+            io_s: rec.io.as_secs_f64(),
+            psps,
+            mean_neighbours,
+            passes_ms_per_step,
+            passes_steps,
+            initial,
+            frame_log: rec.frame_log,
+            diagnostics,
+        })
+    }
+
+    /// Writes `dir/summary.json` atomically; returns its path.
+    pub fn write(&self, dir: &Path) -> Result<PathBuf> {
+        let path = dir.join("summary.json");
+        atomic_write(&path, |w| {
+            serde_json::to_writer_pretty(&mut *w, self)?;
+            w.write_all(b"\n")
+        })?;
+        Ok(path)
+    }
+}
