@@ -1,10 +1,11 @@
 //! `sph bench`: time solver steps, in total and per pass.
 
-use crate::backend::{self, BackendKind};
+use crate::backend::{self, BackendKind, Solver};
 use crate::run::{load_scene, FormulationArg};
 use anyhow::{ensure, Context, Result};
 use clap::Args;
 use serde::ser::{Serialize, SerializeMap, Serializer};
+use sph_core::scene::Scene;
 use std::time::Instant;
 
 #[derive(Args, Debug)]
@@ -66,44 +67,51 @@ struct Report<'a> {
     passes: Passes,
 }
 
-pub fn bench(args: BenchArgs) -> Result<()> {
-    ensure!(args.steps > 0, "--steps must be at least 1");
-    let scene = load_scene(&args.scene, args.particles, args.formulation, None)?;
-    let mut solver = backend::create(args.backend, &scene)
-        .with_context(|| format!("cannot start the {} backend", args.backend.name()))?;
+/// The header lines of the table.
+fn print_setup(args: &BenchArgs, scene: &Scene, solver: &dyn Solver) {
+    println!(
+        "sph bench: scene {}, {} particles, formulation {}, dt {:.3e} s",
+        scene.name,
+        solver.len(),
+        solver.params().formulation.name(),
+        solver.derived().dt
+    );
+    println!("  backend {}: {}", solver.backend(), solver.adapter());
+    println!(
+        "  {} warm-up steps, then {} timed steps",
+        args.warmup, args.steps
+    );
+}
+
+/// Wall time of `steps` steps \[s\].
+fn time_steps(solver: &mut dyn Solver, steps: u64) -> Result<f64> {
+    let t = Instant::now();
+    solver.step(steps)?;
+    Ok(t.elapsed().as_secs_f64())
+}
+
+/// Times `args.steps` steps after the warm-up, each pass too; then, where timing the passes
+/// changes how steps run, the same again untimed.
+fn measure<'a>(
+    args: &BenchArgs,
+    scene: &'a Scene,
+    solver: &'a mut dyn Solver,
+) -> Result<Report<'a>> {
     let n = solver.len();
-    if !args.json {
-        println!(
-            "sph bench: scene {}, {n} particles, formulation {}, dt {:.3e} s",
-            scene.name,
-            solver.params().formulation.name(),
-            solver.derived().dt
-        );
-        println!("  backend {}: {}", solver.backend(), solver.adapter());
-        println!(
-            "  {} warm-up steps, then {} timed steps",
-            args.warmup, args.steps
-        );
-    }
     solver.step(args.warmup)?;
     let before = solver.pass_times();
-    let t = Instant::now();
-    solver.step(args.steps)?;
-    let wall = t.elapsed().as_secs_f64();
-    let after = solver.pass_times();
-    let passes = backend::pass_ms_per_step(&before, after, args.steps);
-    let ms_per_step = wall * 1e3 / args.steps as f64;
+    let wall = time_steps(solver, args.steps)?;
+    let passes = backend::pass_ms_per_step(&before, solver.pass_times(), args.steps);
     let untimed = if solver.pass_timing_costs() {
         solver.stop_pass_timing();
         solver.step(args.warmup)?;
-        let t = Instant::now();
-        solver.step(args.steps)?;
-        Some(t.elapsed().as_secs_f64())
+        Some(time_steps(solver, args.steps)?)
     } else {
         None
     };
     let mean_neighbours = solver.mean_neighbours()?;
-    let report = Report {
+    let solver: &'a dyn Solver = solver;
+    Ok(Report {
         backend: solver.backend(),
         adapter: solver.adapter(),
         scene: &scene.name,
@@ -112,17 +120,18 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         warmup: args.warmup,
         steps: args.steps,
         dt: solver.derived().dt,
-        ms_per_step,
+        ms_per_step: wall * 1e3 / args.steps as f64,
         psps: n as f64 * args.steps as f64 / wall,
         ms_per_step_untimed: untimed.map(|w| w * 1e3 / args.steps as f64),
         psps_untimed: untimed.map(|w| n as f64 * args.steps as f64 / w),
         mean_neighbours,
         passes: Passes(passes),
-    };
-    if args.json {
-        println!("{}", serde_json::to_string(&report)?);
-        return Ok(());
-    }
+    })
+}
+
+/// The table: each pass's ms per step and share, the totals, the throughput.
+fn print_table(report: &Report) {
+    let ms_per_step = report.ms_per_step;
     println!();
     println!("  {:<14}{:>10}{:>8}", "pass", "ms/step", "share");
     let sum: f64 = report.passes.0.iter().map(|p| p.1).sum();
@@ -146,5 +155,21 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         println!("  untimed           {psps:.3e}");
     }
     println!("  mean neighbours   {:.1}", report.mean_neighbours);
+}
+
+pub fn bench(args: BenchArgs) -> Result<()> {
+    ensure!(args.steps > 0, "--steps must be at least 1");
+    let scene = load_scene(&args.scene, args.particles, args.formulation, None)?;
+    let mut solver = backend::create(args.backend, &scene)
+        .with_context(|| format!("cannot start the {} backend", args.backend.name()))?;
+    if !args.json {
+        print_setup(&args, &scene, solver.as_ref());
+    }
+    let report = measure(&args, &scene, solver.as_mut())?;
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        print_table(&report);
+    }
     Ok(())
 }

@@ -39,13 +39,18 @@ pub struct Recorded {
     pub timed_steps: Option<u64>,
 }
 
+/// What the frames are made of: the run's settings, fixed before the first frame.
+pub struct Setting<'a> {
+    pub args: &'a RunArgs,
+    pub scene_name: &'a str,
+    pub out: &'a Path,
+    pub surface: &'a SurfaceParams,
+    pub plan: &'a Plan,
+}
+
 /// The frame loop's state.
 pub struct FrameLoop<'a> {
-    args: &'a RunArgs,
-    scene_name: &'a str,
-    out: &'a Path,
-    surface: &'a SurfaceParams,
-    plan: &'a Plan,
+    set: Setting<'a>,
     solver: &'a mut dyn Solver,
     pngs: Option<PngFrames>,
     bar: ProgressBar,
@@ -79,19 +84,11 @@ fn non_finite(snap: &ParticleSnapshot) -> usize {
 }
 
 impl<'a> FrameLoop<'a> {
-    pub fn new(
-        args: &'a RunArgs,
-        scene_name: &'a str,
-        out: &'a Path,
-        surface: &'a SurfaceParams,
-        plan: &'a Plan,
-        solver: &'a mut dyn Solver,
-        pngs: Option<PngFrames>,
-    ) -> Self {
+    pub fn new(set: Setting<'a>, solver: &'a mut dyn Solver, pngs: Option<PngFrames>) -> Self {
         let rec = Recorded {
             written: 0,
             write_busy: Duration::ZERO,
-            frame_log: Vec::with_capacity(args.frames as usize + 1),
+            frame_log: Vec::with_capacity(set.args.frames as usize + 1),
             sim: Duration::ZERO,
             io: Duration::ZERO,
             mesh: Duration::ZERO,
@@ -99,14 +96,10 @@ impl<'a> FrameLoop<'a> {
             timed_steps: None,
         };
         Self {
-            args,
-            scene_name,
-            out,
-            surface,
-            plan,
+            bar: progress_bar(set.plan.total_steps),
+            set,
             solver,
             pngs,
-            bar: progress_bar(plan.total_steps),
             rec,
         }
     }
@@ -115,7 +108,7 @@ impl<'a> FrameLoop<'a> {
     pub fn run(mut self) -> Result<Recorded> {
         catch_interrupts();
         let mut writer = WriterThread::new()?;
-        for k in 0..=self.args.frames {
+        for k in 0..=self.set.args.frames {
             if k > 0 && !self.advance()? {
                 break;
             }
@@ -136,8 +129,8 @@ impl<'a> FrameLoop<'a> {
     /// Steps to the next frame; false when Ctrl-C stopped it first. Pass timing stops after
     /// the first frame where it slows the steps.
     fn advance(&mut self) -> Result<bool> {
-        let chunk = self.plan.steps_per_frame.div_ceil(20);
-        let mut left = self.plan.steps_per_frame;
+        let chunk = self.set.plan.steps_per_frame.div_ceil(20);
+        let mut left = self.set.plan.steps_per_frame;
         while left > 0 {
             if interrupted() {
                 return Ok(false);
@@ -160,7 +153,7 @@ impl<'a> FrameLoop<'a> {
     /// `writer`.
     fn frame(&mut self, k: u32, writer: &mut WriterThread) -> Result<()> {
         let t = Instant::now();
-        let time = k as f64 * self.plan.frame_interval;
+        let time = k as f64 * self.set.plan.frame_interval;
         let snap = self
             .solver
             .snapshot()
@@ -174,7 +167,7 @@ impl<'a> FrameLoop<'a> {
         }
         let mesh = self.mesh(k, &snap)?;
         if let Some(pngs) = self.pngs.as_mut() {
-            pngs.write(&self.out.join(crate::png::png_name(k)), &snap)
+            pngs.write(&self.set.out.join(crate::png::png_name(k)), &snap)
                 .with_context(|| format!("cannot render frame {k}"))?;
         }
         let d = self.solver.diagnostics()?;
@@ -185,22 +178,25 @@ impl<'a> FrameLoop<'a> {
         self.hand_over(k, time, snap, mesh, writer)?;
         self.rec.io += t.elapsed();
         self.bar
-            .set_message(format!("frame {k}/{}", self.args.frames));
+            .set_message(format!("frame {k}/{}", self.set.args.frames));
         Ok(())
     }
 
     /// Frame `k`'s surface and its file, with `--mesh`.
     fn mesh(&mut self, k: u32, snap: &ParticleSnapshot) -> Result<Option<(PathBuf, Mesh)>> {
-        if !self.args.mesh {
+        if !self.set.args.mesh {
             return Ok(None);
         }
         let t = Instant::now();
         let mesh = self
             .solver
-            .surface(snap, self.surface)
+            .surface(snap, self.set.surface)
             .with_context(|| format!("cannot mesh frame {k}"))?;
         self.rec.mesh += t.elapsed();
-        let path = self.out.join(frames::mesh_name(k, self.args.mesh_format));
+        let path = self
+            .set
+            .out
+            .join(frames::mesh_name(k, self.set.args.mesh_format));
         Ok(Some((path, mesh)))
     }
 
@@ -215,15 +211,18 @@ impl<'a> FrameLoop<'a> {
     ) -> Result<()> {
         let p = self.solver.params();
         let notes = frames::FrameNotes {
-            scene: self.scene_name.to_owned(),
+            scene: self.set.scene_name.to_owned(),
             frame: k,
             time,
             backend: self.solver.backend(),
             formulation: p.formulation.name(),
             spacing: p.spacing,
         };
-        let path = self.out.join(frames::particle_name(k, self.args.format));
-        let format = self.args.format;
+        let path = self
+            .set
+            .out
+            .join(frames::particle_name(k, self.set.args.format));
+        let format = self.set.args.format;
         writer.write(move || {
             frames::write_particles(format, &path, &snap, &notes)?;
             if let Some((path, mesh)) = mesh {

@@ -15,7 +15,7 @@ use crate::mesh::SurfaceArgs;
 use crate::png::{PngFrames, PngView};
 use anyhow::{ensure, Context, Result};
 use clap::{Args, ValueEnum};
-use frame_loop::FrameLoop;
+use frame_loop::{FrameLoop, Setting};
 pub use interrupt::Interrupted;
 use sph_core::scene::Scene;
 use sph_core::surface::SurfaceParams;
@@ -281,16 +281,14 @@ pub fn run(args: RunArgs) -> Result<()> {
     std::io::stdout().flush().ok();
 
     let initial = solver.diagnostics()?;
-    let frames = FrameLoop::new(
-        &args,
-        &scene.name,
-        &out,
-        &surface,
-        &plan,
-        solver.as_mut(),
-        pngs,
-    );
-    let recorded = frames.run()?;
+    let setting = Setting {
+        args: &args,
+        scene_name: &scene.name,
+        out: &out,
+        surface: &surface,
+        plan: &plan,
+    };
+    let recorded = FrameLoop::new(setting, solver.as_mut(), pngs).run()?;
     // A Ctrl-C after the last frame's files changes nothing.
     let stopped = interrupt::interrupted() && recorded.written <= args.frames;
     let outcome = Outcome {

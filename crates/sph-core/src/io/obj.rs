@@ -91,6 +91,27 @@ fn resolve(token: &str, count: usize, line: usize, what: &str) -> Result<usize, 
     Ok(r as usize)
 }
 
+/// The vertex indices of an `f` line's corners (`v`, `v/t`, `v//n` or `v/t/n`, 1-based or
+/// negative), noting in `normal_of` each corner's normal; `normals` is the count of `vn`
+/// lines so far, `normal_of` has one entry per `v` line so far.
+fn face_corners<'w>(
+    corners: impl Iterator<Item = &'w str>,
+    line: usize,
+    normals: usize,
+    normal_of: &mut [Option<usize>],
+) -> Result<Vec<u32>, ObjError> {
+    let mut out = Vec::with_capacity(4);
+    for w in corners {
+        let mut parts = w.split('/');
+        let v = resolve(parts.next().unwrap_or(""), normal_of.len(), line, "vertex")?;
+        if let Some(n) = parts.nth(1).filter(|s| !s.is_empty()) {
+            normal_of[v] = Some(resolve(n, normals, line, "normal")?);
+        }
+        out.push(v as u32);
+    }
+    Ok(out)
+}
+
 /// Reads an OBJ mesh (see the module documentation for what is understood).
 pub fn read_obj<R: BufRead>(r: R) -> Result<Mesh, ObjError> {
     let mut mesh = Mesh::default();
@@ -123,21 +144,7 @@ pub fn read_obj<R: BufRead>(r: R) -> Result<Mesh, ObjError> {
             }
             "vn" => vn.push(floats(3)?),
             "f" => {
-                let mut corners = Vec::with_capacity(4);
-                for w in words {
-                    let mut parts = w.split('/');
-                    let v = resolve(
-                        parts.next().unwrap_or(""),
-                        mesh.positions.len(),
-                        line,
-                        "vertex",
-                    )?;
-                    if let Some(n) = parts.nth(1).filter(|s| !s.is_empty()) {
-                        let n = resolve(n, vn.len(), line, "normal")?;
-                        normal_of[v] = Some(n);
-                    }
-                    corners.push(v as u32);
-                }
+                let corners = face_corners(words, line, vn.len(), &mut normal_of)?;
                 if corners.len() < 3 {
                     return Err(bad(format!(
                         "a face needs 3 vertices, got {}",

@@ -80,11 +80,11 @@ pub fn write_vtk_particles<W: Write>(
         "# vtk DataFile Version 3.0\n{title}\nBINARY\nDATASET POLYDATA\n"
     )?;
     if let Some(spacing) = p.spacing {
-        write!(w, "FIELD FieldData 1\nspacing 1 1 float\n")?;
+        w.write_all(b"FIELD FieldData 1\nspacing 1 1 float\n")?;
         be_floats(w, std::iter::once(spacing))?;
         w.write_all(b"\n")?;
     }
-    write!(w, "POINTS {n} float\n")?;
+    writeln!(w, "POINTS {n} float")?;
     be_floats(w, p.pos.iter().flat_map(|v| v.to_array()))?;
     if n > 0 {
         write!(w, "\nVERTICES {n} {}\n", 2 * n)?;

@@ -1,0 +1,310 @@
+//! `sph mesh`: the surface mesh of an existing particle file (a frame of `sph run`, or another
+//! tool's PLY with `x y z`), or of a whole sequence of them (`particles_{}.ply`), on the CPU
+//! reference or the GPU (set up once for a sequence, its buffers reused frame to frame).
+//!
+//! [`mesh`] checks every name first, then meshes one file or each of a sequence
+//! ([`sequence`]) with one [`mesher::Mesher`]; [`files`] reads and writes by extension.
+
+mod files;
+mod mesher;
+mod sequence;
+
+use crate::backend::BackendKind;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+pub use files::write_mesh;
+use files::{check_folder, read_positions, same_file, Noted};
+use glam::Vec3;
+use mesher::Mesher;
+use sequence::{frame_output, frames_matching, FRAME};
+use sph_core::measures;
+use sph_core::surface::{surface_grid, Mesh, SurfaceParams};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The surface settings, in particle spacings (`sph mesh`, and `sph run --mesh`).
+#[derive(Args, Clone, Copy, Debug)]
+pub struct SurfaceArgs {
+    /// Surface: edge of the sampling grid's cells [particle spacings; default 0.5].
+    #[arg(long)]
+    pub cell: Option<f32>,
+    /// Surface: each particle's influence radius R [particle spacings; default 2.5].
+    #[arg(long)]
+    pub radius: Option<f32>,
+    /// Surface: iso value of the field normalised to 1 inside the fluid [default 0.5, which
+    /// encloses the fluid's volume].
+    #[arg(long)]
+    pub iso: Option<f32>,
+}
+
+impl SurfaceArgs {
+    /// The parameters, checked.
+    pub fn params(&self) -> Result<SurfaceParams> {
+        let d = SurfaceParams::default();
+        let p = SurfaceParams {
+            cell: self.cell.unwrap_or(d.cell),
+            radius: self.radius.unwrap_or(d.radius),
+            iso: self.iso.unwrap_or(d.iso),
+        };
+        p.validate()?;
+        Ok(p)
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct MeshArgs {
+    /// Particle file: PLY (a vertex element with x y z), binary legacy VTK, or raw XYZ
+    /// (little-endian f32 triplets), by extension. A `{}` in the file name (as in
+    /// `particles_{}.ply` or splashsurf's `frame_{}.xyz`) meshes every file it matches, a
+    /// number standing for the `{}`, in frame order.
+    pub particles: PathBuf,
+    /// Mesh to write: `.obj` (v, vn, f a//a) or `.ply` (binary); written atomically. For a
+    /// sequence it holds a `{}` too (`mesh_{}.obj`), which gets each frame's number as written.
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub surface: SurfaceArgs,
+    /// The particles' lattice spacing Δx [m]; the unit of --cell and --radius. Default: the
+    /// spacing `sph run` writes into its PLY and VTK frames (for XYZ frames, into the
+    /// summary.json beside them), else the median distance to the nearest neighbour.
+    #[arg(long)]
+    pub spacing: Option<f32>,
+    /// Where to compute the mesh.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: BackendKind,
+}
+
+/// What one mesh took, for the sequence's totals.
+#[derive(Default)]
+struct Spent {
+    read_s: f64,
+    mesh_s: f64,
+    write_s: f64,
+}
+
+/// The spacing to mesh with, and where it came from: `--spacing`, else what the file notes,
+/// else estimated from the particles.
+fn choose_spacing(
+    given: Option<f32>,
+    noted: Option<Noted>,
+    pos: &[Vec3],
+    particles: &Path,
+) -> Result<(f32, &'static str)> {
+    Ok(match (given, noted) {
+        (Some(s), _) => (s, "given"),
+        (None, Some(noted)) => noted,
+        (None, None) => (
+            measures::estimate_spacing(pos).with_context(|| {
+                format!(
+                    "{} holds {} particles: too few to estimate their spacing; pass --spacing",
+                    particles.display(),
+                    pos.len()
+                )
+            })?,
+            "estimated: median nearest-neighbour distance",
+        ),
+    })
+}
+
+/// The mesh file's comments: what it is the surface of, and how it was made.
+fn mesh_comments(
+    particles: &Path,
+    spacing: f32,
+    params: &SurfaceParams,
+    adapter: &str,
+) -> [String; 4] {
+    [
+        format!("surface of {}", particles.display()),
+        format!("spacing {spacing} m"),
+        format!(
+            "radius {} cell {} iso {} (spacings)",
+            params.radius, params.cell, params.iso
+        ),
+        format!("adapter {adapter}"),
+    ]
+}
+
+/// One file's result: its own lines when `verbose`, else one line of the sequence.
+fn report(
+    particles: &Path,
+    output: &Path,
+    particle_count: usize,
+    m: &Mesh,
+    spent: &Spent,
+    adapter: &str,
+    verbose: bool,
+) {
+    let closed = match m.check_closed_manifold() {
+        Ok(()) => "closed manifold".to_owned(),
+        Err(e) => format!("NOT closed: {e}"),
+    };
+    let mesh_s = spent.mesh_s;
+    if verbose {
+        println!(
+            "  {} vertices, {} triangles, volume {:.6e} m³, {closed} ({mesh_s:.3} s on {adapter})",
+            m.positions.len(),
+            m.triangle_count(),
+            m.volume(),
+        );
+        println!("  wrote {}", output.display());
+    } else {
+        println!(
+            "  {} -> {}: {particle_count} particles, {} vertices, {} triangles, volume {:.6e} m³, {closed} ({mesh_s:.3} s)",
+            particles.display(),
+            output.display(),
+            m.positions.len(),
+            m.triangle_count(),
+            m.volume(),
+        );
+    }
+}
+
+/// Meshes one particle file into `output`; `verbose` prints the grid and settings first.
+fn mesh_file(
+    particles: &Path,
+    output: &Path,
+    args: &MeshArgs,
+    params: &SurfaceParams,
+    mesher: &mut Option<Mesher>,
+    verbose: bool,
+) -> Result<Spent> {
+    let t = Instant::now();
+    let (pos, noted) = read_positions(particles)
+        .with_context(|| format!("cannot read particles from {}", particles.display()))?;
+    let mut spent = Spent {
+        read_s: t.elapsed().as_secs_f64(),
+        ..Spent::default()
+    };
+    let (spacing, how) = choose_spacing(args.spacing, noted, &pos, particles)?;
+    let grid = surface_grid(&pos, spacing, params)
+        .with_context(|| format!("cannot mesh {}", particles.display()))?;
+    if verbose {
+        println!(
+            "sph mesh: {} particles from {} (read in {:.2} s), spacing {spacing} m ({how})",
+            pos.len(),
+            particles.display(),
+            spent.read_s
+        );
+        if let Some(g) = grid {
+            println!(
+                "  radius {} Δx, cell {} Δx, iso {}: grid {}×{}×{} points",
+                params.radius, params.cell, params.iso, g.dims.x, g.dims.y, g.dims.z
+            );
+        }
+    }
+    // The backend is set up after the first file reads, so a bad file fails before any GPU.
+    let mesher = match mesher {
+        Some(m) => m,
+        None => mesher.insert(Mesher::new(args.backend)?),
+    };
+    let t = Instant::now();
+    let m = mesher
+        .mesh(&pos, spacing, params)
+        .with_context(|| format!("cannot mesh {}", particles.display()))?;
+    spent.mesh_s = t.elapsed().as_secs_f64();
+    let adapter = mesher.adapter();
+    let c = mesh_comments(particles, spacing, params, &adapter);
+    let c: Vec<&str> = c.iter().map(String::as_str).collect();
+    let t = Instant::now();
+    write_mesh(output, &m, &c)?;
+    spent.write_s = t.elapsed().as_secs_f64();
+    report(particles, output, pos.len(), &m, &spent, &adapter, verbose);
+    Ok(spent)
+}
+
+/// Refuses a mesh that would overwrite the particle file it is made from.
+fn check_not_own(particles: &Path, output: &Path) -> Result<()> {
+    if same_file(particles, output) {
+        bail!(
+            "{}: the mesh would overwrite its own particle file",
+            output.display()
+        );
+    }
+    Ok(())
+}
+
+/// `sph mesh FILE OUT`: one particle file.
+fn mesh_one(args: &MeshArgs, params: &SurfaceParams) -> Result<()> {
+    if args.output.to_string_lossy().contains(FRAME) {
+        bail!(
+            "{} numbers its frames with `{FRAME}` but {} is one file: give the particles as a sequence too (particles_{FRAME}.ply)",
+            args.output.display(),
+            args.particles.display()
+        );
+    }
+    check_not_own(&args.particles, &args.output)?;
+    check_folder(&args.output)?;
+    mesh_file(&args.particles, &args.output, args, params, &mut None, true)?;
+    Ok(())
+}
+
+/// The (particle file, mesh file) pairs of a sequence, every name checked before the first
+/// mesh, so that a clash costs no work and no file.
+fn sequence_jobs(args: &MeshArgs) -> Result<Vec<(PathBuf, PathBuf)>> {
+    if !args.output.to_string_lossy().contains(FRAME) {
+        bail!(
+            "{} is a sequence: the output needs a `{FRAME}` too, for each frame's number (mesh_{FRAME}.obj)",
+            args.particles.display()
+        );
+    }
+    let jobs: Vec<(PathBuf, PathBuf)> = frames_matching(&args.particles)?
+        .iter()
+        .map(|(number, input)| (input.clone(), frame_output(&args.output, number)))
+        .collect();
+    for (input, output) in &jobs {
+        check_not_own(input, output)?;
+        check_folder(output)?;
+    }
+    Ok(jobs)
+}
+
+/// `sph mesh 'particles_{}.ply' 'mesh_{}.obj'`: each file of a sequence, one mesher for all.
+fn mesh_sequence(args: &MeshArgs, params: &SurfaceParams) -> Result<()> {
+    let jobs = sequence_jobs(args)?;
+    println!(
+        "sph mesh: {} frames matching {}, radius {} Δx, cell {} Δx, iso {}",
+        jobs.len(),
+        args.particles.display(),
+        params.radius,
+        params.cell,
+        params.iso
+    );
+    let t = Instant::now();
+    let mut mesher = None;
+    let mut total = Spent::default();
+    for (input, output) in &jobs {
+        let s = mesh_file(input, output, args, params, &mut mesher, false)?;
+        total.read_s += s.read_s;
+        total.mesh_s += s.mesh_s;
+        total.write_s += s.write_s;
+    }
+    println!(
+        "  {} meshes in {:.2} s on {}: read {:.2} s, mesh {:.2} s, write {:.2} s",
+        jobs.len(),
+        t.elapsed().as_secs_f64(),
+        mesher.as_ref().map_or_else(String::new, Mesher::adapter),
+        total.read_s,
+        total.mesh_s,
+        total.write_s
+    );
+    Ok(())
+}
+
+pub fn mesh(args: MeshArgs) -> Result<()> {
+    let params = args.surface.params()?;
+    // Refuse a bad output name before any work.
+    let ext = args
+        .output
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    if !matches!(ext.as_deref(), Some("obj" | "ply")) {
+        bail!(
+            "cannot tell the mesh format of {}: name it .obj or .ply",
+            args.output.display()
+        );
+    }
+    if args.particles.to_string_lossy().contains(FRAME) {
+        mesh_sequence(&args, &params)
+    } else {
+        mesh_one(&args, &params)
+    }
+}
