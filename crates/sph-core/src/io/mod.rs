@@ -37,3 +37,14 @@ pub use vtk::{
     VtkError,
 };
 pub use xyz::{read_xyz_file, write_xyz, write_xyz_file, XyzError};
+
+/// Reads the file at `path` through a 1 MiB buffer with `read`; any error, the opening's
+/// included, goes through `in_file`, which names the file in it.
+fn read_named<T, E: From<std::io::Error>>(
+    path: &std::path::Path,
+    read: impl FnOnce(std::io::BufReader<std::fs::File>) -> Result<T, E>,
+    in_file: impl Fn(E) -> E,
+) -> Result<T, E> {
+    let file = std::fs::File::open(path).map_err(|e| in_file(e.into()))?;
+    read(std::io::BufReader::with_capacity(1 << 20, file)).map_err(in_file)
+}

@@ -13,8 +13,7 @@
 use super::atomic::{atomic_write, WriteError};
 use crate::surface::Mesh;
 use glam::Vec3;
-use std::fs::File;
-use std::io::{self, BufRead, BufReader, Write};
+use std::io::{self, BufRead, Write};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -167,12 +166,10 @@ pub fn read_obj<R: BufRead>(r: R) -> Result<Mesh, ObjError> {
 
 /// Reads an OBJ file.
 pub fn read_obj_file(path: &Path) -> Result<Mesh, ObjError> {
-    let in_file = |error: ObjError| ObjError::InFile {
+    super::read_named(path, read_obj, |error| ObjError::InFile {
         path: path.to_owned(),
         error: Box::new(error),
-    };
-    let file = File::open(path).map_err(|e| in_file(e.into()))?;
-    read_obj(BufReader::new(file)).map_err(in_file)
+    })
 }
 
 #[cfg(test)]

@@ -20,8 +20,7 @@ use super::ply_header::{read_header, Element, PropKind};
 use super::spacing;
 use crate::reference::ParticleSnapshot;
 use glam::Vec3;
-use std::fs::File;
-use std::io::{self, BufRead, BufReader, Write};
+use std::io::{self, BufRead, Write};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -509,12 +508,10 @@ pub fn read_particles<R: BufRead>(mut r: R) -> Result<PlyParticles, PlyError> {
 
 /// Reads a particle file; errors name the file.
 pub fn read_particles_file(path: &Path) -> Result<PlyParticles, PlyError> {
-    let in_file = |error: PlyError| PlyError::InFile {
+    super::read_named(path, read_particles, |error| PlyError::InFile {
         path: path.to_owned(),
         error: Box::new(error),
-    };
-    let f = File::open(path).map_err(|e| in_file(PlyError::Io(e)))?;
-    read_particles(BufReader::with_capacity(1 << 20, f)).map_err(in_file)
+    })
 }
 
 #[cfg(test)]

@@ -15,8 +15,7 @@
 use super::atomic::{atomic_write, WriteError};
 use super::ply::{ParticleFields, PlyParticles};
 use glam::Vec3;
-use std::fs::File;
-use std::io::{self, BufRead, BufReader, Write};
+use std::io::{self, BufRead, Write};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -341,12 +340,10 @@ pub fn read_vtk_particles<R: BufRead>(r: R) -> Result<PlyParticles, VtkError> {
 
 /// Reads a VTK particle file; errors name the file.
 pub fn read_vtk_particles_file(path: &Path) -> Result<PlyParticles, VtkError> {
-    let in_file = |error: VtkError| VtkError::InFile {
+    super::read_named(path, read_vtk_particles, |error| VtkError::InFile {
         path: path.to_owned(),
         error: Box::new(error),
-    };
-    let f = File::open(path).map_err(|e| in_file(VtkError::Io(e)))?;
-    read_vtk_particles(BufReader::with_capacity(1 << 20, f)).map_err(in_file)
+    })
 }
 
 #[cfg(test)]
