@@ -145,11 +145,11 @@ pub mod column {
     use sph_core::scene::{Block, Scene, DEFAULT_JITTER};
     use sph_core::{Formulation, SimParams};
 
-    /// Lattice spacing [m].
+    /// Lattice spacing \[m\].
     pub const DX: f32 = 0.005;
-    /// Initial height H of the column [m].
+    /// Initial height H of the column \[m\].
     pub const HEIGHT: f32 = 0.12;
-    /// Width of the column (and of the box) [m].
+    /// Width of the column (and of the box) \[m\].
     pub const WIDTH: f32 = 0.06;
 
     /// The column scene.
@@ -188,11 +188,11 @@ pub mod column {
     /// What a settled column is judged by.
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Hydrostatics {
-        /// Surface height: the highest particle with ≥ 5 neighbours plus half a spacing [m].
+        /// Surface height: the highest particle with ≥ 5 neighbours plus half a spacing \[m\].
         pub surface: f32,
-        /// Slope of pressure against depth, fitted between 0.2 H and 0.8 H below the surface [Pa/m].
+        /// Slope of pressure against depth, fitted between 0.2 H and 0.8 H below the surface \[Pa/m\].
         pub pressure_slope: f64,
-        /// ρ̄ g over the same particles [Pa/m].
+        /// ρ̄ g over the same particles \[Pa/m\].
         pub rho_g: f64,
         /// Largest |ρ/ρ0 − 1| more than h below the surface.
         pub interior_density_error: f32,

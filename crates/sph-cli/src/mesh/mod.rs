@@ -63,7 +63,7 @@ pub struct MeshArgs {
     pub output: PathBuf,
     #[command(flatten)]
     pub surface: SurfaceArgs,
-    /// The particles' lattice spacing Δx [m]; the unit of --cell and --radius. Default: the
+    /// The particles' lattice spacing Δx in metres, the unit of --cell and --radius. Default: the
     /// spacing `sph run` writes into its PLY and VTK frames (for XYZ frames, into the
     /// summary.json beside them), else the median distance to the nearest neighbour.
     #[arg(long)]
