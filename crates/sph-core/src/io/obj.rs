@@ -13,8 +13,7 @@
 use super::atomic::{atomic_write, WriteError};
 use crate::surface::Mesh;
 use glam::Vec3;
-use std::fs::File;
-use std::io::{self, BufRead, BufReader, Write};
+use std::io::{self, BufRead, Write};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -91,6 +90,27 @@ fn resolve(token: &str, count: usize, line: usize, what: &str) -> Result<usize, 
     Ok(r as usize)
 }
 
+/// The vertex indices of an `f` line's corners (`v`, `v/t`, `v//n` or `v/t/n`, 1-based or
+/// negative), noting in `normal_of` each corner's normal; `normals` is the count of `vn`
+/// lines so far, `normal_of` has one entry per `v` line so far.
+fn face_corners<'w>(
+    corners: impl Iterator<Item = &'w str>,
+    line: usize,
+    normals: usize,
+    normal_of: &mut [Option<usize>],
+) -> Result<Vec<u32>, ObjError> {
+    let mut out = Vec::with_capacity(4);
+    for w in corners {
+        let mut parts = w.split('/');
+        let v = resolve(parts.next().unwrap_or(""), normal_of.len(), line, "vertex")?;
+        if let Some(n) = parts.nth(1).filter(|s| !s.is_empty()) {
+            normal_of[v] = Some(resolve(n, normals, line, "normal")?);
+        }
+        out.push(v as u32);
+    }
+    Ok(out)
+}
+
 /// Reads an OBJ mesh (see the module documentation for what is understood).
 pub fn read_obj<R: BufRead>(r: R) -> Result<Mesh, ObjError> {
     let mut mesh = Mesh::default();
@@ -123,21 +143,7 @@ pub fn read_obj<R: BufRead>(r: R) -> Result<Mesh, ObjError> {
             }
             "vn" => vn.push(floats(3)?),
             "f" => {
-                let mut corners = Vec::with_capacity(4);
-                for w in words {
-                    let mut parts = w.split('/');
-                    let v = resolve(
-                        parts.next().unwrap_or(""),
-                        mesh.positions.len(),
-                        line,
-                        "vertex",
-                    )?;
-                    if let Some(n) = parts.nth(1).filter(|s| !s.is_empty()) {
-                        let n = resolve(n, vn.len(), line, "normal")?;
-                        normal_of[v] = Some(n);
-                    }
-                    corners.push(v as u32);
-                }
+                let corners = face_corners(words, line, vn.len(), &mut normal_of)?;
                 if corners.len() < 3 {
                     return Err(bad(format!(
                         "a face needs 3 vertices, got {}",
@@ -160,26 +166,19 @@ pub fn read_obj<R: BufRead>(r: R) -> Result<Mesh, ObjError> {
 
 /// Reads an OBJ file.
 pub fn read_obj_file(path: &Path) -> Result<Mesh, ObjError> {
-    let in_file = |error: ObjError| ObjError::InFile {
+    super::read_named(path, read_obj, |error| ObjError::InFile {
         path: path.to_owned(),
         error: Box::new(error),
-    };
-    let file = File::open(path).map_err(|e| in_file(e.into()))?;
-    read_obj(BufReader::new(file)).map_err(in_file)
+    })
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_fixtures::{lattice_mesh, scratch};
     use super::*;
-    use crate::surface::{reconstruct, SurfaceParams};
 
     fn droplet_mesh() -> Mesh {
-        let dx = 0.01;
-        let pos: Vec<Vec3> = (0..343)
-            .map(|i| Vec3::new((i % 7) as f32, (i / 7 % 7) as f32, (i / 49) as f32) * dx)
-            .filter(|p| p.distance(Vec3::splat(0.03)) < 0.032)
-            .collect();
-        reconstruct(&pos, dx, &SurfaceParams::default()).unwrap()
+        lattice_mesh(7, |p| p.distance(Vec3::splat(0.03)) < 0.032)
     }
 
     #[test]
@@ -200,8 +199,7 @@ mod tests {
     #[test]
     fn obj_file_is_written_atomically_and_read_back() {
         let m = droplet_mesh();
-        let dir = std::env::temp_dir().join(format!("sph-obj-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch("obj");
         let path = dir.join("000.obj");
         write_obj_file(&path, &Mesh::default(), &[]).unwrap();
         write_obj_file(&path, &m, &[]).unwrap();
