@@ -1,7 +1,11 @@
 //! GPU-free: the render shaders parse and validate with naga, take the particle struct from the
-//! shared file (not a copy), and the Rust uniform block has the shader's size and offsets.
+//! shared file (not a copy), the uniform block encase writes has the shader's size and offsets,
+//! and the constants the shaders share with Rust have one value.
 
-use sph_viewer::{shaders, ViewUniforms};
+use encase::ShaderSize;
+use glam::Mat4;
+use sph_viewer::renderer::{BOX_LINE_VERTICES, QUAD_VERTICES};
+use sph_viewer::{shaders, ColorMode, ViewUniforms};
 use sph_wgpu::GpuParticle;
 use std::mem::size_of;
 
@@ -43,17 +47,61 @@ fn check(shader: &str, wgsl: &str, rust_size: usize, rust: &[(&str, usize)]) {
     layout_check::check_layout(shader, &module(shader), wgsl, rust_size, rust);
 }
 
+impl layout_check::Distinct for Mat4 {
+    fn distinct(counter: &mut u32) -> Self {
+        Mat4::from_cols_array(&std::array::from_fn(|_| f32::distinct(counter)))
+    }
+}
+
 #[test]
 fn view_uniforms_match_the_shader_block() {
-    for shader in ["render_particles", "render_box", "render_surface"] {
-        check(
-            shader,
-            "View",
-            size_of::<ViewUniforms>(),
-            fields!(ViewUniforms: view, proj, box_min, radius, box_max, color_mode, light_dir,
-                speed_max, rest_density, density_range),
-        );
+    let block = distinct!(ViewUniforms {
+        view,
+        proj,
+        box_min,
+        radius,
+        box_max,
+        color_mode,
+        light_dir,
+        speed_max,
+        rest_density,
+        density_range
+    });
+    let bytes = block.to_bytes();
+    assert_eq!(bytes.len() as u64, ViewUniforms::SHADER_SIZE.get());
+    let fields = encoded!(block => view, proj, box_min, radius, box_max, color_mode, light_dir,
+        speed_max, rest_density, density_range);
+    // Every render shader reads the block.
+    for (shader, _) in shaders::ALL {
+        layout_check::check_encoded(shader, &module(shader), "View", &bytes, fields);
     }
+}
+
+#[test]
+fn constants_shared_with_rust_match() {
+    for (shader, _) in shaders::ALL {
+        let m = module(shader);
+        for (name, mode) in [
+            ("COLOR_BY_SPEED", ColorMode::Speed),
+            ("COLOR_BY_DENSITY", ColorMode::Density),
+        ] {
+            layout_check::check_u32_constant(shader, &m, name, mode.shader_value());
+        }
+    }
+    let particles = module("render_particles");
+    layout_check::check_u32_constant(
+        "render_particles",
+        &particles,
+        "QUAD_VERTICES",
+        QUAD_VERTICES,
+    );
+    let wireframe = module("render_box");
+    layout_check::check_u32_constant(
+        "render_box",
+        &wireframe,
+        "BOX_LINE_VERTICES",
+        BOX_LINE_VERTICES,
+    );
 }
 
 #[test]

@@ -1,5 +1,8 @@
-//! A headless device: the adapter named by `WGPU_ADAPTER_NAME` on the backends of
-//! `WGPU_BACKEND`, otherwise the best real GPU, otherwise a CPU adapter (lavapipe).
+//! Choosing an adapter and making a device. [`choose_adapter`] is the one preference of the
+//! workspace (the adapter named by `WGPU_ADAPTER_NAME`, otherwise the best real GPU, otherwise a
+//! CPU adapter such as lavapipe), shared by the headless device made here ([`create_headless`],
+//! used by the CLI and the tests) and the viewer's window, which first keeps the adapters that
+//! can present to it.
 
 use crate::error::GpuError;
 use wgpu::{Adapter, AdapterInfo, Backends, DeviceType};
@@ -9,7 +12,7 @@ use wgpu::{Adapter, AdapterInfo, Backends, DeviceType};
 pub struct ContextOptions {
     /// Backends to search. `None`: all of them (or `WGPU_BACKEND` with [`ContextOptions::from_env`]).
     pub backends: Option<Backends>,
-    /// Take the first adapter whose name contains this (case-insensitive).
+    /// Only adapters whose name contains this (case-insensitive); [`choose_adapter`] ranks them.
     pub adapter_name: Option<String>,
 }
 
@@ -23,6 +26,19 @@ impl ContextOptions {
                 .ok()
                 .filter(|s| !s.is_empty()),
         }
+    }
+
+    /// The backends to search: [`ContextOptions::backends`], or all of them.
+    pub fn backends_or_all(&self) -> Backends {
+        self.backends.unwrap_or(Backends::all())
+    }
+
+    /// Whether `info` is an adapter these options allow: its name contains
+    /// [`ContextOptions::adapter_name`] (case-insensitive), or no name was asked for.
+    pub fn allows(&self, info: &AdapterInfo) -> bool {
+        self.adapter_name
+            .as_ref()
+            .is_none_or(|want| info.name.to_lowercase().contains(&want.to_lowercase()))
     }
 }
 
@@ -87,6 +103,29 @@ fn rank(t: DeviceType) -> u8 {
     }
 }
 
+/// The adapter to use of `adapters` (in wgpu's enumeration order): among those `opts` allows
+/// ([`ContextOptions::allows`]), a discrete GPU before an integrated one, a virtual one, any
+/// other, and the CPU adapter last; the first listed among equals. `None` when `opts` allows
+/// none of them.
+pub fn choose_adapter(
+    adapters: impl IntoIterator<Item = Adapter>,
+    opts: &ContextOptions,
+) -> Option<Adapter> {
+    let adapters: Vec<Adapter> = adapters.into_iter().collect();
+    let infos: Vec<AdapterInfo> = adapters.iter().map(Adapter::get_info).collect();
+    preferred(&infos, opts).and_then(|k| adapters.into_iter().nth(k))
+}
+
+/// The index in `infos` of the adapter [`choose_adapter`] takes.
+fn preferred(infos: &[AdapterInfo], opts: &ContextOptions) -> Option<usize> {
+    infos
+        .iter()
+        .enumerate()
+        .filter(|(_, info)| opts.allows(info))
+        .min_by_key(|(k, info)| (rank(info.device_type), *k))
+        .map(|(k, _)| k)
+}
+
 /// A headless device chosen by [`ContextOptions::from_env`].
 pub fn create_headless() -> Result<GpuContext, GpuError> {
     create_headless_with(&ContextOptions::from_env())
@@ -95,7 +134,7 @@ pub fn create_headless() -> Result<GpuContext, GpuError> {
 /// A headless device chosen by `opts`. The device gets the adapter's own limits (so large
 /// scenes fit) and `TIMESTAMP_QUERY` where the adapter has it.
 pub fn create_headless_with(opts: &ContextOptions) -> Result<GpuContext, GpuError> {
-    let backends = opts.backends.unwrap_or(Backends::all());
+    let backends = opts.backends_or_all();
     let inst = instance(backends);
     let adapters = pollster::block_on(inst.enumerate_adapters(backends));
     if adapters.is_empty() {
@@ -103,28 +142,15 @@ pub fn create_headless_with(opts: &ContextOptions) -> Result<GpuContext, GpuErro
             backends: format!("{backends:?}"),
         });
     }
-    let chosen = match &opts.adapter_name {
-        Some(name) => {
-            let want = name.to_lowercase();
-            adapters
-                .into_iter()
-                .find(|a| a.get_info().name.to_lowercase().contains(&want))
-                .ok_or_else(|| GpuError::AdapterNotFound {
-                    name: name.clone(),
-                    seen: list_adapters(Some(backends))
-                        .iter()
-                        .map(describe)
-                        .collect::<Vec<_>>()
-                        .join("; "),
-                })?
-        }
-        None => adapters
-            .into_iter()
-            .enumerate()
-            .min_by_key(|(k, a)| (rank(a.get_info().device_type), *k))
-            .map(|(_, a)| a)
-            .expect("the list is not empty"),
-    };
+    // With no name asked for every adapter is allowed, so only a name can leave none.
+    let chosen = choose_adapter(adapters, opts).ok_or_else(|| GpuError::AdapterNotFound {
+        name: opts.adapter_name.clone().unwrap_or_default(),
+        seen: list_adapters(Some(backends))
+            .iter()
+            .map(describe)
+            .collect::<Vec<_>>()
+            .join("; "),
+    })?;
     let info = chosen.get_info();
     if info.device_type == DeviceType::Cpu {
         log::info!(
@@ -160,4 +186,55 @@ pub fn panic_on_uncaptured_errors(device: &wgpu::Device) {
     device.on_uncaptured_error(std::sync::Arc::new(|e| {
         panic!("uncaptured wgpu error: {e}")
     }));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wgpu::Backend;
+
+    fn adapter(name: &str, device_type: DeviceType) -> AdapterInfo {
+        AdapterInfo {
+            name: name.to_owned(),
+            ..AdapterInfo::new(device_type, Backend::Vulkan)
+        }
+    }
+
+    fn named(name: &str) -> ContextOptions {
+        ContextOptions {
+            backends: None,
+            adapter_name: Some(name.to_owned()),
+        }
+    }
+
+    #[test]
+    fn a_real_gpu_goes_before_the_cpu_adapter_and_the_first_listed_among_equals() {
+        let infos = [
+            adapter("llvmpipe (LLVM 15.0.6, 256 bits)", DeviceType::Cpu),
+            adapter("Virtual", DeviceType::VirtualGpu),
+            adapter("NVIDIA H100 80GB HBM3", DeviceType::DiscreteGpu),
+            adapter("NVIDIA H100 80GB HBM3", DeviceType::DiscreteGpu),
+            adapter("Intel(R) Graphics", DeviceType::IntegratedGpu),
+        ];
+        let any = ContextOptions::default();
+        assert_eq!(preferred(&infos, &any), Some(2));
+        assert_eq!(preferred(&infos[..2], &any), Some(1));
+        assert_eq!(preferred(&infos[..1], &any), Some(0));
+        assert_eq!(preferred(&[], &any), None);
+    }
+
+    #[test]
+    fn a_name_keeps_the_adapters_that_contain_it_whatever_its_case() {
+        let infos = [
+            adapter("NVIDIA H100 80GB HBM3", DeviceType::Other),
+            adapter("llvmpipe (LLVM 15.0.6, 256 bits)", DeviceType::Cpu),
+            adapter("NVIDIA H100 80GB HBM3", DeviceType::DiscreteGpu),
+        ];
+        assert_eq!(preferred(&infos, &named("LLVMpipe")), Some(1));
+        // Among the adapters of that name the ranking still holds.
+        assert_eq!(preferred(&infos, &named("h100")), Some(2));
+        assert_eq!(preferred(&infos, &named("no such adapter")), None);
+        assert!(named("pipe").allows(&infos[1]));
+        assert!(ContextOptions::default().allows(&infos[0]));
+    }
 }
