@@ -301,7 +301,7 @@ impl Scene {
         }
         let mut out = Vec::new();
         // Jitter never brings a particle nearer a wall than the lattice's half spacing: its
-        // mirror image (see `reference::passes`) would sit closer than a neighbour does and
+        // mirror image (see `reference::walls`) would sit closer than a neighbour does and
         // raise its density by several percent per wall.
         let margin = 0.5 * p.spacing;
         for x in 0..dims.x {
