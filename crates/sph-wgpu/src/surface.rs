@@ -82,7 +82,7 @@ use crate::simulation::Simulation;
 use bytemuck::{Pod, Zeroable};
 use glam::{UVec3, Vec3};
 use sph_core::surface::tables::{CORNERS, EDGE_KEYS, TRIANGLES};
-use sph_core::surface::{surface_grid, Grid, Mesh, SurfaceError, SurfaceParams};
+use sph_core::surface::{surface_grid, Mesh, SampleGrid, SurfaceError, SurfaceParams};
 use std::time::Instant;
 use thiserror::Error;
 
@@ -403,7 +403,7 @@ impl SurfacePipelines {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SurfaceStats {
     /// The sampling grid (the CPU reference's).
-    pub grid: Grid,
+    pub grid: SampleGrid,
     /// Bricks of the grid, and those near particles (the only ones that did work).
     pub bricks: u32,
     pub active_bricks: u32,
@@ -995,7 +995,7 @@ impl GpuSurface {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         input: Input<'_>,
-        grid: Grid,
+        grid: SampleGrid,
         spacing: f32,
         params: &SurfaceParams,
         bounds_ms: f64,

@@ -4,6 +4,7 @@
 //! that falls smoothly from 1 to 0 with zero first and second derivatives at both ends; f(½) =
 //! ½, so one particle alone at iso ½ is a sphere of radius R/2). Contributions are summed.
 
+use super::bricks::ActiveBricks;
 use glam::{DVec3, UVec3, Vec3};
 use rayon::prelude::*;
 
@@ -18,7 +19,7 @@ pub fn metaball(s: f32) -> f32 {
 
 /// The falloff's polynomial for 0 ≤ s ≤ 1 (exactly 0 at s = 1).
 #[inline(always)]
-fn metaball_unclamped(s: f32) -> f32 {
+pub(crate) fn metaball_unclamped(s: f32) -> f32 {
     let s3 = s * s * s;
     1.0 + s3 * (-10.0 + s * (15.0 - 6.0 * s))
 }
@@ -44,9 +45,9 @@ pub fn lattice_plateau(ratio: f64) -> f64 {
 }
 
 /// A regular grid of sample points: point (i, j, k) lies at `origin + (i, j, k)·cell`.
-/// Points are stored x fastest, then y, then z ([`Grid::index`]).
+/// Points are stored x fastest, then y, then z ([`SampleGrid::index`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Grid {
+pub struct SampleGrid {
     /// Position of point (0, 0, 0) \[m\]; always a whole multiple of `cell` on every axis, so
     /// meshes of different frames share one lattice of sample points.
     pub origin: Vec3,
@@ -56,13 +57,13 @@ pub struct Grid {
     pub dims: UVec3,
 }
 
-impl Grid {
+impl SampleGrid {
     /// The grid over the bounding box of `positions`, padded by `radius` (where the field of
     /// the outermost particles ends) and one more cell: the two outermost layers of points on
     /// every side lie at least `radius` from every particle, so their field is exactly 0 and
     /// the iso-surface is closed everywhere, walls included. `None` when there is no position.
     /// Positions must be finite.
-    pub fn around(positions: &[Vec3], radius: f32, cell: f32) -> Option<Grid> {
+    pub fn around(positions: &[Vec3], radius: f32, cell: f32) -> Option<SampleGrid> {
         let first = *positions.first()?;
         let (lo, hi) = positions
             .iter()
@@ -74,7 +75,7 @@ impl Grid {
         let dims = (i1 - i0 + 1.0)
             .min(DVec3::splat(u32::MAX as f64))
             .as_uvec3();
-        Some(Grid {
+        Some(SampleGrid {
             origin: (i0 * c).as_vec3(),
             cell,
             dims,
@@ -104,12 +105,12 @@ impl Grid {
     }
 }
 
-/// Values sampled at the points of a [`Grid`].
+/// Values sampled at the points of a [`SampleGrid`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScalarField {
     /// Where the values are.
-    pub grid: Grid,
-    /// One value per grid point, in [`Grid::index`] order.
+    pub grid: SampleGrid,
+    /// One value per grid point, in [`SampleGrid::index`] order.
     pub values: Vec<f32>,
 }
 
@@ -141,6 +142,17 @@ impl ScalarField {
     }
 }
 
+/// The first and last index of the points within `w` of coordinate `c` along an axis whose
+/// point 0 lies at `origin`, with `n` points `1 / inv_cell` apart, clamped to the axis;
+/// `None` when no point is that close. The GPU passes compute it in this expression order
+/// (`points_within` of `shaders/shared/surface.wgsl`), so both pick the same points.
+#[inline]
+pub fn points_within(c: f32, w: f32, origin: f32, n: u32, inv_cell: f32) -> Option<(u32, u32)> {
+    let lo = ((c - w - origin) * inv_cell).ceil().max(0.0);
+    let hi = ((c + w - origin) * inv_cell).floor().min(n as f32 - 1.0);
+    (lo <= hi).then_some((lo as u32, hi as u32))
+}
+
 /// Most z-planes of points that one parallel task fills (fewer where the grid is thin in z,
 /// so that every thread has slabs to fill).
 const SLAB: u32 = 4;
@@ -152,7 +164,7 @@ const SLAB: u32 = 4;
 /// z-planes filled in parallel; each slab adds the particles that reach it in their input
 /// order, so every point sums its particles in input order and the result is bitwise the
 /// same for any number of threads.
-pub fn metaball_field(positions: &[Vec3], grid: &Grid, radius: f32) -> ScalarField {
+pub fn metaball_field(positions: &[Vec3], grid: &SampleGrid, radius: f32) -> ScalarField {
     let mut values = vec![0.0f32; grid.len()];
     if grid.is_empty() {
         return ScalarField {
@@ -162,12 +174,7 @@ pub fn metaball_field(positions: &[Vec3], grid: &Grid, radius: f32) -> ScalarFie
     }
     let d = grid.dims;
     let inv_cell = 1.0 / grid.cell;
-    // The range of points within `w` of a coordinate `c` along one axis (clamped).
-    let range_within = |c: f32, w: f32, o: f32, n: u32| -> Option<(u32, u32)> {
-        let lo = ((c - w - o) * inv_cell).ceil().max(0.0);
-        let hi = ((c + w - o) * inv_cell).floor().min(n as f32 - 1.0);
-        (lo <= hi).then_some((lo as u32, hi as u32))
-    };
+    let range_within = |c: f32, w: f32, o: f32, n: u32| points_within(c, w, o, n, inv_cell);
     let range = |c: f32, o: f32, n: u32| range_within(c, radius, o, n);
     // Each slab's list holds its particles in input order, so the sum at every point adds
     // the same particles in the same order whatever the slab thickness.
@@ -233,6 +240,81 @@ pub fn metaball_field(positions: &[Vec3], grid: &Grid, radius: f32) -> ScalarFie
     }
 }
 
+/// The fixed-point field holds up to this many times the plateau of the particle lattice
+/// (the field inside the fluid): room for a fluid compressed 40-fold or particles piled up.
+pub const FIELD_HEADROOM: f32 = 32.0;
+
+/// The fixed-point scale for a plateau P: the largest power of two with
+/// `FIELD_HEADROOM · P · scale ≤ 2³²`.
+pub fn fixed_point_scale(plateau: f32) -> f32 {
+    let max = (u32::MAX as f64 + 1.0) / (FIELD_HEADROOM as f64 * plateau.max(1.0) as f64);
+    2f64.powi(max.log2().floor() as i32) as f32
+}
+
+/// The field of the active bricks as the GPU mesher sums it (its field stage, sph-wgpu
+/// `surface::field`, `shaders/surface_field.wgsl`): one u32 per point of the active bricks
+/// ([`ActiveBricks::index_of`]), each particle adding `round(f(s) · to_fixed)`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BrickField {
+    pub values: Vec<u32>,
+    /// A sum passed 2³² (it wrapped; the GPU reports this instead of a mesh).
+    pub overflow: bool,
+}
+
+/// The CPU twin of the GPU field stage: [`metaball_field`]'s ranges, chords and expression
+/// order, summed as integers, so the result does not depend on the order of the particles.
+pub fn brick_field(
+    positions: &[Vec3],
+    grid: &SampleGrid,
+    radius: f32,
+    bricks: &ActiveBricks,
+    to_fixed: f32,
+) -> BrickField {
+    let mut field = BrickField {
+        values: vec![0; bricks.points()],
+        overflow: false,
+    };
+    let (d, o, c) = (grid.dims, grid.origin, grid.cell);
+    let inv_cell = 1.0 / c;
+    let (r2, inv_radius) = (radius * radius, 1.0 / radius);
+    for p in positions {
+        let (Some((y0, y1)), Some((z0, z1))) = (
+            points_within(p.y, radius, o.y, d.y, inv_cell),
+            points_within(p.z, radius, o.z, d.z, inv_cell),
+        ) else {
+            continue;
+        };
+        for z in z0..=z1 {
+            let dz = o.z + z as f32 * c - p.z;
+            let dz2 = dz * dz;
+            for y in y0..=y1 {
+                let dy = o.y + y as f32 * c - p.y;
+                let dyz2 = dy * dy + dz2;
+                if dyz2 >= r2 {
+                    continue;
+                }
+                let Some((x0, x1)) = points_within(p.x, (r2 - dyz2).sqrt(), o.x, d.x, inv_cell)
+                else {
+                    continue;
+                };
+                for x in x0..=x1 {
+                    let dx = o.x + x as f32 * c - p.x;
+                    let s = ((dx * dx + dyz2).sqrt() * inv_radius).min(1.0);
+                    // WGSL's round() takes ties to even.
+                    let q = (metaball_unclamped(s) * to_fixed).round_ties_even() as u32;
+                    let Some(i) = bricks.index_of(UVec3::new(x, y, z)).filter(|_| q > 0) else {
+                        continue;
+                    };
+                    let (sum, wrapped) = field.values[i].overflowing_add(q);
+                    field.values[i] = sum;
+                    field.overflow |= wrapped;
+                }
+            }
+        }
+    }
+    field
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -269,7 +351,7 @@ mod tests {
     fn grid_is_aligned_and_padded() {
         let pos = [Vec3::new(0.013, -0.2, 1.0), Vec3::new(0.05, -0.1, 1.02)];
         let (r, c) = (0.02, 0.005);
-        let g = Grid::around(&pos, r, c).unwrap();
+        let g = SampleGrid::around(&pos, r, c).unwrap();
         let o = g.origin / c;
         assert!((o - o.round()).abs().max_element() < 1e-3, "origin {o}");
         let last = g.point(g.dims.x - 1, g.dims.y - 1, g.dims.z - 1);
@@ -277,7 +359,7 @@ mod tests {
             assert!((p - g.origin).min_element() >= r + c - 1e-5);
             assert!((last - p).min_element() >= r + c - 1e-5);
         }
-        assert!(Grid::around(&[], r, c).is_none());
+        assert!(SampleGrid::around(&[], r, c).is_none());
     }
 
     #[test]
@@ -293,7 +375,7 @@ mod tests {
             .map(|_| Vec3::new(rnd(), rnd() * 0.5, rnd() * 0.7))
             .collect();
         let r = 0.12;
-        let g = Grid::around(&pos, r, 0.03).unwrap();
+        let g = SampleGrid::around(&pos, r, 0.03).unwrap();
         let f = metaball_field(&pos, &g, r);
         for z in (0..g.dims.z).step_by(3) {
             for y in (0..g.dims.y).step_by(2) {

@@ -47,6 +47,13 @@
 //! [`tables::TRIANGLES`]. Vertex and triangle counts then match exactly unless a field value
 //! lies within rounding of the iso value.
 //!
+//! The GPU mesher (sph-wgpu `surface`) works in stages whose CPU twins are here, each taking
+//! and returning the buffers of its GPU stage, so that a test holds the GPU to them stage by
+//! stage: [`bounds`] (the particles' box as order keys), [`bricks`] (the active bricks and
+//! their slots), [`field::brick_field`] (the field of the active bricks in fixed point) and
+//! [`cells`] (each point's case and crossed edges, the counts per group). Emission's twin is
+//! [`marching_cubes`] itself, which orders the vertices by point index instead.
+//!
 //! ```
 //! use glam::Vec3;
 //! use sph_core::surface::{reconstruct, SurfaceParams};
@@ -61,6 +68,9 @@
 //! assert!((mesh.volume() / fluid - 1.0).abs() < 0.1);
 //! ```
 
+pub mod bounds;
+pub mod bricks;
+pub mod cells;
 pub mod field;
 pub mod marching;
 pub mod mesh;
@@ -69,7 +79,11 @@ pub mod tables;
 #[cfg(test)]
 mod tests;
 
-pub use field::{lattice_plateau, metaball, metaball_field, Grid, ScalarField};
+pub use bricks::ActiveBricks;
+pub use field::{
+    brick_field, fixed_point_scale, lattice_plateau, metaball, metaball_field, points_within,
+    BrickField, SampleGrid, ScalarField, FIELD_HEADROOM,
+};
 pub use marching::marching_cubes;
 pub use mesh::{Mesh, MeshDefect};
 
@@ -198,7 +212,7 @@ pub fn surface_grid(
     positions: &[Vec3],
     spacing: f32,
     params: &SurfaceParams,
-) -> Result<Option<Grid>, SurfaceError> {
+) -> Result<Option<SampleGrid>, SurfaceError> {
     params.validate()?;
     if !(spacing.is_finite() && spacing > 0.0) {
         return Err(SurfaceError::Spacing(spacing));
@@ -209,7 +223,7 @@ pub fn surface_grid(
             pos: positions[index],
         });
     }
-    let Some(grid) = Grid::around(positions, params.radius * spacing, params.cell * spacing) else {
+    let Some(grid) = SampleGrid::around(positions, params.radius * spacing, params.cell * spacing) else {
         return Ok(None);
     };
     let d = grid.dims.as_u64vec3();

@@ -22,7 +22,7 @@ impl Rng {
 
 /// One metaball of radius `r` at `center`, contoured at ½ on a grid of cell `c`.
 fn one_ball(center: Vec3, r: f32, c: f32) -> Mesh {
-    let grid = Grid::around(&[center], r, c).unwrap();
+    let grid = SampleGrid::around(&[center], r, c).unwrap();
     marching_cubes(&metaball_field(&[center], &grid, r), 0.5)
 }
 
@@ -176,7 +176,7 @@ fn random_noise_fields_stay_closed_and_manifold() {
     // of the table, ambiguous ones included, many times. Zero on the grid's faces closes it.
     for seed in 1..=4u64 {
         let mut rng = Rng(seed);
-        let grid = Grid {
+        let grid = SampleGrid {
             origin: Vec3::new(-0.1, 0.2, 0.05),
             cell: 0.01,
             dims: glam::UVec3::new(24, 19, 21),

@@ -1,0 +1,109 @@
+//! Classification of the active bricks' points: the CPU twin of the GPU mesher's cell stage
+//! (sph-wgpu `surface::cells`, `shaders/surface_cells.wgsl`).
+//!
+//! Every point counts its crossed edges (+x, +y, +z: one vertex each) and its cell's
+//! triangles (the cell whose lowest corner it is), with [`super::marching_cubes`]'s inside
+//! test (f ≥ iso) and case bits (bit k set when corner k of [`CORNERS`] is outside). The
+//! counts are summed per group of consecutive points; the GPU scans only these group sums,
+//! and emission scans a group's points again. Integer work on the fixed-point field, so the
+//! twin and the GPU agree exactly given the same field.
+
+use super::bricks::ActiveBricks;
+use super::field::SampleGrid;
+use super::tables::{CORNERS, TRIANGLES};
+use glam::UVec3;
+
+/// What the cell stage leaves in its buffers.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CellCounts {
+    /// Per point of the active bricks: its cell's case (bits 0–7, 0 where it has no cell)
+    /// and its crossed edges (bit 8 + axis).
+    pub point_info: Vec<u32>,
+    /// Per group of points, its vertices and its triangles, with one entry more, 0 (the GPU
+    /// scans them into each group's first vertex and triangle, and the last entry into the
+    /// totals).
+    pub group_vertices: Vec<u32>,
+    pub group_triangles: Vec<u32>,
+}
+
+/// The triangles of a marching cubes case.
+pub fn case_triangles(case: usize) -> u32 {
+    TRIANGLES[case].iter().take_while(|&&e| e >= 0).count() as u32 / 3
+}
+
+/// The sampled field as the cell and emission stages read it: the fixed-point values of the
+/// active bricks, 0 elsewhere (no particle reaches there).
+pub struct FieldView<'a> {
+    pub grid: &'a SampleGrid,
+    pub bricks: &'a ActiveBricks,
+    /// One fixed-point value per point of the active bricks.
+    pub values: &'a [u32],
+    /// 1 / the fixed-point scale.
+    pub from_fixed: f32,
+    /// The raw iso value.
+    pub iso: f32,
+}
+
+impl FieldView<'_> {
+    /// The raw field at grid point `g`.
+    pub fn at(&self, g: UVec3) -> f32 {
+        self.bricks
+            .index_of(g)
+            .map_or(0.0, |i| self.values[i] as f32 * self.from_fixed)
+    }
+
+    pub fn inside(&self, g: UVec3) -> bool {
+        self.at(g) >= self.iso
+    }
+
+    /// The crossed edges (bit axis) of grid point `g`: those whose far end is on the grid
+    /// and on the other side of the iso value.
+    pub fn crossed_edges(&self, g: UVec3) -> u32 {
+        let here = self.inside(g);
+        (0..3)
+            .filter(|&a| {
+                let mut q = g;
+                q[a] += 1;
+                q[a] < self.grid.dims[a] && self.inside(q) != here
+            })
+            .fold(0, |bits, a| bits | 1 << a)
+    }
+
+    /// The case of the cell whose lowest point is `g`.
+    pub fn cell_case(&self, g: UVec3) -> u32 {
+        CORNERS
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| !self.inside(g + UVec3::from_array(**c)))
+            .fold(0, |case, (k, _)| case | 1 << k)
+    }
+}
+
+/// The CPU twin of the GPU `classify`: every point's info and the counts of every group of
+/// `group` points.
+pub fn classify(field: &FieldView<'_>, group: u32) -> CellCounts {
+    let points = field.bricks.points();
+    let groups = points.div_ceil(group as usize);
+    let mut out = CellCounts {
+        point_info: vec![0; points],
+        group_vertices: vec![0; groups + 1],
+        group_triangles: vec![0; groups + 1],
+    };
+    for i in 0..points {
+        let Some(g) = field.bricks.point(i, field.grid) else {
+            continue;
+        };
+        let edges = field.crossed_edges(g);
+        let mut info = edges << 8;
+        let mut triangles = 0;
+        if (g + UVec3::ONE).cmplt(field.grid.dims).all() {
+            let case = field.cell_case(g);
+            triangles = case_triangles(case as usize);
+            info |= case;
+        }
+        out.point_info[i] = info;
+        out.group_vertices[i / group as usize] += edges.count_ones();
+        out.group_triangles[i / group as usize] += triangles;
+    }
+    out
+}
