@@ -7,7 +7,7 @@
 // per-point count or offset array is kept, and the long scans run over groups, not points.
 // `totals` then writes the mesh's sizes.
 #import common
-#import surface_field
+#import surface_points
 #import tile_scan
 
 @group(0) @binding(5) var<storage, read_write> group_vertices: array<u32>;

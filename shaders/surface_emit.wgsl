@@ -6,7 +6,7 @@
 // corner the vertex of its edge, found by the edge's lower point and axis, so cells sharing an
 // edge share its vertex (welded). Triangles run counter-clockwise seen from outside.
 #import common
-#import surface_field
+#import surface_points
 #import tile_scan
 
 // Each point's first vertex: written by `vertices`, read by `triangles` for the corners that

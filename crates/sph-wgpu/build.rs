@@ -15,11 +15,11 @@ const PASSES: [&str; 9] = [
     "diagnostics",
 ];
 
-/// The surface reconstruction's passes (`src/surface.rs`), in the order of `shaders::SURFACE`.
+/// The surface reconstruction's passes (`src/surface/`), in the order of `shaders::SURFACE`.
 const SURFACE_PASSES: [&str; 5] = [
     "surface_bounds",
-    "surface_mark",
-    "surface_splat",
+    "surface_bricks",
+    "surface_field",
     "surface_cells",
     "surface_emit",
 ];

@@ -26,8 +26,8 @@ pub const ALL: [(&str, &str); 9] = [
 /// (name, resolved source) of the surface reconstruction's passes (`crate::surface`).
 pub const SURFACE: [(&str, &str); 5] = [
     shader!("surface_bounds"),
-    shader!("surface_mark"),
-    shader!("surface_splat"),
+    shader!("surface_bricks"),
+    shader!("surface_field"),
     shader!("surface_cells"),
     shader!("surface_emit"),
 ];

@@ -75,7 +75,13 @@ pub fn decode_bounds(w: &BoundsWords) -> Result<(Vec3, Vec3), NonFinite> {
             first: w[7],
         });
     }
-    let corner = |k: &[u32]| Vec3::new(from_order_key(k[0]), from_order_key(k[1]), from_order_key(k[2]));
+    let corner = |k: &[u32]| {
+        Vec3::new(
+            from_order_key(k[0]),
+            from_order_key(k[1]),
+            from_order_key(k[2]),
+        )
+    };
     Ok((corner(&w[0..3]), corner(&w[3..6])))
 }
 
@@ -85,7 +91,17 @@ mod tests {
 
     #[test]
     fn keys_order_like_the_floats_and_decode_back() {
-        let xs = [-f32::MAX, -3.5, -1e-30, -0.0, 0.0, 1e-30, 0.25, 7.0, f32::MAX];
+        let xs = [
+            -f32::MAX,
+            -3.5,
+            -1e-30,
+            -0.0,
+            0.0,
+            1e-30,
+            0.25,
+            7.0,
+            f32::MAX,
+        ];
         for pair in xs.windows(2) {
             assert!(order_key(pair[0]) <= order_key(pair[1]), "{pair:?}");
         }
@@ -107,6 +123,9 @@ mod tests {
         assert_eq!(decode_bounds(&w), Err(NonFinite { count: 2, first: 2 }));
         let finite = [pos[0], pos[1], pos[3]];
         let (lo, hi) = decode_bounds(&bounds_words(&finite)).unwrap();
-        assert_eq!((lo, hi), (Vec3::new(-0.7, -2.0, 5.0), Vec3::new(0.3, 9.0, 6.0)));
+        assert_eq!(
+            (lo, hi),
+            (Vec3::new(-0.7, -2.0, 5.0), Vec3::new(0.3, 9.0, 6.0))
+        );
     }
 }

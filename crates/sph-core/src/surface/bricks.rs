@@ -46,7 +46,8 @@ impl ActiveBricks {
         'particles: for p in positions {
             let (mut lo, mut hi) = (UVec3::ZERO, UVec3::ZERO);
             for a in 0..3 {
-                let Some((r0, r1)) = points_within(p[a], radius, grid.origin[a], grid.dims[a], inv_cell)
+                let Some((r0, r1)) =
+                    points_within(p[a], radius, grid.origin[a], grid.dims[a], inv_cell)
                 else {
                     continue 'particles;
                 };
@@ -136,7 +137,10 @@ mod tests {
         }
         let inactive = a.brick_map.iter().filter(|&&s| s == NO_SLOT).count();
         assert_eq!(inactive + a.active.len(), a.brick_map.len());
-        assert!(inactive > a.active.len(), "far from the particles: {inactive}");
+        assert!(
+            inactive > a.active.len(),
+            "far from the particles: {inactive}"
+        );
         let d = grid.dims;
         for z in 0..d.z {
             for y in 0..d.y {

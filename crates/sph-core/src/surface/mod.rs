@@ -223,7 +223,8 @@ pub fn surface_grid(
             pos: positions[index],
         });
     }
-    let Some(grid) = SampleGrid::around(positions, params.radius * spacing, params.cell * spacing) else {
+    let Some(grid) = SampleGrid::around(positions, params.radius * spacing, params.cell * spacing)
+    else {
         return Ok(None);
     };
     let d = grid.dims.as_u64vec3();

@@ -1,0 +1,687 @@
+//! The fluid's surface mesh on the GPU: the GPU twin of [`sph_core::surface::reconstruct`].
+//!
+//! Same grid (from [`surface_grid`](sph_core::surface::surface_grid): origin a multiple of the cell, padded by R and one cell),
+//! same raw iso value, same inside test (f ≥ iso), one vertex per crossed grid edge, normals
+//! −∇f from central differences, the same 256-case table uploaded from
+//! [`sph_core::surface::tables`]. So the mesh is the CPU's up to float rounding: the same
+//! vertices and triangles (counts equal unless a field value lies within rounding of the iso
+//! value), in another order (see below). All WGSL, no CPU loop over cells, in five stages,
+//! each one name: `shaders/surface_<stage>.wgsl`, `surface/<stage>.rs` here (its pipelines,
+//! buffers, bindings and dispatch sizes) and a CPU twin in `sph_core::surface` that takes and
+//! returns the same buffers ([`GpuSurface::read_stages`] reads them for the tests):
+//!
+//! | stage | shader | here | CPU twin | comes back |
+//! |---|---|---|---|---|
+//! | 1. bounds (particles in a GPU buffer only) | `surface_bounds.wgsl` | `bounds.rs` | `surface::bounds` | the box, 32 bytes |
+//! | 2. active bricks | `surface_bricks.wgsl` | `bricks.rs` | `surface::bricks` | their count, 4 bytes |
+//! | 3. field | `surface_field.wgsl` | `field.rs` | `surface::brick_field` | (with 4) |
+//! | 4. cells: cases, counts, scans | `surface_cells.wgsl` | `cells.rs` | `surface::cells` | mesh size, overflow: 16 bytes |
+//! | 5. emission | `surface_emit.wgsl` | `emit.rs` | `surface::marching_cubes` | the mesh, or nothing |
+//!
+//! Stages 3 and 4 share a compute pass; every stage ends in one submission whose few words
+//! come back to size the next. `windows.rs` plans how stages 3–5 keep to the device's largest
+//! storage binding ([`Window`], [`MeshWindow`]); `params.rs` holds the uniform block and the
+//! tables all passes read; `buffers.rs` the growing buffers, bindings and read-backs they
+//! share. [`GpuSurface::mesh`] runs the stages in order.
+//!
+//! Vertices are ordered by active brick (brick index ascending), then by point within the
+//! brick (x fastest), then by axis; triangles by the cell's place in the same order, then as
+//! the table lists them. The CPU orders by global point index instead; both are
+//! deterministic.
+//!
+//! Pipelines ([`SurfacePipelines`], compiled once per device) are kept apart from the
+//! per-size buffers of a [`GpuSurface`], which grow when a frame needs more and are reused.
+//!
+//! ```no_run
+//! use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
+//! use sph_wgpu::{context, sph_core::scene::Scene, sph_core::surface::SurfaceParams};
+//! use sph_wgpu::{Pipelines, Simulation};
+//!
+//! fn main() -> Result<(), Box<dyn std::error::Error>> {
+//!     let gpu = context::create_headless()?;
+//!     let pipelines = Pipelines::new(&gpu.device);
+//!     let sim = Simulation::new(&gpu.device, &pipelines, &Scene::builtin("dam_break")?)?;
+//!     let mut surface = GpuSurface::new(&gpu.device, &SurfacePipelines::new(&gpu.device, &pipelines));
+//!     let mesh = surface.reconstruct_simulation(&gpu.device, &gpu.queue, &sim, &SurfaceParams::default())?;
+//!     assert!(mesh.is_closed_manifold());
+//!     Ok(())
+//! }
+//! ```
+
+mod api;
+mod bounds;
+mod bricks;
+mod buffers;
+mod cells;
+mod emit;
+mod field;
+mod inspect;
+mod params;
+mod windows;
+
+pub use api::GpuMesh;
+pub use bricks::{BRICK, BRICK_POINTS};
+pub use field::{fixed_point_scale, FIELD_HEADROOM};
+pub use inspect::StageBuffers;
+pub use params::{GpuSurfaceParams, GpuTables};
+pub use windows::{plan_mesh_windows, plan_windows, MeshWindow, Window};
+
+use crate::error::GpuError;
+use crate::pipelines::{Pipelines, WORKGROUP};
+use bounds::{Bounds, BoundsPipelines};
+use bricks::{ActiveList, BrickPipelines, Bricks};
+use buffers::{groups, small, uniform_block, Grown, Staging, UniformPool, STORAGE};
+use cells::{CellInputs, CellPass, CellPipelines, Cells};
+use emit::{Emit, EmitInputs, EmitPipelines};
+use field::{Field, FieldPipelines};
+use glam::{UVec3, Vec3};
+use sph_core::surface::bricks::brick_dims;
+use sph_core::surface::{Mesh, SampleGrid, SurfaceError, SurfaceParams};
+use std::time::Instant;
+use thiserror::Error;
+use windows::{entry_step, whole_mesh_windows, BoundMeshWindow, BoundWindow};
+
+/// A GPU reconstruction that cannot be done.
+#[derive(Debug, Error)]
+pub enum GpuSurfaceError {
+    /// Parameters, spacing or grid size refused (the CPU reference's checks).
+    #[error(transparent)]
+    Surface(#[from] SurfaceError),
+    /// A buffer or dispatch past the device's limits, or a failed read-back.
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    /// Positions that are NaN or infinite in the particle buffer.
+    #[error(
+        "{count} particles have non-finite positions (the first is particle {first} of the buffer)"
+    )]
+    NonFiniteParticles { count: u32, first: u32 },
+    /// The summed field passed what the fixed-point sums can hold.
+    #[error("the metaball field passes {limit} (its fixed-point range, {FIELD_HEADROOM} times the fluid's plateau): the particles lie far closer than the spacing given; pass their real spacing")]
+    FieldOverflow { limit: f32 },
+    /// The particle buffer's layout cannot be read.
+    #[error("particle buffer: {0}")]
+    BadBuffer(String),
+}
+
+/// The compiled surface passes, stage by stage, and the simulation's (for the prefix scan
+/// they share).
+#[derive(Clone, Debug)]
+pub struct SurfacePipelines {
+    scan: Pipelines,
+    bounds: BoundsPipelines,
+    bricks: BrickPipelines,
+    field: FieldPipelines,
+    cells: CellPipelines,
+    emit: EmitPipelines,
+}
+
+impl SurfacePipelines {
+    /// Compiles the surface passes for `device`; `pipelines` gives the prefix scan.
+    pub fn new(device: &wgpu::Device, pipelines: &Pipelines) -> Self {
+        Self {
+            scan: pipelines.clone(),
+            bounds: BoundsPipelines::new(device),
+            bricks: BrickPipelines::new(device),
+            field: FieldPipelines::new(device),
+            cells: CellPipelines::new(device),
+            emit: EmitPipelines::new(device),
+        }
+    }
+}
+
+/// What the last reconstruction did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceStats {
+    /// The sampling grid (the CPU reference's).
+    pub grid: SampleGrid,
+    /// Bricks of the grid, and those near particles (the only ones that did work).
+    pub bricks: u32,
+    pub active_bricks: u32,
+    pub vertices: u32,
+    pub triangles: u32,
+    /// Windows the field and cell passes ran in (1 unless the per-point arrays pass the
+    /// binding size limit, see [`Window`]).
+    pub windows: u32,
+    /// Windows emission ran in: `windows`, unless the mesh's own arrays pass the limit too
+    /// (see [`MeshWindow`]); 0 when there was nothing to emit.
+    pub mesh_windows: u32,
+    /// Wall time of each stage, each ending in its read-back \[ms\]: bounds (0 for
+    /// positions from the CPU), active bricks, field and counts, emission with the mesh's
+    /// read-back. Includes encoding and the wait, so it is what a caller waits for.
+    pub stage_ms: [f64; 4],
+}
+
+/// The particles to mesh.
+enum Input<'a> {
+    /// Positions uploaded from the CPU (the grid is known).
+    Positions(&'a [Vec3]),
+    /// `count` positions in a GPU buffer, `stride` words apart.
+    Buffer {
+        buffer: &'a wgpu::Buffer,
+        stride: u32,
+        count: u32,
+    },
+}
+
+/// The buffers every stage reads.
+struct Common {
+    /// The frame's [`GpuSurfaceParams`] (one window, or none yet).
+    uniform: wgpu::Buffer,
+    /// [`GpuTables`].
+    tables: wgpu::Buffer,
+    /// Vertices, triangles, the field's overflow word, unused.
+    status: wgpu::Buffer,
+    /// Positions uploaded from the CPU.
+    positions_in: Grown,
+    staging: Staging,
+}
+
+/// Surface meshes on the GPU, with the buffers they need (grown on demand and reused): the
+/// buffers of each stage, the per-window uniform blocks, and what the last mesh did.
+pub struct GpuSurface {
+    pipelines: SurfacePipelines,
+    common: Common,
+    bounds: Bounds,
+    bricks: Bricks,
+    field: Field,
+    cells: Cells,
+    emit: Emit,
+    /// One uniform block per window of the last mesh that needed several.
+    window_uniforms: UniformPool,
+    /// One uniform block per mesh window (emission), likewise.
+    mesh_uniforms: UniformPool,
+    /// A binding size limit below the device's, to force windows (see `set_binding_limit`).
+    binding_limit: Option<u64>,
+    last: Option<SurfaceStats>,
+}
+
+/// Milliseconds since the last lap.
+struct Laps(Instant);
+
+impl Laps {
+    fn lap(&mut self) -> f64 {
+        let ms = self.0.elapsed().as_secs_f64() * 1e3;
+        self.0 = Instant::now();
+        ms
+    }
+}
+
+/// A count as u32, or the limit it passes.
+fn u32_count(what: impl FnOnce() -> String, n: u64) -> Result<u32, GpuError> {
+    u32::try_from(n).map_err(|_| GpuError::TooLarge {
+        what: what(),
+        needed: n,
+        limit: u32::MAX as u64,
+        limit_name: "u32 indices",
+    })
+}
+
+/// The frame's parameters before the active bricks are known.
+fn frame_params(
+    grid: &SampleGrid,
+    params: &SurfaceParams,
+    spacing: f32,
+    stride: u32,
+    count: u32,
+) -> Result<GpuSurfaceParams, GpuError> {
+    let bricks = brick_dims(grid);
+    let num_bricks = bricks.x as u64 * bricks.y as u64 * bricks.z as u64;
+    let num_bricks = u32_count(
+        || format!("the surface grid's bricks ({bricks})"),
+        num_bricks,
+    )?;
+    let radius = params.radius * spacing;
+    let to_fixed = fixed_point_scale(params.plateau());
+    Ok(GpuSurfaceParams {
+        origin: grid.origin.to_array(),
+        cell: grid.cell,
+        dims: grid.dims.to_array(),
+        num_particles: count,
+        bricks: bricks.to_array(),
+        stride,
+        radius,
+        inv_cell: 1.0 / grid.cell,
+        inv_radius: 1.0 / radius,
+        iso: params.raw_iso(),
+        to_fixed,
+        from_fixed: 1.0 / to_fixed,
+        num_active: 0,
+        num_bricks,
+        splat_planes: field::splat_planes(radius, grid.cell),
+        ..Default::default()
+    })
+}
+
+impl GpuSurface {
+    /// Buffers for meshing on `device` with `pipelines` (made there).
+    pub fn new(device: &wgpu::Device, pipelines: &SurfacePipelines) -> Self {
+        use wgpu::util::DeviceExt;
+        let tables = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("sph.surface.tables"),
+            contents: bytemuck::bytes_of(&GpuTables::new()),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        Self {
+            pipelines: pipelines.clone(),
+            common: Common {
+                uniform: uniform_block(device, "sph.surface.params"),
+                tables,
+                status: small(device, "sph.surface.status", 16, STORAGE),
+                positions_in: Grown::storage("sph.surface.positions_in"),
+                staging: Staging::new(),
+            },
+            bounds: Bounds::new(device),
+            bricks: Bricks::new(device),
+            field: Field::new(),
+            cells: Cells::new(),
+            emit: Emit::new(),
+            window_uniforms: UniformPool::new("sph.surface.window_params"),
+            mesh_uniforms: UniformPool::new("sph.surface.mesh_window_params"),
+            binding_limit: None,
+            last: None,
+        }
+    }
+
+    /// What the last successful reconstruction did (`None` before one, or when it had no
+    /// particle).
+    pub fn last_stats(&self) -> Option<SurfaceStats> {
+        self.last
+    }
+
+    /// Treats `bytes` (or the device's limit, if lower) as the largest storage binding, so
+    /// that the per-point arrays are bound in windows sooner; `None` restores the device's
+    /// `max_storage_buffer_binding_size`. The mesh is the same either way (tested); this is
+    /// for tests, and to keep to a limit that another part of a program has to respect.
+    pub fn set_binding_limit(&mut self, bytes: Option<u64>) {
+        self.binding_limit = bytes;
+    }
+
+    fn binding_limit(&self, device: &wgpu::Device) -> u64 {
+        let device_limit = device.limits().max_storage_buffer_binding_size;
+        self.binding_limit
+            .map_or(device_limit, |b| b.min(device_limit))
+    }
+
+    fn write_params(&self, queue: &wgpu::Queue, p: &GpuSurfaceParams) {
+        queue.write_buffer(&self.common.uniform, 0, bytemuck::bytes_of(p));
+    }
+
+    /// The stages in order, and the mesh read back unless `read_back` is false (then it
+    /// stays in emission's buffers, and an empty mesh is returned).
+    #[allow(clippy::too_many_arguments)]
+    fn mesh(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        input: Input<'_>,
+        grid: SampleGrid,
+        spacing: f32,
+        params: &SurfaceParams,
+        bounds_ms: f64,
+        read_back: bool,
+    ) -> Result<Mesh, GpuSurfaceError> {
+        let mut laps = Laps(Instant::now());
+        if grid.dims.min_element() < 2 {
+            return Ok(Mesh::default());
+        }
+        let (particles, stride, count) = self.particles(device, queue, input)?;
+        let mut gp = frame_params(&grid, params, spacing, stride, count)?;
+        self.write_params(queue, &gp);
+        let particle_groups = groups(device, "mark", count as u64)?;
+        let splat_groups = field::splat_groups(device, count, gp.splat_planes)?;
+        let mut stats = SurfaceStats {
+            grid,
+            bricks: gp.num_bricks,
+            active_bricks: 0,
+            vertices: 0,
+            triangles: 0,
+            windows: 0,
+            mesh_windows: 0,
+            stage_ms: [bounds_ms, 0.0, 0.0, 0.0],
+        };
+
+        let list = self.bricks.run(
+            device,
+            queue,
+            &self.pipelines.bricks,
+            &self.pipelines.scan,
+            &self.common.uniform,
+            &mut self.common.staging,
+            &particles,
+            particle_groups,
+            gp.num_bricks,
+        )?;
+        stats.active_bricks = list.num_active;
+        stats.stage_ms[1] = laps.lap();
+        if list.num_active == 0 {
+            return self.finish(stats, Mesh::default());
+        }
+
+        gp.num_active = list.num_active;
+        gp.own_slots = list.num_active;
+        gp.bound_slots = list.num_active;
+        gp.own_bz_hi = u32::MAX;
+        self.write_params(queue, &gp);
+        let windows = self.plan_windows(device, queue, &list, UVec3::from_array(gp.bricks))?;
+        stats.windows = windows.len() as u32;
+        let bound = self.bind_windows(device, queue, &gp, &windows)?;
+        let counted =
+            self.field_and_cells(device, queue, &particles, &list, &bound, splat_groups)?;
+        let [nv, nt, overflow, _] = counted.totals;
+        if overflow != 0 {
+            return Err(GpuSurfaceError::FieldOverflow {
+                limit: (u32::MAX as f64 / gp.to_fixed as f64) as f32,
+            });
+        }
+        stats.vertices = nv;
+        stats.triangles = nt;
+        stats.stage_ms[2] = laps.lap();
+        if nt == 0 && nv == 0 {
+            return self.finish(stats, Mesh::default());
+        }
+
+        let (mesh, mesh_windows) =
+            self.emission(device, queue, &gp, &list, &windows, &counted, read_back)?;
+        stats.mesh_windows = mesh_windows;
+        stats.stage_ms[3] = laps.lap();
+        self.finish(stats, mesh)
+    }
+
+    fn finish(&mut self, stats: SurfaceStats, mesh: Mesh) -> Result<Mesh, GpuSurfaceError> {
+        self.last = Some(stats);
+        Ok(mesh)
+    }
+
+    /// The particle buffer, its stride in words and the particle count; positions from the
+    /// CPU are uploaded packed.
+    fn particles(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        input: Input<'_>,
+    ) -> Result<(wgpu::Buffer, u32, u32), GpuError> {
+        Ok(match input {
+            Input::Positions(pos) => {
+                let bytes = std::mem::size_of_val(pos) as u64;
+                let buf = self.common.positions_in.get_owned(device, bytes)?;
+                queue.write_buffer(&buf, 0, bytemuck::cast_slice(pos));
+                (buf, 3, pos.len() as u32)
+            }
+            Input::Buffer {
+                buffer,
+                stride,
+                count,
+            } => (buffer.clone(), stride, count),
+        })
+    }
+
+    /// One window of all slots when their per-point arrays fit one binding; else the
+    /// windows planned from the active list, read back.
+    fn plan_windows(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        list: &ActiveList,
+        bricks: UVec3,
+    ) -> Result<Vec<Window>, GpuError> {
+        let num_active = list.num_active;
+        let points = num_active as u64 * BRICK_POINTS as u64;
+        u32_count(|| format!("the surface's active points ({points})"), points)?;
+        let point_bytes = 4 * points;
+        let binding_limit = self.binding_limit(device);
+        if point_bytes <= binding_limit {
+            return Ok(vec![Window::all(num_active)]);
+        }
+        let active_list = self.common.staging.read_now(
+            device,
+            queue,
+            &[(&list.active, 4 * num_active as u64)],
+            "surface active list",
+        )?;
+        let max_slots = (binding_limit / slot_bytes()).min(u32::MAX as u64) as u32;
+        plan_windows(&active_list[0], bricks, max_slots).ok_or_else(|| GpuError::TooLarge {
+            what: format!(
+                "one window of the surface's active bricks with its neighbours ({bricks} bricks, {num_active} active)"
+            ),
+            needed: point_bytes,
+            limit: binding_limit,
+            limit_name: "max_storage_buffer_binding_size",
+        })
+    }
+
+    /// Each window's uniform block, bound range and workgroups.
+    fn bind_windows(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        gp: &GpuSurfaceParams,
+        windows: &[Window],
+    ) -> Result<Vec<BoundWindow>, GpuError> {
+        let uniforms =
+            self.window_uniforms
+                .write(device, queue, windows.iter().map(|w| gp.for_window(w)));
+        windows
+            .iter()
+            .zip(uniforms)
+            .map(|(w, uniform)| {
+                Ok(BoundWindow {
+                    uniform,
+                    range: w.bound_range(slot_bytes()),
+                    groups: own_point_groups(device, "classify", w.own_slots)?,
+                })
+            })
+            .collect()
+    }
+
+    /// Stages 3 and 4 in one compute pass and one submission: every window's splat, then
+    /// every window's classification, the group scans and the totals, which come back.
+    fn field_and_cells(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        particles: &wgpu::Buffer,
+        list: &ActiveList,
+        windows: &[BoundWindow],
+        splat_groups: [u32; 3],
+    ) -> Result<Counted, GpuError> {
+        let points = list.num_active * BRICK_POINTS;
+        let (p, c) = (&self.pipelines, &self.common);
+        let field = self.field.prepare(
+            device,
+            &p.field,
+            windows,
+            4 * points as u64,
+            particles,
+            &list.brick_map,
+            &c.status,
+            splat_groups,
+        )?;
+        let cells = self.cells.prepare(
+            device,
+            &p.cells,
+            &p.scan,
+            windows,
+            points,
+            &CellInputs {
+                uniform: &c.uniform,
+                brick_map: &list.brick_map,
+                active: &list.active,
+                tables: &c.tables,
+                field: &field.values,
+                status: &c.status,
+            },
+        )?;
+        let mut enc = device.create_command_encoder(&Default::default());
+        field.clear(&mut enc);
+        cells.clear(&mut enc);
+        enc.clear_buffer(&c.status, 0, None);
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("sph.surface.field"),
+                timestamp_writes: None,
+            });
+            field.record(&p.field, &mut pass);
+            cells.record(&p.cells, &p.scan, &mut pass);
+        }
+        let status = c.status.clone();
+        let w = self
+            .common
+            .staging
+            .read(device, queue, enc, &[(&status, 16)], "surface totals")?;
+        Ok(Counted {
+            totals: w[0][..].try_into().expect("16 bytes read"),
+            cells,
+            field: field.values,
+        })
+    }
+
+    /// Stage 5: emission over the mesh windows (one submission), and the mesh read back
+    /// unless `read_back` is false.
+    #[allow(clippy::too_many_arguments)]
+    fn emission(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        gp: &GpuSurfaceParams,
+        list: &ActiveList,
+        windows: &[Window],
+        counted: &Counted,
+        read_back: bool,
+    ) -> Result<(Mesh, u32), GpuError> {
+        let [nv, nt, ..] = counted.totals;
+        let mesh = self.emit.mesh_buffers(device, nv, nt)?;
+        let mesh_windows =
+            self.plan_mesh_windows(device, queue, windows, &counted.cells, nv, nt)?;
+        let bound = self.bind_mesh_windows(device, queue, gp, windows, &mesh_windows)?;
+        let cells = &counted.cells;
+        let mut enc = device.create_command_encoder(&Default::default());
+        self.emit.record(
+            device,
+            &self.pipelines.emit,
+            &mut enc,
+            &bound,
+            counted.field.size(),
+            &EmitInputs {
+                brick_map: &list.brick_map,
+                active: &list.active,
+                tables: &self.common.tables,
+                field: &counted.field,
+                point_info: &cells.point_info,
+                group_vertex_base: &cells.group_vertex_base,
+                group_triangle_base: &cells.group_triangle_base,
+            },
+            &mesh,
+        )?;
+        if !read_back {
+            queue.submit([enc.finish()]);
+            return Ok((Mesh::default(), bound.len() as u32));
+        }
+        let (vbytes, tbytes) = (12 * nv as u64, 12 * nt as u64);
+        let m = self.common.staging.read_with(
+            device,
+            queue,
+            enc,
+            &[
+                (&mesh.positions, vbytes),
+                (&mesh.normals, vbytes),
+                (&mesh.indices, tbytes),
+            ],
+            "surface mesh",
+            |p| Mesh {
+                positions: bytemuck::pod_collect_to_vec(p[0]),
+                normals: bytemuck::pod_collect_to_vec(p[1]),
+                indices: bytemuck::pod_collect_to_vec(p[2]),
+            },
+        )?;
+        Ok((m, bound.len() as u32))
+    }
+
+    /// One mesh window per window while the mesh's arrays fit one binding; else each
+    /// window's slots cut by their first vertices and triangles, read back.
+    fn plan_mesh_windows(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        windows: &[Window],
+        cells: &CellPass,
+        nv: u32,
+        nt: u32,
+    ) -> Result<Vec<MeshWindow>, GpuError> {
+        let (vbytes, tbytes) = (12 * nv as u64, 12 * nt as u64);
+        let binding_limit = self.binding_limit(device);
+        if vbytes.max(tbytes) <= binding_limit {
+            return Ok(whole_mesh_windows(windows, nv, nt));
+        }
+        // Each slot's first vertex and triangle, from the group scans.
+        let bases = self.common.staging.read_now(
+            device,
+            queue,
+            &[
+                (&cells.group_vertex_base, cells.group_bytes),
+                (&cells.group_triangle_base, cells.group_bytes),
+            ],
+            "surface group bases",
+        )?;
+        let per_slot = (BRICK_POINTS / WORKGROUP) as usize;
+        let slots = (cells.points / BRICK_POINTS) as usize;
+        let by_slot = |g: &[u32]| -> Vec<u32> { (0..=slots).map(|s| g[s * per_slot]).collect() };
+        let step = entry_step(device.limits().min_storage_buffer_offset_alignment);
+        let max_entries = (binding_limit / 12).min(u32::MAX as u64) as u32;
+        plan_mesh_windows(windows, &by_slot(&bases[0]), &by_slot(&bases[1]), max_entries, step)
+            .ok_or_else(|| GpuError::TooLarge {
+                what: format!(
+                    "one brick's share of the surface mesh's vertices or triangles ({nv} vertices, {nt} triangles in all)"
+                ),
+                needed: vbytes.max(tbytes),
+                limit: binding_limit,
+                limit_name: "max_storage_buffer_binding_size",
+            })
+    }
+
+    /// Each mesh window's uniform block, bound ranges and workgroups.
+    fn bind_mesh_windows(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        gp: &GpuSurfaceParams,
+        windows: &[Window],
+        mesh_windows: &[MeshWindow],
+    ) -> Result<Vec<BoundMeshWindow>, GpuError> {
+        let params = mesh_windows
+            .iter()
+            .map(|mw| gp.for_mesh_window(&windows[mw.window], mw));
+        let uniforms = self.mesh_uniforms.write(device, queue, params);
+        let out = |first: u32, n: u32| (n > 0).then(|| (12 * first as u64, 12 * n as u64));
+        mesh_windows
+            .iter()
+            .zip(uniforms)
+            .map(|(mw, uniform)| {
+                Ok(BoundMeshWindow {
+                    uniform,
+                    range: windows[mw.window].bound_range(slot_bytes()),
+                    vertices: out(mw.vertex_offset, mw.vertices),
+                    triangles: out(mw.triangle_offset, mw.triangles),
+                    groups: own_point_groups(device, "emission", mw.own_slots)?,
+                })
+            })
+            .collect()
+    }
+}
+
+/// The field and the cell stage's buffers of a frame, with the totals that came back:
+/// vertices, triangles, the field's overflow word, unused.
+struct Counted {
+    totals: [u32; 4],
+    cells: CellPass,
+    field: wgpu::Buffer,
+}
+
+/// Bytes of one slot in a per-point array (one u32 a point).
+fn slot_bytes() -> u64 {
+    4 * BRICK_POINTS as u64
+}
+
+/// The workgroups over the points of `slots` slots.
+fn own_point_groups(device: &wgpu::Device, what: &str, slots: u32) -> Result<[u32; 3], GpuError> {
+    groups(device, what, slots as u64 * BRICK_POINTS as u64)
+}
