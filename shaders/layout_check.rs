@@ -1,6 +1,7 @@
 //! GPU-free shader checks shared by the tests of sph-wgpu and sph-viewer (each includes this
 //! file with `#[path]`, so it exists once): naga validation, and a Rust struct shared with WGSL
-//! held to the shader's size and member offsets as naga lays them out.
+//! held to the shader's size and member offsets as naga lays them out; a Rust constant shared
+//! with WGSL held to the value of the shader's `const`.
 #![allow(dead_code)]
 
 /// Parses and validates a resolved WGSL source; panics with naga's report.
@@ -65,6 +66,46 @@ pub fn check_layout(
             members.iter().any(|(m, _)| m == name),
             "Rust field {name} is not in {wgsl}"
         );
+    }
+}
+
+/// The literal a WGSL `const NAME` evaluates to; panics naming the shader when there is no
+/// such constant or its initializer is not a literal (naga folds `256u`, `0x100u` and constant
+/// expressions such as `2u * 128u` into one).
+pub fn constant_literal(shader: &str, module: &naga::Module, name: &str) -> naga::Literal {
+    let (_, constant) = module
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("{shader}.wgsl: no const {name}"));
+    match module.global_expressions[constant.init] {
+        naga::Expression::Literal(literal) => literal,
+        ref other => panic!("{shader}.wgsl: const {name} is not a literal: {other:?}"),
+    }
+}
+
+/// Checks that the WGSL `const NAME: u32` of `module` (from shader `shader`) equals `value`, the
+/// Rust constant it is the twin of.
+pub fn check_u32_constant(shader: &str, module: &naga::Module, name: &str, value: u32) {
+    match constant_literal(shader, module, name) {
+        naga::Literal::U32(wgsl) => assert_eq!(
+            wgsl, value,
+            "{shader}.wgsl: const {name} is {wgsl}, its Rust twin is {value}"
+        ),
+        other => panic!("{shader}.wgsl: const {name} is not a u32: {other:?}"),
+    }
+}
+
+/// Checks that the WGSL `const NAME: f32` of `module` (from shader `shader`) has the bits of
+/// `value`, the Rust constant it is the twin of.
+pub fn check_f32_constant(shader: &str, module: &naga::Module, name: &str, value: f32) {
+    match constant_literal(shader, module, name) {
+        naga::Literal::F32(wgsl) => assert_eq!(
+            wgsl.to_bits(),
+            value.to_bits(),
+            "{shader}.wgsl: const {name} is {wgsl:e}, its Rust twin is {value:e}"
+        ),
+        other => panic!("{shader}.wgsl: const {name} is not an f32: {other:?}"),
     }
 }
 

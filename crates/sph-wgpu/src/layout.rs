@@ -8,6 +8,11 @@ use sph_core::grid::Grid;
 use sph_core::reference::passes::Constants;
 use sph_core::{Derived, Formulation, SimParams};
 
+/// `GpuParams::formulation` of [`Formulation::Consistent`] (WGSL `FORMULATION_CONSISTENT`).
+pub const FORMULATION_CONSISTENT: u32 = 0;
+/// `GpuParams::formulation` of [`Formulation::Classic`] (WGSL `FORMULATION_CLASSIC`).
+pub const FORMULATION_CLASSIC: u32 = 1;
+
 /// The uniform parameter block of every pass (WGSL `Params`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
@@ -23,7 +28,7 @@ pub struct GpuParams {
     pub grid_dims: [u32; 3],
     pub num_cells: u32,
     pub num_particles: u32,
-    /// 0 consistent, 1 classic.
+    /// [`FORMULATION_CONSISTENT`] or [`FORMULATION_CLASSIC`].
     pub formulation: u32,
     pub clamp_pressure: u32,
     pub wall_correction: u32,
@@ -60,8 +65,8 @@ impl GpuParams {
             num_cells: grid.num_cells() as u32,
             num_particles: n,
             formulation: match params.formulation {
-                Formulation::Consistent => 0,
-                Formulation::Classic => 1,
+                Formulation::Consistent => FORMULATION_CONSISTENT,
+                Formulation::Classic => FORMULATION_CLASSIC,
             },
             clamp_pressure: params.clamp_pressure as u32,
             wall_correction: params.wall_correction as u32,

@@ -1,7 +1,8 @@
 //! GPU-free: every shader parses and validates with naga, and every Rust struct shared with
 //! WGSL has the shader's size and member offsets (naga's layouter, as the GPU will see them).
 
-use sph_wgpu::layout::GpuLen;
+use sph_wgpu::layout::{GpuLen, FORMULATION_CLASSIC, FORMULATION_CONSISTENT};
+use sph_wgpu::pipelines::WORKGROUP;
 use sph_wgpu::{shaders, GpuDiagnostics, GpuParams, GpuParticle};
 use std::mem::size_of;
 
@@ -66,4 +67,27 @@ fn shared_structs_match_the_shaders() {
         size_of::<GpuLen>(),
         fields!(GpuLen: len),
     );
+}
+
+#[test]
+fn shared_constants_match_the_shaders() {
+    for (shader, _) in shaders::ALL {
+        let m = module(shader);
+        layout_check::check_u32_constant(shader, &m, "WG", WORKGROUP);
+        layout_check::check_u32_constant(
+            shader,
+            &m,
+            "FORMULATION_CONSISTENT",
+            FORMULATION_CONSISTENT,
+        );
+        layout_check::check_u32_constant(shader, &m, "FORMULATION_CLASSIC", FORMULATION_CLASSIC);
+    }
+    // The reduction's empty record starts its minimum at the largest finite f32.
+    layout_check::check_f32_constant("diagnostics", &module("diagnostics"), "BIG", f32::MAX);
+}
+
+#[test]
+#[should_panic(expected = "const WG is 256, its Rust twin is 128")]
+fn a_constant_that_differs_fails_naming_both_values() {
+    layout_check::check_u32_constant("hash", &module("hash"), "WG", 128);
 }
