@@ -26,16 +26,14 @@ fn classify(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let local_group = workgroup_number(wg, nwg);
-    let i = local_group * WG + lid;
-    let points = surf.own_slots * BRICK_POINTS;
-    // The whole workgroup returns or none of it (the sums below have barriers).
-    if local_group * WG >= points {
+    let start = own_workgroup_first(wg, nwg);
+    if start == NONE {
         return;
     }
+    let i = start + lid;
     var vertices = 0u;
     var triangles = 0u;
-    if i < points {
+    if i < own_points() {
         var info = 0u;
         let gp = active_point(i);
         if gp.w != 0u {
@@ -44,7 +42,7 @@ fn classify(
             for (var a = 0u; a < 3u; a++) {
                 if crossed(g, a, here) {
                     vertices += 1u;
-                    info |= 1u << (8u + a);
+                    info |= 1u << (POINT_EDGES + a);
                 }
             }
             if all(g + vec3<u32>(1u) < surf.dims) {

@@ -44,20 +44,18 @@ fn vertices(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let local_group = workgroup_number(wg, nwg);
-    let i = local_group * WG + lid;
-    let points = surf.own_slots * BRICK_POINTS;
-    // The whole workgroup returns or none of it (the scan has barriers).
-    if local_group * WG >= points {
+    let start = own_workgroup_first(wg, nwg);
+    if start == NONE {
         return;
     }
-    let group = own_group(local_group * WG);
+    let group = own_group(start);
     if group_vertex_base[group + 1u] == group_vertex_base[group] {
         return;
     }
+    let i = start + lid;
     var edges = 0u;
-    if i < points {
-        edges = (point_info[own_index(i)] >> 8u) & 7u;
+    if i < own_points() {
+        edges = crossed_edges(point_info[own_index(i)]);
     }
     let first = group_vertex_base[group] + tile_exclusive_scan(lid, countOneBits(edges)).x;
     if edges == 0u {
@@ -100,7 +98,7 @@ fn vertices(
 // The vertex on edge (g, axis): the point's first vertex plus its crossed edges of lower axis.
 fn edge_vertex(g: vec3<u32>, axis: u32) -> u32 {
     let k = point_slot_index(g);
-    let lower = (point_info[k] >> 8u) & ((1u << axis) - 1u);
+    let lower = crossed_edges(point_info[k]) & ((1u << axis) - 1u);
     return vertex_base[k] + countOneBits(lower);
 }
 
@@ -110,19 +108,18 @@ fn triangles(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let local_group = workgroup_number(wg, nwg);
-    let i = local_group * WG + lid;
-    let points = surf.own_slots * BRICK_POINTS;
-    if local_group * WG >= points {
+    let start = own_workgroup_first(wg, nwg);
+    if start == NONE {
         return;
     }
-    let group = own_group(local_group * WG);
+    let group = own_group(start);
     if group_triangle_base[group + 1u] == group_triangle_base[group] {
         return;
     }
+    let i = start + lid;
     var c = vec4<u32>(0u);
-    if i < points {
-        c = tables.cases[point_info[own_index(i)] & 255u];
+    if i < own_points() {
+        c = tables.cases[point_info[own_index(i)] & POINT_CASE_MASK];
     }
     let base = group_triangle_base[group] + tile_exclusive_scan(lid, c.z).x;
     if c.z == 0u {

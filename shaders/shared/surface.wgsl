@@ -14,6 +14,8 @@
 // values but writes only its own. One window binds everything when it fits. Emission may cut
 // a window further, by the mesh's own arrays (vertex_offset, triangle_offset).
 
+// sph-core `surface::bricks::{BRICK, BRICK_POINTS, NO_SLOT}`; tests/surface_layout.rs holds
+// them (and WG) equal in every surface pass.
 const BRICK: u32 = 8u;
 const BRICK_POINTS: u32 = 512u;
 const NONE: u32 = 0xffffffffu;
@@ -96,6 +98,19 @@ fn own_index(i: u32) -> u32 {
 
 fn own_group(i: u32) -> u32 {
     return (surf.own_first * BRICK_POINTS + i) / WG;
+}
+
+// Points this window owns.
+fn own_points() -> u32 {
+    return surf.own_slots * BRICK_POINTS;
+}
+
+// The first own point of a workgroup of the per-point passes (one invocation a point), or
+// NONE when the workgroup lies wholly past the window's points. It depends on the workgroup
+// only, so the whole workgroup returns on NONE or none of it (the passes have barriers).
+fn own_workgroup_first(wg: vec3<u32>, nwg: vec3<u32>) -> u32 {
+    let first = workgroup_number(wg, nwg) * WG;
+    return select(first, NONE, first >= own_points());
 }
 
 fn local_point(l: u32) -> vec3<u32> {

@@ -41,6 +41,16 @@ fn active_point(i: u32) -> vec4<u32> {
     return vec4<u32>(g, select(0u, 1u, all(g < surf.dims)));
 }
 
+// A point's info word (written by `classify`, read by emission): its cell's case in the
+// bits of POINT_CASE_MASK (0 where it has no cell), its crossed edges (bit POINT_EDGES + axis).
+// sph-core `surface::cells` writes the same words.
+const POINT_CASE_MASK: u32 = 0xffu;
+const POINT_EDGES: u32 = 8u;
+
+fn crossed_edges(info: u32) -> u32 {
+    return (info >> POINT_EDGES) & 7u;
+}
+
 fn unit(axis: u32) -> vec3<u32> {
     var e = vec3<u32>(0u);
     e[axis] = 1u;

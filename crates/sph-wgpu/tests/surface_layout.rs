@@ -1,15 +1,23 @@
-//! GPU-free: the surface shaders validate, and the Rust structs they share
-//! (`GpuSurfaceParams`, `GpuTables`) have the WGSL sizes and member offsets (naga's layouter).
+//! GPU-free: the surface shaders validate, the Rust structs they share (`GpuSurfaceParams`,
+//! `GpuTables`) have the WGSL sizes and member offsets (naga's layouter), and the constants
+//! they share (`WG`, `BRICK`, `BRICK_POINTS`, `NONE`, the point info's bits) the Rust values.
 
+use sph_core::surface::bricks::NO_SLOT;
+use sph_core::surface::cells::{POINT_CASE_MASK, POINT_EDGES};
 use sph_core::surface::tables::{EDGE_KEYS, TRIANGLES};
 use sph_wgpu::layout::GpuLen;
+use sph_wgpu::pipelines::WORKGROUP;
 use sph_wgpu::shaders;
-use sph_wgpu::surface::{fixed_point_scale, GpuSurfaceParams, GpuTables, FIELD_HEADROOM};
+use sph_wgpu::surface::{
+    fixed_point_scale, GpuSurfaceParams, GpuTables, BRICK, BRICK_POINTS, FIELD_HEADROOM,
+};
 use std::mem::size_of;
 
 #[macro_use]
 #[path = "../../../shaders/layout_check.rs"]
 mod layout_check;
+
+use layout_check::check_u32_constant;
 
 fn module(name: &str) -> naga::Module {
     layout_check::validated(name, shaders::source(name))
@@ -27,14 +35,23 @@ fn surface_shaders_validate_and_share_their_structs() {
         splat_planes, own_first, own_slots, bound_first, bound_slots, own_bz_lo, own_bz_hi,
         vertex_offset, triangle_offset);
     for (name, src) in shaders::SURFACE {
-        module(name);
+        let m = module(name);
         assert!(!src.contains("#import"), "{name}: unresolved import");
         assert_eq!(src.matches("---- begin surface.wgsl").count(), 1, "{name}");
         check(name, "SurfaceParams", size_of::<GpuSurfaceParams>(), params);
+        // The constants the passes share with the Rust that sizes their dispatches and
+        // buffers, and with the CPU twins.
+        check_u32_constant(name, &m, "WG", WORKGROUP);
+        check_u32_constant(name, &m, "BRICK", BRICK);
+        check_u32_constant(name, &m, "BRICK_POINTS", BRICK_POINTS);
+        check_u32_constant(name, &m, "NONE", NO_SLOT);
     }
     let tables = fields!(GpuTables: cases, edges, corners);
     for name in ["surface_cells", "surface_emit"] {
         check(name, "Tables", size_of::<GpuTables>(), tables);
+        let m = module(name);
+        check_u32_constant(name, &m, "POINT_EDGES", POINT_EDGES);
+        check_u32_constant(name, &m, "POINT_CASE_MASK", POINT_CASE_MASK);
     }
     // The scan the surface reuses keeps its uniform.
     check(

@@ -8,7 +8,7 @@ mod common;
 use common::{gpu, Rng};
 use glam::Vec3;
 use sph_core::surface::bounds::bounds_words;
-use sph_core::surface::cells::{classify, FieldView};
+use sph_core::surface::cells::{classify, FieldView, POINT_EDGES};
 use sph_core::surface::{
     brick_field, fixed_point_scale, marching_cubes, surface_grid, ActiveBricks, Mesh, ScalarField,
     SurfaceParams,
@@ -194,7 +194,7 @@ fn emission_matches_marching_cubes_of_the_gpu_field() {
     // its crossed edges; the CPU lists its vertices by ascending key.
     let mut key_of = vec![u64::MAX; mesh.positions.len()];
     for (i, &info) in gpu.point_info.iter().enumerate() {
-        let edges = (info >> 8) & 7;
+        let edges = (info >> POINT_EDGES) & 7;
         let Some(g) = bricks.point(i, &grid).filter(|_| edges != 0) else {
             continue;
         };

@@ -13,11 +13,17 @@ use super::field::SampleGrid;
 use super::tables::{CORNERS, TRIANGLES};
 use glam::UVec3;
 
+/// The bits of a point's info word that hold its cell's case (WGSL `POINT_CASE_MASK`).
+pub const POINT_CASE_MASK: u32 = 0xff;
+/// The bit of a point's info word where its crossed edges start, one bit an axis (WGSL
+/// `POINT_EDGES`).
+pub const POINT_EDGES: u32 = 8;
+
 /// What the cell stage leaves in its buffers.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct CellCounts {
-    /// Per point of the active bricks: its cell's case (bits 0–7, 0 where it has no cell)
-    /// and its crossed edges (bit 8 + axis).
+    /// Per point of the active bricks: its cell's case (bits [`POINT_CASE_MASK`], 0 where it
+    /// has no cell) and its crossed edges (bit [`POINT_EDGES`] + axis).
     pub point_info: Vec<u32>,
     /// Per group of points, its vertices and its triangles, with one entry more, 0 (the GPU
     /// scans them into each group's first vertex and triangle, and the last entry into the
@@ -94,7 +100,7 @@ pub fn classify(field: &FieldView<'_>, group: u32) -> CellCounts {
             continue;
         };
         let edges = field.crossed_edges(g);
-        let mut info = edges << 8;
+        let mut info = edges << POINT_EDGES;
         let mut triangles = 0;
         if (g + UVec3::ONE).cmplt(field.grid.dims).all() {
             let case = field.cell_case(g);
