@@ -21,16 +21,10 @@
 @group(0) @binding(10) var<storage, read_write> point_info: array<u32>;
 
 @compute @workgroup_size(WG)
-fn classify(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let start = own_workgroup_first(wg, nwg);
-    if start == NONE {
-        return;
-    }
-    let i = start + lid;
+fn classify(inv: PointInvocation) {
+    let w = own_workgroup(inv);
+    if w.x == NONE { return; }
+    let i = w.x + inv.lid;
     var vertices = 0u;
     var triangles = 0u;
     if i < own_points() {
@@ -54,11 +48,10 @@ fn classify(
         point_info[own_index(i)] = info;
     }
     // Both sums in one scan: at most 3 * WG vertices and 5 * WG triangles, 16 bits each.
-    let sums = tile_exclusive_scan(lid, vertices | (triangles << 16u)).y;
-    if lid == 0u {
-        let group = own_group(i);
-        group_vertices[group] = sums & 0xffffu;
-        group_triangles[group] = sums >> 16u;
+    let sums = tile_exclusive_scan(inv.lid, vertices | (triangles << 16u)).y;
+    if inv.lid == 0u {
+        group_vertices[w.y] = sums & 0xffffu;
+        group_triangles[w.y] = sums >> 16u;
     }
 }
 

@@ -39,25 +39,15 @@ fn gradient(g: vec3<u32>) -> vec3<f32> {
 }
 
 @compute @workgroup_size(WG)
-fn vertices(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let start = own_workgroup_first(wg, nwg);
-    if start == NONE {
-        return;
-    }
-    let group = own_group(start);
-    if group_vertex_base[group + 1u] == group_vertex_base[group] {
-        return;
-    }
-    let i = start + lid;
+fn vertices(inv: PointInvocation) {
+    let w = own_workgroup(inv);
+    if w.x == NONE || group_vertex_base[w.y + 1u] == group_vertex_base[w.y] { return; }
     var edges = 0u;
+    let i = w.x + inv.lid;
     if i < own_points() {
         edges = crossed_edges(point_info[own_index(i)]);
     }
-    let first = group_vertex_base[group] + tile_exclusive_scan(lid, countOneBits(edges)).x;
+    let first = group_vertex_base[w.y] + tile_exclusive_scan(inv.lid, countOneBits(edges)).x;
     if edges == 0u {
         return;
     }
@@ -103,25 +93,15 @@ fn edge_vertex(g: vec3<u32>, axis: u32) -> u32 {
 }
 
 @compute @workgroup_size(WG)
-fn triangles(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let start = own_workgroup_first(wg, nwg);
-    if start == NONE {
-        return;
-    }
-    let group = own_group(start);
-    if group_triangle_base[group + 1u] == group_triangle_base[group] {
-        return;
-    }
-    let i = start + lid;
+fn triangles(inv: PointInvocation) {
+    let w = own_workgroup(inv);
+    if w.x == NONE || group_triangle_base[w.y + 1u] == group_triangle_base[w.y] { return; }
     var c = vec4<u32>(0u);
+    let i = w.x + inv.lid;
     if i < own_points() {
         c = tables.cases[point_info[own_index(i)] & POINT_CASE_MASK];
     }
-    let base = group_triangle_base[group] + tile_exclusive_scan(lid, c.z).x;
+    let base = group_triangle_base[w.y] + tile_exclusive_scan(inv.lid, c.z).x;
     if c.z == 0u {
         return;
     }

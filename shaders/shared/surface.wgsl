@@ -105,12 +105,23 @@ fn own_points() -> u32 {
     return surf.own_slots * BRICK_POINTS;
 }
 
-// The first own point of a workgroup of the per-point passes (one invocation a point), or
-// NONE when the workgroup lies wholly past the window's points. It depends on the workgroup
-// only, so the whole workgroup returns on NONE or none of it (the passes have barriers).
-fn own_workgroup_first(wg: vec3<u32>, nwg: vec3<u32>) -> u32 {
-    let first = workgroup_number(wg, nwg) * WG;
-    return select(first, NONE, first >= own_points());
+// The invocation of a per-point pass (one invocation a point of this window).
+struct PointInvocation {
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+}
+
+// The first own point of the invocation's workgroup and that point's group among all
+// groups; x is NONE when the workgroup lies wholly past the window's points. It depends on
+// the workgroup only, so the whole workgroup returns on NONE or none of it (the passes have
+// barriers).
+fn own_workgroup(inv: PointInvocation) -> vec2<u32> {
+    let start = workgroup_number(inv.wg, inv.nwg) * WG;
+    if start >= own_points() {
+        return vec2<u32>(NONE, NONE);
+    }
+    return vec2<u32>(start, own_group(start));
 }
 
 fn local_point(l: u32) -> vec3<u32> {
