@@ -3,38 +3,9 @@
 //!
 //! `cargo run --release -p sph-core --example surface_timing [particles per side]`
 
-use glam::Vec3;
-use sph_core::scene::{Block, Scene};
+use sph_core::surface::samples::block;
 use sph_core::surface::{marching_cubes, metaball_field, surface_grid, SurfaceParams};
-use sph_core::SimParams;
 use std::time::Instant;
-
-fn block(n: u32) -> (Vec<Vec3>, SimParams) {
-    let dx = 0.005;
-    let side = n as f32 * dx;
-    let params = SimParams {
-        spacing: dx,
-        h: 2.0 * dx,
-        box_max: Vec3::splat(2.0 * side),
-        max_particles: u32::MAX,
-        ..SimParams::default()
-    };
-    let scene = Scene {
-        name: "block".into(),
-        description: String::new(),
-        params,
-        blocks: vec![Block {
-            min: Vec3::ZERO,
-            max: Vec3::splat(side),
-            velocity: Vec3::ZERO,
-        }],
-        spheres: vec![],
-        jitter: 0.1,
-        seed: 3,
-    };
-    let pos = scene.particles().unwrap().iter().map(|p| p.pos).collect();
-    (pos, params)
-}
 
 fn main() {
     let n: u32 = std::env::args()
@@ -42,7 +13,7 @@ fn main() {
         .map(|s| s.parse().expect("particles per side"))
         .unwrap_or(40);
     println!("threads: {}", rayon::current_num_threads());
-    let (pos, sim) = block(n);
+    let (pos, sim) = block(n, 2.0);
     let fluid = pos.len() as f64 * sim.mass() as f64 / sim.rest_density as f64;
     for cell in [0.5, 0.25] {
         let params = SurfaceParams {
@@ -68,7 +39,7 @@ fn main() {
             100.0 * (mesh.volume() / fluid - 1.0)
         );
     }
-    let (pos, sim) = block(24);
+    let (pos, sim) = block(24, 2.0);
     let fluid = pos.len() as f64 * sim.mass() as f64 / sim.rest_density as f64;
     println!("block of 24³ particles, volume error against N·m/ρ0:");
     for radius in [2.0f32, 2.5, 3.0] {

@@ -6,9 +6,8 @@ mod common;
 use common::{gpu, Rng};
 use glam::Vec3;
 use sph_core::scene::Scene;
-use sph_core::surface::{
-    metaball_field, reconstruct, surface_grid, Mesh, ScalarField, SurfaceParams,
-};
+use sph_core::surface::samples::ambiguous_xy_faces;
+use sph_core::surface::{metaball_field, reconstruct, surface_grid, Mesh, SurfaceParams};
 use sph_wgpu::surface::{GpuSurface, GpuSurfaceError, SurfacePipelines};
 use sph_wgpu::{GpuContext, GpuError, GpuParticle, Pipelines, Simulation};
 use std::collections::HashMap;
@@ -249,24 +248,6 @@ fn one_metaball_on_the_gpu_is_a_closed_outward_sphere() {
         assert!((lo..hi).contains(&err), "{what}: volume error {err}");
         assert!(worst > 0.99, "{what}: n·r̂ {worst}");
     }
-}
-
-/// Grid faces normal to z whose corners alternate inside/outside around the face (the
-/// ambiguous case of marching cubes).
-fn ambiguous_xy_faces(f: &ScalarField, iso: f32) -> usize {
-    let d = f.grid.dims;
-    let ins = |x, y, z| f.at(x, y, z) >= iso;
-    let mut n = 0;
-    for z in 0..d.z {
-        for y in 0..d.y - 1 {
-            for x in 0..d.x - 1 {
-                let (a, b) = (ins(x, y, z), ins(x + 1, y, z));
-                let (c, e) = (ins(x + 1, y + 1, z), ins(x, y + 1, z));
-                n += usize::from(a == c && b == e && a != b);
-            }
-        }
-    }
-    n
 }
 
 #[test]

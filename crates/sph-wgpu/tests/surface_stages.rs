@@ -15,7 +15,7 @@ use sph_core::surface::{
 };
 use sph_wgpu::pipelines::WORKGROUP;
 use sph_wgpu::surface::{GpuSurface, StageBuffers, SurfacePipelines};
-use sph_wgpu::{GpuContext, GpuParticle, Pipelines};
+use sph_wgpu::{GpuContext, Pipelines};
 use wgpu::util::DeviceExt;
 
 /// A tilted, jittered slab with a lump on one side and drops of several sizes off the other,
@@ -54,7 +54,7 @@ fn lopsided_fluid(rng: &mut Rng, dx: f32) -> Vec<Vec3> {
     pos
 }
 
-/// Meshes `pos` from a particle buffer (so the bounds stage runs) and reads every stage back.
+/// Meshes `pos` from a GPU buffer (so the bounds stage runs) and reads every stage back.
 fn mesh_and_stages(
     ctx: &GpuContext,
     pos: &[Vec3],
@@ -63,29 +63,17 @@ fn mesh_and_stages(
 ) -> (Mesh, StageBuffers) {
     let pipelines = Pipelines::new(&ctx.device);
     let mut surf = GpuSurface::new(&ctx.device, &SurfacePipelines::new(&ctx.device, &pipelines));
-    let particles: Vec<GpuParticle> = pos
-        .iter()
-        .enumerate()
-        .map(|(i, p)| GpuParticle::new(*p, Vec3::ZERO, i as u32))
-        .collect();
+    // Packed positions, 12 bytes apart (the simulation's buffer is tested elsewhere).
     let buffer = ctx
         .device
         .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("test.particles"),
-            contents: bytemuck::cast_slice(&particles),
+            label: Some("test.stages.positions"),
+            contents: bytemuck::cast_slice(pos),
             usage: wgpu::BufferUsages::STORAGE,
         });
-    let stride = std::mem::size_of::<GpuParticle>() as u64;
+    let (device, queue) = (&ctx.device, &ctx.queue);
     let mesh = surf
-        .reconstruct_buffer(
-            &ctx.device,
-            &ctx.queue,
-            &buffer,
-            stride,
-            pos.len() as u32,
-            dx,
-            params,
-        )
+        .reconstruct_buffer(device, queue, &buffer, 12, pos.len() as u32, dx, params)
         .unwrap();
     let stages = surf.read_stages(&ctx.device, &ctx.queue).unwrap().unwrap();
     (mesh, stages)

@@ -74,6 +74,7 @@ pub mod cells;
 pub mod field;
 pub mod marching;
 pub mod mesh;
+pub mod samples;
 pub mod tables;
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
 //! The checks of `../shared/VALIDATION.md`, "Surface meshes".
 
+use super::samples::{ambiguous_xy_faces, block};
 use super::*;
 use crate::params::SimParams;
 use crate::scene::{Block, Scene};
@@ -147,29 +148,6 @@ fn spheres_anywhere_on_the_grid_are_closed_and_outward() {
     }
 }
 
-/// Counts cell faces whose corners alternate in and out (the saddles of the table).
-fn ambiguous_faces(f: &ScalarField, iso: f32) -> usize {
-    let d = f.grid.dims;
-    let mut n = 0;
-    let ins = |x, y, z| f.at(x, y, z) >= iso;
-    for z in 0..d.z - 1 {
-        for y in 0..d.y - 1 {
-            for x in 0..d.x - 1 {
-                let c = [
-                    ins(x, y, z),
-                    ins(x + 1, y, z),
-                    ins(x + 1, y + 1, z),
-                    ins(x, y + 1, z),
-                ];
-                if c[0] == c[2] && c[1] == c[3] && c[0] != c[1] {
-                    n += 1;
-                }
-            }
-        }
-    }
-    n
-}
-
 #[test]
 fn random_noise_fields_stay_closed_and_manifold() {
     // White noise in [0, 1) at iso ½ gives a saddle on about one face in eight: every case
@@ -191,7 +169,7 @@ fn random_noise_fields_stay_closed_and_manifold() {
             }
         }
         let f = ScalarField { grid, values };
-        let saddles = ambiguous_faces(&f, 0.5);
+        let saddles = ambiguous_xy_faces(&f, 0.5);
         assert!(saddles > 500, "seed {seed}: only {saddles} ambiguous faces");
         let m = marching_cubes(&f, 0.5);
         if let Err(e) = m.check_closed_manifold() {
@@ -220,7 +198,7 @@ fn random_particle_clouds_stay_closed_and_manifold() {
             };
             let grid = surface_grid(&pos, dx, &params).unwrap().unwrap();
             let field = metaball_field(&pos, &grid, params.radius * dx);
-            let saddles = ambiguous_faces(&field, params.raw_iso());
+            let saddles = ambiguous_xy_faces(&field, params.raw_iso());
             let m = reconstruct(&pos, dx, &params).unwrap();
             if let Err(e) = m.check_closed_manifold() {
                 panic!("seed {seed} iso {iso}: {e}");
@@ -239,38 +217,9 @@ fn random_particle_clouds_stay_closed_and_manifold() {
     }
 }
 
-/// A jittered lattice block of `n`³ particles from a scene whose box it fills from its lower
-/// corner (so it touches three walls), with the scene's parameters.
-fn block_scene(n: u32, box_factor: f32) -> (Vec<Vec3>, SimParams) {
-    let dx = 0.005;
-    let side = n as f32 * dx;
-    let params = SimParams {
-        spacing: dx,
-        h: 2.0 * dx,
-        box_max: Vec3::splat(side * box_factor),
-        ..SimParams::default()
-    };
-    let scene = Scene {
-        name: "block".into(),
-        description: String::new(),
-        params,
-        blocks: vec![Block {
-            min: Vec3::ZERO,
-            max: Vec3::splat(side),
-            velocity: Vec3::ZERO,
-        }],
-        spheres: vec![],
-        jitter: 0.1,
-        seed: 3,
-    };
-    let pos: Vec<Vec3> = scene.particles().unwrap().iter().map(|p| p.pos).collect();
-    assert_eq!(pos.len(), (n * n * n) as usize);
-    (pos, params)
-}
-
 #[test]
 fn block_volume_matches_the_fluid() {
-    let (pos, sim) = block_scene(24, 2.0);
+    let (pos, sim) = block(24, 2.0);
     let fluid = pos.len() as f64 * sim.mass() as f64 / sim.rest_density as f64;
     let params = SurfaceParams::default();
     let m = reconstruct(&pos, sim.spacing, &params).unwrap();
@@ -288,7 +237,7 @@ fn block_volume_matches_the_fluid() {
 #[test]
 fn block_against_the_walls_is_closed() {
     // The box is exactly the block: the fluid touches all six walls.
-    let (pos, sim) = block_scene(20, 1.0);
+    let (pos, sim) = block(20, 1.0);
     let m = reconstruct(&pos, sim.spacing, &SurfaceParams::default()).unwrap();
     assert_closed_sphere_like(&m, "block filling its box");
     // The surface lies about half a spacing beyond the outermost particles, past the walls.
@@ -300,7 +249,7 @@ fn block_against_the_walls_is_closed() {
 
 #[test]
 fn reconstruction_is_deterministic_and_validated() {
-    let (pos, sim) = block_scene(10, 3.0);
+    let (pos, sim) = block(10, 3.0);
     let params = SurfaceParams::default();
     let m = reconstruct(&pos, sim.spacing, &params).unwrap();
     let pool = rayon::ThreadPoolBuilder::new()

@@ -78,7 +78,13 @@ impl GpuSurface {
         spacing: f32,
         params: &SurfaceParams,
     ) -> Result<Mesh, GpuSurfaceError> {
-        self.mesh_buffer(device, queue, buffer, stride, count, spacing, params, true)
+        let particles = InBuffer {
+            buffer,
+            stride,
+            count,
+            spacing,
+        };
+        self.mesh_buffer(device, queue, particles, params, true)
     }
 
     /// As [`Self::reconstruct_buffer`], but the mesh stays in GPU buffers (for drawing, or
@@ -95,20 +101,26 @@ impl GpuSurface {
         spacing: f32,
         params: &SurfaceParams,
     ) -> Result<Option<GpuMesh<'_>>, GpuSurfaceError> {
-        self.mesh_buffer(device, queue, buffer, stride, count, spacing, params, false)?;
-        let Some(stats) = self.last.filter(|s| s.triangles > 0) else {
-            return Ok(None);
+        let particles = InBuffer {
+            buffer,
+            stride,
+            count,
+            spacing,
         };
-        let Some((positions, normals, indices)) = self.emit.last_mesh() else {
-            unreachable!("a mesh with triangles was emitted into these buffers")
-        };
-        Ok(Some(GpuMesh {
-            positions,
-            normals,
-            indices,
-            vertices: stats.vertices,
-            triangles: stats.triangles,
-        }))
+        self.mesh_buffer(device, queue, particles, params, false)?;
+        Ok(self.mesh_on_gpu())
+    }
+
+    /// The surface of a simulation's particles at its current step, at its spacing, read
+    /// straight from [`Simulation::particle_buffer`].
+    pub fn reconstruct_simulation(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        sim: &Simulation,
+        params: &SurfaceParams,
+    ) -> Result<Mesh, GpuSurfaceError> {
+        self.mesh_buffer(device, queue, InBuffer::of(sim), params, true)
     }
 
     /// [`Self::reconstruct_buffer_on_gpu`] of a simulation's particles, at its spacing.
@@ -119,29 +131,41 @@ impl GpuSurface {
         sim: &Simulation,
         params: &SurfaceParams,
     ) -> Result<Option<GpuMesh<'_>>, GpuSurfaceError> {
-        self.reconstruct_buffer_on_gpu(
-            device,
-            queue,
-            sim.particle_buffer(),
-            std::mem::size_of::<crate::GpuParticle>() as u64,
-            sim.len() as u32,
-            sim.params().spacing,
-            params,
-        )
+        self.mesh_buffer(device, queue, InBuffer::of(sim), params, false)?;
+        Ok(self.mesh_on_gpu())
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// The mesh the last reconstruction left in emission's buffers, if it has triangles.
+    fn mesh_on_gpu(&self) -> Option<GpuMesh<'_>> {
+        let stats = self.last.filter(|s| s.triangles > 0)?;
+        let Some((positions, normals, indices)) = self.emit.last_mesh() else {
+            unreachable!("a mesh with triangles was emitted into these buffers")
+        };
+        Some(GpuMesh {
+            positions,
+            normals,
+            indices,
+            vertices: stats.vertices,
+            triangles: stats.triangles,
+        })
+    }
+
+    /// Checks the buffer's layout and the parameters, reduces the box on the GPU (stage 1),
+    /// makes the grid from it, and runs the other stages.
     fn mesh_buffer(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        buffer: &wgpu::Buffer,
-        stride: u64,
-        count: u32,
-        spacing: f32,
+        particles: InBuffer<'_>,
         params: &SurfaceParams,
         read_back: bool,
     ) -> Result<Mesh, GpuSurfaceError> {
+        let InBuffer {
+            buffer,
+            stride,
+            count,
+            spacing,
+        } = particles;
         self.last = None;
         if stride < 12 || !stride.is_multiple_of(4) {
             return Err(GpuSurfaceError::BadBuffer(format!(
@@ -193,24 +217,26 @@ impl GpuSurface {
             read_back,
         )
     }
+}
 
-    /// The surface of a simulation's particles at its current step, at its spacing, read
-    /// straight from [`Simulation::particle_buffer`].
-    pub fn reconstruct_simulation(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        sim: &Simulation,
-        params: &SurfaceParams,
-    ) -> Result<Mesh, GpuSurfaceError> {
-        self.reconstruct_buffer(
-            device,
-            queue,
-            sim.particle_buffer(),
-            std::mem::size_of::<crate::GpuParticle>() as u64,
-            sim.len() as u32,
-            sim.params().spacing,
-            params,
-        )
+/// Particles in a GPU buffer: `count` positions (three f32) `stride` bytes apart, of lattice
+/// spacing `spacing` \[m\].
+#[derive(Clone, Copy)]
+struct InBuffer<'a> {
+    buffer: &'a wgpu::Buffer,
+    stride: u64,
+    count: u32,
+    spacing: f32,
+}
+
+impl<'a> InBuffer<'a> {
+    /// A simulation's particles, at its spacing.
+    fn of(sim: &'a Simulation) -> Self {
+        Self {
+            buffer: sim.particle_buffer(),
+            stride: std::mem::size_of::<crate::GpuParticle>() as u64,
+            count: sim.len() as u32,
+            spacing: sim.params().spacing,
+        }
     }
 }

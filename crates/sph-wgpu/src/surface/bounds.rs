@@ -4,10 +4,10 @@
 //! grid is made from the box on the CPU by the reference's own code, so it is the grid the CPU
 //! makes from all the positions.
 
-use super::buffers::{bind, groups, small, whole, Staging, STORAGE};
+use super::buffers::{bind, compile, groups, small, whole, Staging, STORAGE};
 use super::params::GpuSurfaceParams;
 use super::GpuSurfaceError;
-use crate::pipelines::{compute_pipeline, dispatch, shader_module};
+use crate::pipelines::dispatch;
 use glam::Vec3;
 use sph_core::surface::bounds::{decode_bounds, BoundsWords, EMPTY_BOUNDS};
 
@@ -19,10 +19,8 @@ pub(super) struct BoundsPipelines {
 
 impl BoundsPipelines {
     pub(super) fn new(device: &wgpu::Device) -> Self {
-        let module = shader_module(device, "surface_bounds");
-        Self {
-            reduce: compute_pipeline(device, &module, "surface.", "bounds_reduce"),
-        }
+        let [reduce] = compile(device, "surface_bounds", ["bounds_reduce"]);
+        Self { reduce }
     }
 }
 

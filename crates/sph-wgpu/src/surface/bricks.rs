@@ -6,9 +6,9 @@
 //! threads, so the work follows the fluid, not its bounding box. Their count comes back
 //! (4 bytes) to size the per-point buffers.
 
-use super::buffers::{bind, groups, small, whole, Grown, Staging, STORAGE};
+use super::buffers::{bind, compile, groups, small, whole, Grown, Staging, STORAGE};
 use crate::error::GpuError;
-use crate::pipelines::{compute_pipeline, dispatch, shader_module, Pipelines};
+use crate::pipelines::{dispatch, Pipelines};
 use crate::scan::PrefixScan;
 pub use sph_core::surface::bricks::{BRICK, BRICK_POINTS};
 
@@ -21,11 +21,8 @@ pub(super) struct BrickPipelines {
 
 impl BrickPipelines {
     pub(super) fn new(device: &wgpu::Device) -> Self {
-        let module = shader_module(device, "surface_bricks");
-        Self {
-            mark: compute_pipeline(device, &module, "surface.", "mark"),
-            compact: compute_pipeline(device, &module, "surface.", "compact"),
-        }
+        let [mark, compact] = compile(device, "surface_bricks", ["mark", "compact"]);
+        Self { mark, compact }
     }
 }
 

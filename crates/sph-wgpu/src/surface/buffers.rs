@@ -1,10 +1,11 @@
-//! The plumbing every surface stage shares: buffers that grow with the frame ([`Grown`]),
-//! pools of per-window uniform blocks, bind groups of whole or ranged buffers, workgroup
-//! counts, and one staging buffer through which each stage's few words come back.
+//! The plumbing every surface stage shares: its shader's entry points compiled
+//! ([`compile`]), buffers that grow with the frame ([`Grown`]), pools of per-window uniform
+//! blocks, bind groups of whole or ranged buffers, workgroup counts, and one staging buffer
+//! through which each stage's few words come back.
 
 use super::params::GpuSurfaceParams;
 use crate::error::GpuError;
-use crate::pipelines::{split_groups, WORKGROUP};
+use crate::pipelines::{compute_pipeline, shader_module, split_groups, WORKGROUP};
 use crate::readback::map_read_with;
 use crate::scan::entry;
 
@@ -12,6 +13,16 @@ use crate::scan::entry;
 pub(super) const STORAGE: wgpu::BufferUsages = wgpu::BufferUsages::STORAGE
     .union(wgpu::BufferUsages::COPY_DST)
     .union(wgpu::BufferUsages::COPY_SRC);
+
+/// The entry points `entries` of `shaders/{shader}.wgsl`, compiled.
+pub(super) fn compile<const N: usize>(
+    device: &wgpu::Device,
+    shader: &str,
+    entries: [&str; N],
+) -> [wgpu::ComputePipeline; N] {
+    let module = shader_module(device, shader);
+    entries.map(|entry| compute_pipeline(device, &module, "surface.", entry))
+}
 
 /// A buffer of a fixed size.
 pub(super) fn small(

@@ -8,10 +8,10 @@
 //! case and crossed edges, first vertex), and the long scans run over groups, 1/256 of the
 //! points.
 
-use super::buffers::{bind, part, whole, Grown};
+use super::buffers::{bind, compile, part, whole, Grown};
 use super::windows::BoundWindow;
 use crate::error::GpuError;
-use crate::pipelines::{compute_pipeline, dispatch, shader_module, Pipelines, WORKGROUP};
+use crate::pipelines::{dispatch, Pipelines, WORKGROUP};
 use crate::scan::PrefixScan;
 
 /// The compiled cell passes.
@@ -23,11 +23,8 @@ pub(super) struct CellPipelines {
 
 impl CellPipelines {
     pub(super) fn new(device: &wgpu::Device) -> Self {
-        let module = shader_module(device, "surface_cells");
-        Self {
-            classify: compute_pipeline(device, &module, "surface.", "classify"),
-            totals: compute_pipeline(device, &module, "surface.", "totals"),
-        }
+        let [classify, totals] = compile(device, "surface_cells", ["classify", "totals"]);
+        Self { classify, totals }
     }
 }
 

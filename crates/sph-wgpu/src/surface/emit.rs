@@ -8,10 +8,10 @@
 //! stays in this stage's buffers ([`super::GpuMesh`]) or is read back into a
 //! [`sph_core::surface::Mesh`].
 
-use super::buffers::{bind, part, whole, Grown};
+use super::buffers::{bind, compile, part, whole, Grown};
 use super::windows::BoundMeshWindow;
 use crate::error::GpuError;
-use crate::pipelines::{compute_pipeline, dispatch, shader_module};
+use crate::pipelines::dispatch;
 
 /// The compiled emission passes.
 #[derive(Clone, Debug)]
@@ -22,10 +22,10 @@ pub(super) struct EmitPipelines {
 
 impl EmitPipelines {
     pub(super) fn new(device: &wgpu::Device) -> Self {
-        let module = shader_module(device, "surface_emit");
+        let [vertices, triangles] = compile(device, "surface_emit", ["vertices", "triangles"]);
         Self {
-            vertices: compute_pipeline(device, &module, "surface.", "vertices"),
-            triangles: compute_pipeline(device, &module, "surface.", "triangles"),
+            vertices,
+            triangles,
         }
     }
 }

@@ -14,10 +14,10 @@
 //! It runs in the same compute pass as the cell stage, every window's splat before any
 //! classification (a window's corners and gradients reach into its neighbours').
 
-use super::buffers::{bind, groups, part, whole, Grown};
+use super::buffers::{bind, compile, groups, part, whole, Grown};
 use super::windows::BoundWindow;
 use crate::error::GpuError;
-use crate::pipelines::{compute_pipeline, dispatch, shader_module};
+use crate::pipelines::dispatch;
 pub use sph_core::surface::{fixed_point_scale, FIELD_HEADROOM};
 
 /// The compiled splat.
@@ -28,10 +28,8 @@ pub(super) struct FieldPipelines {
 
 impl FieldPipelines {
     pub(super) fn new(device: &wgpu::Device) -> Self {
-        let module = shader_module(device, "surface_field");
-        Self {
-            splat: compute_pipeline(device, &module, "surface.", "splat"),
-        }
+        let [splat] = compile(device, "surface_field", ["splat"]);
+        Self { splat }
     }
 }
 
