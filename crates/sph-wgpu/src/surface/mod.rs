@@ -22,7 +22,7 @@
 //! come back to size the next. `windows.rs` plans how stages 3–5 keep to the device's largest
 //! storage binding ([`Window`], [`MeshWindow`]); `params.rs` holds the uniform block and the
 //! tables all passes read; `buffers.rs` the growing buffers, bindings and read-backs they
-//! share. [`GpuSurface::mesh`] runs the stages in order.
+//! share. `GpuSurface::mesh` (private; `mod.rs`) runs the stages in order.
 //!
 //! Vertices are ordered by active brick (brick index ascending), then by point within the
 //! brick (x fastest), then by axis; triangles by the cell's place in the same order, then as
@@ -67,7 +67,7 @@ pub use params::{GpuSurfaceParams, GpuTables};
 pub use windows::{plan_mesh_windows, plan_windows, MeshWindow, Window};
 
 use crate::error::GpuError;
-use crate::pipelines::{Pipelines, WORKGROUP};
+use crate::pipelines::Pipelines;
 use bounds::{Bounds, BoundsPipelines};
 use bricks::{ActiveList, BrickPipelines, Bricks};
 use buffers::{groups, small, uniform_block, Grown, Staging, UniformPool, STORAGE};
@@ -79,7 +79,7 @@ use sph_core::surface::bricks::brick_dims;
 use sph_core::surface::{Mesh, SampleGrid, SurfaceError, SurfaceParams};
 use std::time::Instant;
 use thiserror::Error;
-use windows::{entry_step, whole_mesh_windows, BoundMeshWindow, BoundWindow};
+use windows::BoundWindow;
 
 /// A GPU reconstruction that cannot be done.
 #[derive(Debug, Error)]
@@ -362,7 +362,7 @@ impl GpuSurface {
         gp.bound_slots = list.num_active;
         gp.own_bz_hi = u32::MAX;
         self.write_params(queue, &gp);
-        let windows = self.plan_windows(device, queue, &list, UVec3::from_array(gp.bricks))?;
+        let windows = self.find_windows(device, queue, &list, UVec3::from_array(gp.bricks))?;
         stats.windows = windows.len() as u32;
         let bound = self.bind_windows(device, queue, &gp, &windows)?;
         let counted =
@@ -413,64 +413,6 @@ impl GpuSurface {
                 count,
             } => (buffer.clone(), stride, count),
         })
-    }
-
-    /// One window of all slots when their per-point arrays fit one binding; else the
-    /// windows planned from the active list, read back.
-    fn plan_windows(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        list: &ActiveList,
-        bricks: UVec3,
-    ) -> Result<Vec<Window>, GpuError> {
-        let num_active = list.num_active;
-        let points = num_active as u64 * BRICK_POINTS as u64;
-        u32_count(|| format!("the surface's active points ({points})"), points)?;
-        let point_bytes = 4 * points;
-        let binding_limit = self.binding_limit(device);
-        if point_bytes <= binding_limit {
-            return Ok(vec![Window::all(num_active)]);
-        }
-        let active_list = self.common.staging.read_now(
-            device,
-            queue,
-            &[(&list.active, 4 * num_active as u64)],
-            "surface active list",
-        )?;
-        let max_slots = (binding_limit / slot_bytes()).min(u32::MAX as u64) as u32;
-        plan_windows(&active_list[0], bricks, max_slots).ok_or_else(|| GpuError::TooLarge {
-            what: format!(
-                "one window of the surface's active bricks with its neighbours ({bricks} bricks, {num_active} active)"
-            ),
-            needed: point_bytes,
-            limit: binding_limit,
-            limit_name: "max_storage_buffer_binding_size",
-        })
-    }
-
-    /// Each window's uniform block, bound range and workgroups.
-    fn bind_windows(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        gp: &GpuSurfaceParams,
-        windows: &[Window],
-    ) -> Result<Vec<BoundWindow>, GpuError> {
-        let uniforms =
-            self.window_uniforms
-                .write(device, queue, windows.iter().map(|w| gp.for_window(w)));
-        windows
-            .iter()
-            .zip(uniforms)
-            .map(|(w, uniform)| {
-                Ok(BoundWindow {
-                    uniform,
-                    range: w.bound_range(slot_bytes()),
-                    groups: own_point_groups(device, "classify", w.own_slots)?,
-                })
-            })
-            .collect()
     }
 
     /// Stages 3 and 4 in one compute pass and one submission: every window's splat, then
@@ -551,7 +493,7 @@ impl GpuSurface {
         let [nv, nt, ..] = counted.totals;
         let mesh = self.emit.mesh_buffers(device, nv, nt)?;
         let mesh_windows =
-            self.plan_mesh_windows(device, queue, windows, &counted.cells, nv, nt)?;
+            self.find_mesh_windows(device, queue, windows, &counted.cells, nv, nt)?;
         let bound = self.bind_mesh_windows(device, queue, gp, windows, &mesh_windows)?;
         let cells = &counted.cells;
         let mut enc = device.create_command_encoder(&Default::default());
@@ -595,77 +537,6 @@ impl GpuSurface {
         )?;
         Ok((m, bound.len() as u32))
     }
-
-    /// One mesh window per window while the mesh's arrays fit one binding; else each
-    /// window's slots cut by their first vertices and triangles, read back.
-    fn plan_mesh_windows(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        windows: &[Window],
-        cells: &CellPass,
-        nv: u32,
-        nt: u32,
-    ) -> Result<Vec<MeshWindow>, GpuError> {
-        let (vbytes, tbytes) = (12 * nv as u64, 12 * nt as u64);
-        let binding_limit = self.binding_limit(device);
-        if vbytes.max(tbytes) <= binding_limit {
-            return Ok(whole_mesh_windows(windows, nv, nt));
-        }
-        // Each slot's first vertex and triangle, from the group scans.
-        let bases = self.common.staging.read_now(
-            device,
-            queue,
-            &[
-                (&cells.group_vertex_base, cells.group_bytes),
-                (&cells.group_triangle_base, cells.group_bytes),
-            ],
-            "surface group bases",
-        )?;
-        let per_slot = (BRICK_POINTS / WORKGROUP) as usize;
-        let slots = (cells.points / BRICK_POINTS) as usize;
-        let by_slot = |g: &[u32]| -> Vec<u32> { (0..=slots).map(|s| g[s * per_slot]).collect() };
-        let step = entry_step(device.limits().min_storage_buffer_offset_alignment);
-        let max_entries = (binding_limit / 12).min(u32::MAX as u64) as u32;
-        plan_mesh_windows(windows, &by_slot(&bases[0]), &by_slot(&bases[1]), max_entries, step)
-            .ok_or_else(|| GpuError::TooLarge {
-                what: format!(
-                    "one brick's share of the surface mesh's vertices or triangles ({nv} vertices, {nt} triangles in all)"
-                ),
-                needed: vbytes.max(tbytes),
-                limit: binding_limit,
-                limit_name: "max_storage_buffer_binding_size",
-            })
-    }
-
-    /// Each mesh window's uniform block, bound ranges and workgroups.
-    fn bind_mesh_windows(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        gp: &GpuSurfaceParams,
-        windows: &[Window],
-        mesh_windows: &[MeshWindow],
-    ) -> Result<Vec<BoundMeshWindow>, GpuError> {
-        let params = mesh_windows
-            .iter()
-            .map(|mw| gp.for_mesh_window(&windows[mw.window], mw));
-        let uniforms = self.mesh_uniforms.write(device, queue, params);
-        let out = |first: u32, n: u32| (n > 0).then(|| (12 * first as u64, 12 * n as u64));
-        mesh_windows
-            .iter()
-            .zip(uniforms)
-            .map(|(mw, uniform)| {
-                Ok(BoundMeshWindow {
-                    uniform,
-                    range: windows[mw.window].bound_range(slot_bytes()),
-                    vertices: out(mw.vertex_offset, mw.vertices),
-                    triangles: out(mw.triangle_offset, mw.triangles),
-                    groups: own_point_groups(device, "emission", mw.own_slots)?,
-                })
-            })
-            .collect()
-    }
 }
 
 /// The field and the cell stage's buffers of a frame, with the totals that came back:
@@ -674,14 +545,4 @@ struct Counted {
     totals: [u32; 4],
     cells: CellPass,
     field: wgpu::Buffer,
-}
-
-/// Bytes of one slot in a per-point array (one u32 a point).
-fn slot_bytes() -> u64 {
-    4 * BRICK_POINTS as u64
-}
-
-/// The workgroups over the points of `slots` slots.
-fn own_point_groups(device: &wgpu::Device, what: &str, slots: u32) -> Result<[u32; 3], GpuError> {
-    groups(device, what, slots as u64 * BRICK_POINTS as u64)
 }

@@ -14,6 +14,12 @@
 //! vertex and triangle. The shaders' side of it is in `shaders/shared/surface.wgsl`
 //! (`bound_index`, `own_index`).
 
+use super::bricks::ActiveList;
+use super::buffers::groups;
+use super::cells::CellPass;
+use super::{u32_count, GpuSurface, GpuSurfaceParams, BRICK_POINTS};
+use crate::error::GpuError;
+use crate::pipelines::WORKGROUP;
 use glam::UVec3;
 
 /// A run of active-brick slots that the field and cell passes handle in one go, when the
@@ -217,6 +223,149 @@ pub(super) struct BoundMeshWindow {
     pub(super) vertices: Option<(u64, u64)>,
     pub(super) triangles: Option<(u64, u64)>,
     pub(super) groups: [u32; 3],
+}
+
+/// The sequencer's window steps ([`GpuSurface::mesh`]): each plan, from what it needs read
+/// back, and each window's uniform block, bound ranges and workgroups.
+impl GpuSurface {
+    /// One window of all slots when their per-point arrays fit one binding; else the
+    /// windows planned from the active list, read back.
+    pub(super) fn find_windows(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        list: &ActiveList,
+        bricks: UVec3,
+    ) -> Result<Vec<Window>, GpuError> {
+        let num_active = list.num_active;
+        let points = num_active as u64 * BRICK_POINTS as u64;
+        u32_count(|| format!("the surface's active points ({points})"), points)?;
+        let point_bytes = 4 * points;
+        let binding_limit = self.binding_limit(device);
+        if point_bytes <= binding_limit {
+            return Ok(vec![Window::all(num_active)]);
+        }
+        let active_list = self.common.staging.read_now(
+            device,
+            queue,
+            &[(&list.active, 4 * num_active as u64)],
+            "surface active list",
+        )?;
+        let max_slots = (binding_limit / slot_bytes()).min(u32::MAX as u64) as u32;
+        plan_windows(&active_list[0], bricks, max_slots).ok_or_else(|| GpuError::TooLarge {
+            what: format!(
+                "one window of the surface's active bricks with its neighbours ({bricks} bricks, {num_active} active)"
+            ),
+            needed: point_bytes,
+            limit: binding_limit,
+            limit_name: "max_storage_buffer_binding_size",
+        })
+    }
+
+    /// Each window's uniform block, bound range and workgroups.
+    pub(super) fn bind_windows(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        gp: &GpuSurfaceParams,
+        windows: &[Window],
+    ) -> Result<Vec<BoundWindow>, GpuError> {
+        let uniforms =
+            self.window_uniforms
+                .write(device, queue, windows.iter().map(|w| gp.for_window(w)));
+        windows
+            .iter()
+            .zip(uniforms)
+            .map(|(w, uniform)| {
+                Ok(BoundWindow {
+                    uniform,
+                    range: w.bound_range(slot_bytes()),
+                    groups: own_point_groups(device, "classify", w.own_slots)?,
+                })
+            })
+            .collect()
+    }
+
+    /// One mesh window per window while the mesh's arrays fit one binding; else each
+    /// window's slots cut by their first vertices and triangles, read back.
+    pub(super) fn find_mesh_windows(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        windows: &[Window],
+        cells: &CellPass,
+        nv: u32,
+        nt: u32,
+    ) -> Result<Vec<MeshWindow>, GpuError> {
+        let (vbytes, tbytes) = (12 * nv as u64, 12 * nt as u64);
+        let binding_limit = self.binding_limit(device);
+        if vbytes.max(tbytes) <= binding_limit {
+            return Ok(whole_mesh_windows(windows, nv, nt));
+        }
+        // Each slot's first vertex and triangle, from the group scans.
+        let bases = self.common.staging.read_now(
+            device,
+            queue,
+            &[
+                (&cells.group_vertex_base, cells.group_bytes),
+                (&cells.group_triangle_base, cells.group_bytes),
+            ],
+            "surface group bases",
+        )?;
+        let per_slot = (BRICK_POINTS / WORKGROUP) as usize;
+        let slots = (cells.points / BRICK_POINTS) as usize;
+        let by_slot = |g: &[u32]| -> Vec<u32> { (0..=slots).map(|s| g[s * per_slot]).collect() };
+        let step = entry_step(device.limits().min_storage_buffer_offset_alignment);
+        let max_entries = (binding_limit / 12).min(u32::MAX as u64) as u32;
+        plan_mesh_windows(windows, &by_slot(&bases[0]), &by_slot(&bases[1]), max_entries, step)
+            .ok_or_else(|| GpuError::TooLarge {
+                what: format!(
+                    "one brick's share of the surface mesh's vertices or triangles ({nv} vertices, {nt} triangles in all)"
+                ),
+                needed: vbytes.max(tbytes),
+                limit: binding_limit,
+                limit_name: "max_storage_buffer_binding_size",
+            })
+    }
+
+    /// Each mesh window's uniform block, bound ranges and workgroups.
+    pub(super) fn bind_mesh_windows(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        gp: &GpuSurfaceParams,
+        windows: &[Window],
+        mesh_windows: &[MeshWindow],
+    ) -> Result<Vec<BoundMeshWindow>, GpuError> {
+        let params = mesh_windows
+            .iter()
+            .map(|mw| gp.for_mesh_window(&windows[mw.window], mw));
+        let uniforms = self.mesh_uniforms.write(device, queue, params);
+        let out = |first: u32, n: u32| (n > 0).then(|| (12 * first as u64, 12 * n as u64));
+        mesh_windows
+            .iter()
+            .zip(uniforms)
+            .map(|(mw, uniform)| {
+                Ok(BoundMeshWindow {
+                    uniform,
+                    range: windows[mw.window].bound_range(slot_bytes()),
+                    vertices: out(mw.vertex_offset, mw.vertices),
+                    triangles: out(mw.triangle_offset, mw.triangles),
+                    groups: own_point_groups(device, "emission", mw.own_slots)?,
+                })
+            })
+            .collect()
+    }
+}
+
+/// Bytes of one slot in a per-point array (one u32 a point).
+fn slot_bytes() -> u64 {
+    4 * BRICK_POINTS as u64
+}
+
+/// The workgroups over the points of `slots` slots.
+fn own_point_groups(device: &wgpu::Device, what: &str, slots: u32) -> Result<[u32; 3], GpuError> {
+    groups(device, what, slots as u64 * BRICK_POINTS as u64)
 }
 
 #[cfg(test)]
