@@ -1,3 +1,5 @@
+// Stage 1 of the surface mesher (Rust: sph-wgpu src/surface/bounds.rs; CPU twin: sph-core
+// surface::bounds).
 // Bounding box of the particles for the surface grid, as order-preserving u32 keys reduced
 // with atomic min/max (exact, so the box and the grid equal those sph-core computes from
 // the same positions). Non-finite positions are counted, and the first one's index kept.

@@ -1,3 +1,5 @@
+// Stage 2 of the surface mesher (Rust: sph-wgpu src/surface/bricks.rs; CPU twin: sph-core
+// surface::bricks::ActiveBricks).
 // Active bricks. `mark`: each particle flags the bricks holding a cell with a corner within
 // R of it (cells [lo - 1, hi] for the points [lo, hi] it reaches), so every point with a
 // non-zero field, every crossed edge and every crossed cell lies in a flagged brick.

@@ -1,3 +1,5 @@
+// Stage 4 of the surface mesher (Rust: sph-wgpu src/surface/cells.rs; CPU twin: sph-core
+// surface::cells::classify).
 // Classification of every point of the active bricks: how many of its three edges (+x, +y,
 // +z) cross the iso value (one vertex each) and how many triangles its cell (the cell whose
 // lowest corner it is) emits. The counts are summed per workgroup of WG points (a "group"),

@@ -1,3 +1,5 @@
+// Stage 5 of the surface mesher (Rust: sph-wgpu src/surface/emit.rs; CPU twin: sph-core
+// surface::marching_cubes, in point order).
 // Emission. Each workgroup takes one group of WG points (see surface_cells.wgsl) and scans
 // their counts again in workgroup memory, from the group's scanned first vertex or triangle.
 // `vertices`: one vertex per crossed edge at its place, linearly

@@ -1,3 +1,5 @@
+// Stage 3 of the surface mesher (Rust: sph-wgpu src/surface/field.rs; CPU twin: sph-core
+// surface::field::brick_field).
 // The metaball field: each particle adds f(s) = 1 - 6s^5 + 15s^4 - 10s^3, s = r/R, to the
 // points within R of it (sph-core `metaball_field`: the same ranges, the same chord of each
 // row). The sums are u32 fixed point added with atomics: integer addition is associative, so
