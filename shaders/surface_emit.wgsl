@@ -43,7 +43,9 @@ fn gradient(g: vec3<u32>) -> vec3<f32> {
 @compute @workgroup_size(WG)
 fn vertices(inv: PointInvocation) {
     let w = own_workgroup(inv);
-    if w.x == NONE || group_vertex_base[w.y + 1u] == group_vertex_base[w.y] { return; }
+    if w.x == NONE { return; }
+    // A group with nothing to emit (most, inside or outside the fluid) is skipped whole.
+    if group_vertex_base[w.y + 1u] == group_vertex_base[w.y] { return; }
     var edges = 0u;
     let i = w.x + inv.lid;
     if i < own_points() {
@@ -97,7 +99,8 @@ fn edge_vertex(g: vec3<u32>, axis: u32) -> u32 {
 @compute @workgroup_size(WG)
 fn triangles(inv: PointInvocation) {
     let w = own_workgroup(inv);
-    if w.x == NONE || group_triangle_base[w.y + 1u] == group_triangle_base[w.y] { return; }
+    if w.x == NONE { return; }
+    if group_triangle_base[w.y + 1u] == group_triangle_base[w.y] { return; }
     var c = vec4<u32>(0u);
     let i = w.x + inv.lid;
     if i < own_points() {
