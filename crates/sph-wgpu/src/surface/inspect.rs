@@ -32,9 +32,10 @@ pub struct StageBuffers {
 }
 
 impl GpuSurface {
-    /// The buffers of every stage of the last reconstruction, read back (`None` when there
-    /// was none, or it stopped before the active bricks). For tests and debugging: each
-    /// buffer is one more submission and wait.
+    /// The buffers of every stage of the last reconstruction, read back (`None` before a
+    /// reconstruction has reached the cell stage). The arrays of stages the last one did not
+    /// reach hold what an earlier one left. For tests and debugging: each buffer is one more
+    /// submission and wait.
     pub fn read_stages(
         &self,
         device: &wgpu::Device,
