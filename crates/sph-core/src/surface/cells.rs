@@ -113,3 +113,54 @@ pub fn classify(field: &FieldView<'_>, group: u32) -> CellCounts {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::field::{brick_field, fixed_point_scale, metaball_field, ScalarField};
+    use crate::surface::samples::block;
+    use crate::surface::{marching_cubes, surface_grid, SurfaceParams};
+
+    /// The twins chained on the CPU (active bricks, fixed-point field, cells) count the
+    /// vertices and triangles that `marching_cubes` emits from the same field; the
+    /// fixed-point field is the float one up to its rounding.
+    #[test]
+    fn chained_twins_count_what_marching_cubes_emits() {
+        let (mut pos, sim) = block(9, 2.0);
+        // A drop off one side, so that some bricks stay inactive.
+        pos.extend((0..40).map(|i| {
+            let k = i as f32;
+            glam::Vec3::new(0.08 + 0.001 * (k % 3.0), 0.01 + 0.0007 * k, 0.02)
+        }));
+        let params = SurfaceParams::default();
+        let grid = surface_grid(&pos, sim.spacing, &params).unwrap().unwrap();
+        let radius = params.radius * sim.spacing;
+        let bricks = ActiveBricks::of(&pos, &grid, radius);
+        assert!(bricks.brick_map.contains(&super::super::bricks::NO_SLOT));
+        let to_fixed = fixed_point_scale(params.plateau());
+        let fixed = brick_field(&pos, &grid, radius, &bricks, to_fixed);
+        let float = metaball_field(&pos, &grid, radius);
+        let mut values = vec![0.0f32; grid.len()];
+        for (i, &v) in fixed.values.iter().enumerate() {
+            if let Some(g) = bricks.point(i, &grid) {
+                let k = grid.index(g.x, g.y, g.z);
+                values[k] = v as f32 / to_fixed;
+                assert!((values[k] - float.values[k]).abs() <= 1e-5 * float.values[k].max(1.0));
+            }
+        }
+        let view = FieldView {
+            grid: &grid,
+            bricks: &bricks,
+            values: &fixed.values,
+            from_fixed: 1.0 / to_fixed,
+            iso: params.raw_iso(),
+        };
+        let counts = classify(&view, 256);
+        let mesh = marching_cubes(&ScalarField { grid, values }, params.raw_iso());
+        assert!(mesh.triangle_count() > 1000);
+        let total = |v: &[u32]| v.iter().sum::<u32>() as usize;
+        assert_eq!(total(&counts.group_vertices), mesh.positions.len());
+        assert_eq!(total(&counts.group_triangles), mesh.triangle_count());
+        assert_eq!(counts.group_vertices.last(), Some(&0));
+    }
+}
