@@ -1,3 +1,5 @@
+// Stage 4 of the surface mesher (Rust: sph-wgpu src/surface/cells.rs; CPU twin: sph-core
+// surface::cells::classify).
 // Classification of every point of the active bricks: how many of its three edges (+x, +y,
 // +z) cross the iso value (one vertex each) and how many triangles its cell (the cell whose
 // lowest corner it is) emits. The counts are summed per workgroup of WG points (a "group"),
@@ -7,7 +9,7 @@
 // per-point count or offset array is kept, and the long scans run over groups, not points.
 // `totals` then writes the mesh's sizes.
 #import common
-#import surface_field
+#import surface_points
 #import tile_scan
 
 @group(0) @binding(5) var<storage, read_write> group_vertices: array<u32>;
@@ -21,21 +23,13 @@
 @group(0) @binding(10) var<storage, read_write> point_info: array<u32>;
 
 @compute @workgroup_size(WG)
-fn classify(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let local_group = workgroup_number(wg, nwg);
-    let i = local_group * WG + lid;
-    let points = surf.own_slots * BRICK_POINTS;
-    // The whole workgroup returns or none of it (the sums below have barriers).
-    if local_group * WG >= points {
-        return;
-    }
+fn classify(inv: PointInvocation) {
+    let w = own_workgroup(inv);
+    if w.x == NONE { return; }
+    let i = w.x + inv.lid;
     var vertices = 0u;
     var triangles = 0u;
-    if i < points {
+    if i < own_points() {
         var info = 0u;
         let gp = active_point(i);
         if gp.w != 0u {
@@ -44,7 +38,7 @@ fn classify(
             for (var a = 0u; a < 3u; a++) {
                 if crossed(g, a, here) {
                     vertices += 1u;
-                    info |= 1u << (8u + a);
+                    info |= 1u << (POINT_EDGES + a);
                 }
             }
             if all(g + vec3<u32>(1u) < surf.dims) {
@@ -56,11 +50,10 @@ fn classify(
         point_info[own_index(i)] = info;
     }
     // Both sums in one scan: at most 3 * WG vertices and 5 * WG triangles, 16 bits each.
-    let sums = tile_exclusive_scan(lid, vertices | (triangles << 16u)).y;
-    if lid == 0u {
-        let group = own_group(i);
-        group_vertices[group] = sums & 0xffffu;
-        group_triangles[group] = sums >> 16u;
+    let sums = tile_exclusive_scan(inv.lid, vertices | (triangles << 16u)).y;
+    if inv.lid == 0u {
+        group_vertices[w.y] = sums & 0xffffu;
+        group_triangles[w.y] = sums >> 16u;
     }
 }
 

@@ -1,3 +1,5 @@
+// Stage 5 of the surface mesher (Rust: sph-wgpu src/surface/emit.rs; CPU twin: sph-core
+// surface::marching_cubes, in point order).
 // Emission. Each workgroup takes one group of WG points (see surface_cells.wgsl) and scans
 // their counts again in workgroup memory, from the group's scanned first vertex or triangle.
 // `vertices`: one vertex per crossed edge at its place, linearly
@@ -6,7 +8,7 @@
 // corner the vertex of its edge, found by the edge's lower point and axis, so cells sharing an
 // edge share its vertex (welded). Triangles run counter-clockwise seen from outside.
 #import common
-#import surface_field
+#import surface_points
 #import tile_scan
 
 // Each point's first vertex: written by `vertices`, read by `triangles` for the corners that
@@ -39,27 +41,17 @@ fn gradient(g: vec3<u32>) -> vec3<f32> {
 }
 
 @compute @workgroup_size(WG)
-fn vertices(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let local_group = workgroup_number(wg, nwg);
-    let i = local_group * WG + lid;
-    let points = surf.own_slots * BRICK_POINTS;
-    // The whole workgroup returns or none of it (the scan has barriers).
-    if local_group * WG >= points {
-        return;
-    }
-    let group = own_group(local_group * WG);
-    if group_vertex_base[group + 1u] == group_vertex_base[group] {
-        return;
-    }
+fn vertices(inv: PointInvocation) {
+    let w = own_workgroup(inv);
+    if w.x == NONE { return; }
+    // A group with nothing to emit (most, inside or outside the fluid) is skipped whole.
+    if group_vertex_base[w.y + 1u] == group_vertex_base[w.y] { return; }
     var edges = 0u;
-    if i < points {
-        edges = (point_info[own_index(i)] >> 8u) & 7u;
+    let i = w.x + inv.lid;
+    if i < own_points() {
+        edges = crossed_edges(point_info[own_index(i)]);
     }
-    let first = group_vertex_base[group] + tile_exclusive_scan(lid, countOneBits(edges)).x;
+    let first = group_vertex_base[w.y] + tile_exclusive_scan(inv.lid, countOneBits(edges)).x;
     if edges == 0u {
         return;
     }
@@ -100,31 +92,21 @@ fn vertices(
 // The vertex on edge (g, axis): the point's first vertex plus its crossed edges of lower axis.
 fn edge_vertex(g: vec3<u32>, axis: u32) -> u32 {
     let k = point_slot_index(g);
-    let lower = (point_info[k] >> 8u) & ((1u << axis) - 1u);
+    let lower = crossed_edges(point_info[k]) & ((1u << axis) - 1u);
     return vertex_base[k] + countOneBits(lower);
 }
 
 @compute @workgroup_size(WG)
-fn triangles(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let local_group = workgroup_number(wg, nwg);
-    let i = local_group * WG + lid;
-    let points = surf.own_slots * BRICK_POINTS;
-    if local_group * WG >= points {
-        return;
-    }
-    let group = own_group(local_group * WG);
-    if group_triangle_base[group + 1u] == group_triangle_base[group] {
-        return;
-    }
+fn triangles(inv: PointInvocation) {
+    let w = own_workgroup(inv);
+    if w.x == NONE { return; }
+    if group_triangle_base[w.y + 1u] == group_triangle_base[w.y] { return; }
     var c = vec4<u32>(0u);
-    if i < points {
-        c = tables.cases[point_info[own_index(i)] & 255u];
+    let i = w.x + inv.lid;
+    if i < own_points() {
+        c = tables.cases[point_info[own_index(i)] & POINT_CASE_MASK];
     }
-    let base = group_triangle_base[group] + tile_exclusive_scan(lid, c.z).x;
+    let base = group_triangle_base[w.y] + tile_exclusive_scan(inv.lid, c.z).x;
     if c.z == 0u {
         return;
     }

@@ -14,6 +14,8 @@
 // values but writes only its own. One window binds everything when it fits. Emission may cut
 // a window further, by the mesh's own arrays (vertex_offset, triangle_offset).
 
+// sph-core `surface::bricks::{BRICK, BRICK_POINTS, NO_SLOT}`; tests/surface_layout.rs holds
+// them (and WG) equal in every surface pass.
 const BRICK: u32 = 8u;
 const BRICK_POINTS: u32 = 512u;
 const NONE: u32 = 0xffffffffu;
@@ -96,6 +98,30 @@ fn own_index(i: u32) -> u32 {
 
 fn own_group(i: u32) -> u32 {
     return (surf.own_first * BRICK_POINTS + i) / WG;
+}
+
+// Points this window owns.
+fn own_points() -> u32 {
+    return surf.own_slots * BRICK_POINTS;
+}
+
+// The invocation of a per-point pass (one invocation a point of this window).
+struct PointInvocation {
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+}
+
+// The first own point of the invocation's workgroup and that point's group among all
+// groups; x is NONE when the workgroup lies wholly past the window's points. It depends on
+// the workgroup only, so the whole workgroup returns on NONE or none of it (the passes have
+// barriers).
+fn own_workgroup(inv: PointInvocation) -> vec2<u32> {
+    let start = workgroup_number(inv.wg, inv.nwg) * WG;
+    if start >= own_points() {
+        return vec2<u32>(NONE, NONE);
+    }
+    return vec2<u32>(start, own_group(start));
 }
 
 fn local_point(l: u32) -> vec3<u32> {
