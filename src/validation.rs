@@ -1,4 +1,5 @@
-//! Reference data and measures from `../shared/VALIDATION.md`.
+//! Reference data of the validation: the dam-break experiments of Martin & Moyce (1952) and
+//! Koshizuka & Oka (1996), the criterion the surge front is held to, and the hydrostatic fit.
 
 /// Martin & Moyce (1952), n² = 2: surge front Z = x/a against T = n t √(g/a).
 pub const MARTIN_MOYCE_FRONT: [(f64, f64); 15] = [

@@ -1,6 +1,6 @@
 //! The fluid's shape in a few numbers: how far the surge front has run, how high the fluid
 //! stands. `sph run` logs them per frame (`front_x`, `height` in summary.json), and the
-//! dam-break tests compare them with the experiments of `../shared/VALIDATION.md`; both
+//! dam-break tests compare them with Martin & Moyce's (1952) experiment; both
 //! call these functions, so a frame log and a test measure alike.
 //!
 //! Each of these counts only the fluid body: particles with at least [`BODY_NEIGHBOURS`]

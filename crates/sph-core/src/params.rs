@@ -60,7 +60,7 @@ impl std::str::FromStr for Formulation {
 
 /// Every physical and numerical setting of a run, in SI units.
 ///
-/// The defaults are the dam break of `../shared/VALIDATION.md` at a = 0.1 m, Δx = a/20:
+/// The defaults are Martin & Moyce's (1952) dam break at column width a = 0.1 m, Δx = a/20:
 /// a water-like fluid (sound speed 19.8 m/s, density varies by under 1%).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -135,7 +135,8 @@ impl Default for SimParams {
     }
 }
 
-/// The time step limits of `../shared/VALIDATION.md` \[s\].
+/// The time step limits of weakly compressible SPH (acoustic CFL, viscous diffusion, force;
+/// Monaghan 1992, Morris et al. 1997) \[s\].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct StabilityLimits {
     /// Δt ≤ 0.4 (h/2)/(c + v_max), c = √(k/κ) the sound speed of the corrected force.

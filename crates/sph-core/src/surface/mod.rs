@@ -108,7 +108,7 @@ pub struct SurfaceParams {
     pub radius: f32,
     /// Edge length c of the sampling grid's cells \[Δx\]. Default 0.5. At most radius/2 and at
     /// least radius/64. Time and memory grow as 1/c³; the volume error of marching cubes
-    /// falls about as c² (see `../shared/VALIDATION.md`).
+    /// falls about as c².
     pub cell: f32,
     /// Iso value of the normalised field (1 in the bulk of the fluid) \[dimensionless\].
     /// Default 0.5: a flat surface lies half a spacing beyond its outermost particles and the

@@ -1,4 +1,5 @@
-//! The checks of `../shared/VALIDATION.md`, "Surface meshes".
+//! The checks of the surface reference: closed, manifold, consistently oriented meshes whose
+//! volume matches the fluid's.
 
 use super::samples::{ambiguous_xy_faces, block};
 use super::*;
