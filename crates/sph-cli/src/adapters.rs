@@ -10,9 +10,9 @@ pub fn adapters() -> Result<()> {
         sph_wgpu::create_headless_with(&opts)?;
     }
     for a in &all {
-        println!("{}", sph_wgpu::context::describe(a));
+        crate::say!("{}", sph_wgpu::context::describe(a));
     }
     let chosen = sph_wgpu::create_headless_with(&opts)?;
-    println!("--backend gpu uses: {}", chosen.info.name);
+    crate::say!("--backend gpu uses: {}", chosen.info.name);
     Ok(())
 }

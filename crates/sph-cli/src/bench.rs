@@ -69,17 +69,18 @@ struct Report<'a> {
 
 /// The header lines of the table.
 fn print_setup(args: &BenchArgs, scene: &Scene, solver: &dyn Solver) {
-    println!(
+    crate::say!(
         "sph bench: scene {}, {} particles, formulation {}, dt {:.3e} s",
         scene.name,
         solver.len(),
         solver.params().formulation.name(),
         solver.derived().dt
     );
-    println!("  backend {}: {}", solver.backend(), solver.adapter());
-    println!(
+    crate::say!("  backend {}: {}", solver.backend(), solver.adapter());
+    crate::say!(
         "  {} warm-up steps, then {} timed steps",
-        args.warmup, args.steps
+        args.warmup,
+        args.steps
     );
 }
 
@@ -132,29 +133,29 @@ fn measure<'a>(
 /// The table: each pass's ms per step and share, the totals, the throughput.
 fn print_table(report: &Report) {
     let ms_per_step = report.ms_per_step;
-    println!();
-    println!("  {:<14}{:>10}{:>8}", "pass", "ms/step", "share");
+    crate::say!();
+    crate::say!("  {:<14}{:>10}{:>8}", "pass", "ms/step", "share");
     let sum: f64 = report.passes.0.iter().map(|p| p.1).sum();
     for (name, ms) in &report.passes.0 {
-        println!(
+        crate::say!(
             "  {name:<14}{ms:>10.3}{:>7.1}%",
             100.0 * ms / ms_per_step.max(f64::MIN_POSITIVE)
         );
     }
-    println!("  {:<14}{sum:>10.3}", "sum of passes");
-    println!("  {:<14}{ms_per_step:>10.3}", "total (wall)");
+    crate::say!("  {:<14}{sum:>10.3}", "sum of passes");
+    crate::say!("  {:<14}{ms_per_step:>10.3}", "total (wall)");
     if let Some(ms) = report.ms_per_step_untimed {
-        println!(
+        crate::say!(
             "  {:<14}{ms:>10.3}   (the same steps untimed, one compute pass per chunk)",
             "untimed (wall)"
         );
     }
-    println!();
-    println!("  particle·steps/s  {:.3e}", report.psps);
+    crate::say!();
+    crate::say!("  particle·steps/s  {:.3e}", report.psps);
     if let Some(psps) = report.psps_untimed {
-        println!("  untimed           {psps:.3e}");
+        crate::say!("  untimed           {psps:.3e}");
     }
-    println!("  mean neighbours   {:.1}", report.mean_neighbours);
+    crate::say!("  mean neighbours   {:.1}", report.mean_neighbours);
 }
 
 pub fn bench(args: BenchArgs) -> Result<()> {
@@ -167,7 +168,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     }
     let report = measure(&args, &scene, solver.as_mut())?;
     if args.json {
-        println!("{}", serde_json::to_string(&report)?);
+        crate::say!("{}", serde_json::to_string(&report)?);
     } else {
         print_table(&report);
     }

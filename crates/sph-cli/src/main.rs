@@ -5,20 +5,26 @@ mod backend;
 mod bench;
 mod frames;
 mod gpu;
+mod headless;
 mod mesh;
 mod png;
 mod run;
+mod say;
 mod scenes;
 mod writer_thread;
 
 use clap::{Parser, Subcommand};
+use std::io::Write;
 use std::process::ExitCode;
 
 #[derive(Parser)]
 #[command(
     name = "sph",
     version,
-    about = "SPH fluid simulator: run scenes headless, benchmark the solvers"
+    about = "SPH fluid simulator: run scenes headless, benchmark the solvers",
+    after_help = "Results go to stdout, progress, notes and errors to stderr. A closed stdout \
+                  (`sph run … | head -1`) only ends the printing: the command still does all \
+                  its work, writes its files and exits 0."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -40,6 +46,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    headless::quiet_device_select();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Scenes(args) => scenes::scenes(args),
@@ -51,7 +58,8 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", message(&e));
+            // A closed stderr loses the message, never the exit status.
+            let _ = writeln!(std::io::stderr(), "error: {}", message(&e));
             // 128 + SIGINT, as a shell reports a process ended by Ctrl-C.
             if e.downcast_ref::<run::Interrupted>().is_some() {
                 ExitCode::from(130)

@@ -16,13 +16,13 @@ pub fn scenes(args: ScenesArgs) -> Result<()> {
     match args.show {
         Some(name) => {
             let text = Scene::builtin_toml(&name).context("sph scenes --show")?;
-            print!("{text}");
+            crate::say::text(format_args!("{text}"));
         }
         None => {
             let width = BUILTIN_NAMES.iter().map(|n| n.len()).max().unwrap_or(0);
             for name in BUILTIN_NAMES {
                 let scene = Scene::builtin(name)?;
-                println!("{name:width$}  {}", scene.description);
+                crate::say!("{name:width$}  {}", scene.description);
             }
         }
     }

@@ -139,15 +139,15 @@ fn report(
     };
     let mesh_s = spent.mesh_s;
     if verbose {
-        println!(
+        crate::say!(
             "  {} vertices, {} triangles, volume {:.6e} m³, {closed} ({mesh_s:.3} s on {adapter})",
             m.positions.len(),
             m.triangle_count(),
             m.volume(),
         );
-        println!("  wrote {}", output.display());
+        crate::say!("  wrote {}", output.display());
     } else {
-        println!(
+        crate::say!(
             "  {} -> {}: {particle_count} particles, {} vertices, {} triangles, volume {:.6e} m³, {closed} ({mesh_s:.3} s)",
             particles.display(),
             output.display(),
@@ -178,16 +178,21 @@ fn mesh_file(
     let grid = surface_grid(&pos, spacing, params)
         .with_context(|| format!("cannot mesh {}", particles.display()))?;
     if verbose {
-        println!(
+        crate::say!(
             "sph mesh: {} particles from {} (read in {:.2} s), spacing {spacing} m ({how})",
             pos.len(),
             particles.display(),
             spent.read_s
         );
         if let Some(g) = grid {
-            println!(
+            crate::say!(
                 "  radius {} Δx, cell {} Δx, iso {}: grid {}×{}×{} points",
-                params.radius, params.cell, params.iso, g.dims.x, g.dims.y, g.dims.z
+                params.radius,
+                params.cell,
+                params.iso,
+                g.dims.x,
+                g.dims.y,
+                g.dims.z
             );
         }
     }
@@ -260,7 +265,7 @@ fn sequence_jobs(args: &MeshArgs) -> Result<Vec<(PathBuf, PathBuf)>> {
 /// `sph mesh 'particles_{}.ply' 'mesh_{}.obj'`: each file of a sequence, one mesher for all.
 fn mesh_sequence(args: &MeshArgs, params: &SurfaceParams) -> Result<()> {
     let jobs = sequence_jobs(args)?;
-    println!(
+    crate::say!(
         "sph mesh: {} frames matching {}, radius {} Δx, cell {} Δx, iso {}",
         jobs.len(),
         args.particles.display(),
@@ -277,7 +282,7 @@ fn mesh_sequence(args: &MeshArgs, params: &SurfaceParams) -> Result<()> {
         total.mesh_s += s.mesh_s;
         total.write_s += s.write_s;
     }
-    println!(
+    crate::say!(
         "  {} meshes in {:.2} s on {}: read {:.2} s, mesh {:.2} s, write {:.2} s",
         jobs.len(),
         t.elapsed().as_secs_f64(),

@@ -20,7 +20,6 @@ pub use interrupt::Interrupted;
 use sph_core::scene::Scene;
 use sph_core::surface::SurfaceParams;
 use sph_core::Formulation;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use summary::{Outcome, Summary};
 
@@ -158,11 +157,12 @@ fn print_plan(
     } else {
         String::new()
     };
-    println!(
+    crate::say!(
         "sph run: scene {} ({}){source}",
-        scene.name, scene.description
+        scene.name,
+        scene.description
     );
-    println!(
+    crate::say!(
         "  {} particles, spacing {} m, h {} m, mass {:.4e} kg, formulation {}",
         solver.len(),
         p.spacing,
@@ -171,13 +171,13 @@ fn print_plan(
         p.formulation.name()
     );
     let (limit, which) = d.limits.tightest();
-    println!(
+    crate::say!(
         "  dt {:.4e} s ({}; {which} limit {limit:.4e} s), sound speed {:.2} m/s",
         plan.dt,
         if p.dt.is_some() { "given" } else { "chosen" },
         d.sound_speed
     );
-    println!(
+    crate::say!(
         "  {} frames at {} fps: {} steps per frame, {} steps, {:.4} s simulated",
         args.frames,
         args.fps,
@@ -185,15 +185,15 @@ fn print_plan(
         plan.total_steps,
         plan.frame_interval * args.frames as f64
     );
-    println!("  backend {}: {}", solver.backend(), solver.adapter());
-    println!(
+    crate::say!("  backend {}: {}", solver.backend(), solver.adapter());
+    crate::say!(
         "  output {}: {} … {}, summary.json",
         out.display(),
         frames::particle_name(0, args.format),
         frames::particle_name(args.frames, args.format)
     );
     if args.mesh {
-        println!(
+        crate::say!(
             "  meshes {} … {} (radius {} Δx, cell {} Δx, iso {})",
             frames::mesh_name(0, args.mesh_format),
             frames::mesh_name(args.frames, args.mesh_format),
@@ -213,7 +213,7 @@ fn png_frames(
     if !args.png {
         return Ok(None);
     }
-    println!(
+    crate::say!(
         "  pictures {} … {} ({}x{}, {})",
         crate::png::png_name(0),
         crate::png::png_name(args.frames),
@@ -231,7 +231,7 @@ fn png_frames(
 /// The last lines: steps, times, files, the final state, and frames of an earlier run.
 fn print_result(summary: &Summary, summary_path: &Path, out: &Path, frames: u32) {
     let d = &summary.diagnostics;
-    println!(
+    crate::say!(
         "{}: {} steps in {:.2} s ({:.3e} particle·steps/s), frames {:.2} s (files {:.2} s, beside the steps); {} particle files and {}",
         if summary.interrupted { "interrupted" } else { "done" },
         summary.steps,
@@ -242,7 +242,7 @@ fn print_result(summary: &Summary, summary_path: &Path, out: &Path, frames: u32)
         summary.particle_files,
         summary_path.display()
     );
-    println!(
+    crate::say!(
         "  final: v_max {:.3} m/s, density {:.1}/{:.1}/{:.1} kg/m³ (min/mean/max), {} outside the box, {:.1} neighbours",
         d.v_max,
         d.density_min,
@@ -253,7 +253,7 @@ fn print_result(summary: &Summary, summary_path: &Path, out: &Path, frames: u32)
     );
     let stale = output::stale_frames(out, frames);
     if stale > 0 {
-        println!(
+        crate::say!(
             "  note: {} holds {stale} particles_*.ply files past frame {frames} from an earlier run",
             out.display(),
         );
@@ -278,7 +278,6 @@ pub fn run(args: RunArgs) -> Result<()> {
     let plan = Plan::new(&args, solver.derived().dt);
     print_plan(&args, &scene, solver.as_ref(), &plan, &out, &surface);
     let pngs = png_frames(&args, solver.as_ref(), &surface)?;
-    std::io::stdout().flush().ok();
 
     let initial = solver.diagnostics()?;
     let setting = Setting {

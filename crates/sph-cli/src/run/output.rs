@@ -42,7 +42,7 @@ pub fn prepare(dir: &Path) -> Result<()> {
             .with_context(|| format!("cannot remove the stale temporary {}", path.display()))?;
     }
     if !stale.is_empty() {
-        println!(
+        crate::say!(
             "  removed {} temporary files left in {} by a run that was killed mid-write",
             stale.len(),
             dir.display()
