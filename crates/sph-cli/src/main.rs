@@ -6,11 +6,13 @@ mod bench;
 mod frames;
 mod gpu;
 mod headless;
+mod interrupt;
 mod mesh;
 mod png;
 mod run;
 mod say;
 mod scenes;
+mod sweep;
 mod writer_thread;
 
 use clap::{Parser, Subcommand};
@@ -36,12 +38,19 @@ enum Command {
     /// List the built-in scenes, one line each (or print one's TOML file with --show).
     Scenes(scenes::ScenesArgs),
     /// Simulate a scene and write one particle file per frame plus summary.json.
+    ///
+    /// Ctrl-C or SIGTERM stops the run within a fraction of a second, between two chunks of
+    /// steps: the frames written so far stay, summary.json says "interrupted": true, and the
+    /// exit status is 130 for either signal. A second one quits at once.
     Run(run::RunArgs),
     /// Time solver steps: ms per step, per pass, particle·steps/s.
     Bench(bench::BenchArgs),
     /// List every adapter wgpu sees: name, backend, type, driver.
     Adapters,
     /// Write the surface mesh (OBJ or PLY) of a particle file (PLY, VTK or XYZ).
+    ///
+    /// Ctrl-C or SIGTERM stops a sequence between two meshes, the finished meshes kept, exit
+    /// status 130. The temporaries a killed `sph` left in the output folder are removed.
     Mesh(mesh::MeshArgs),
 }
 
@@ -60,9 +69,9 @@ fn main() -> ExitCode {
         Err(e) => {
             // A closed stderr loses the message, never the exit status.
             let _ = writeln!(std::io::stderr(), "error: {}", message(&e));
-            // 128 + SIGINT, as a shell reports a process ended by Ctrl-C.
-            if e.downcast_ref::<run::Interrupted>().is_some() {
-                ExitCode::from(130)
+            // 128 + SIGINT, as a shell reports a process ended by Ctrl-C (SIGTERM too).
+            if e.downcast_ref::<interrupt::Interrupted>().is_some() {
+                ExitCode::from(interrupt::EXIT_STATUS)
             } else {
                 ExitCode::FAILURE
             }

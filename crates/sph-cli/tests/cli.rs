@@ -449,9 +449,11 @@ fn a_run_removes_the_temporaries_a_killed_run_left_and_nothing_else() {
     let dir = scratch("stale-temporaries");
     // As atomic_write names them, of a process that is gone (past any pid_max), beside a
     // hidden file of someone else's.
-    let stale = dir.join(".particles_0002.ply.9999999-4.tmp");
+    let stale = dir.join(".sph-tmp.particles_0002.ply.9999999-4");
     fs::write(&stale, b"half a frame").unwrap();
     fs::write(dir.join(".notes"), b"mine").unwrap();
+    // The shape temporaries had before they got their prefix: a user's file, not ours.
+    fs::write(dir.join(".particles_0002.ply.9999999-4.tmp"), b"mine too").unwrap();
     let o = sph(&[&["run", "--out", dir.to_str().unwrap()], &SHORT[..]].concat());
     assert!(o.status.success(), "{}", text(&o.stderr));
     if Path::new("/proc/self").exists() {
@@ -463,5 +465,9 @@ fn a_run_removes_the_temporaries_a_killed_run_left_and_nothing_else() {
         );
     }
     assert_eq!(fs::read(dir.join(".notes")).unwrap(), b"mine");
+    assert_eq!(
+        fs::read(dir.join(".particles_0002.ply.9999999-4.tmp")).unwrap(),
+        b"mine too"
+    );
     assert!(dir.join("particles_0003.ply").exists());
 }

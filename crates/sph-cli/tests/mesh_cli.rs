@@ -288,7 +288,7 @@ fn bad_input_fails_clearly_and_leaves_the_earlier_mesh() {
     );
     assert!(!dir.join("out.stl").exists() && !dir.join("other.obj").exists());
     assert!(
-        !names(&dir).iter().any(|n| n.ends_with(".tmp")),
+        !names(&dir).iter().any(|n| n.starts_with(".sph-tmp.")),
         "{:?}",
         names(&dir)
     );

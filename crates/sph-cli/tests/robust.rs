@@ -6,6 +6,7 @@ use std::fs;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
 
 mod common;
 use common::{names, sph};
@@ -133,4 +134,173 @@ fn adapters_says_nothing_about_xdg_runtime_dir_on_a_headless_machine() {
     if o.status.success() {
         assert!(text(&o.stdout).contains("--backend gpu uses:"));
     }
+}
+
+/// Sends `signal` ("INT", "TERM", "KILL") to `child` through the `kill` command.
+fn signal(child: &Child, signal: &str) {
+    let sent = Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+}
+
+/// Waits (at most 120 s) until `path` exists.
+fn wait_for(path: &Path) {
+    let start = Instant::now();
+    while !path.exists() {
+        assert!(
+            start.elapsed().as_secs() < 120,
+            "no {} after 120 s",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// A run of many frames into `dir`, signalled with `sig` once frame `after` is written;
+/// returns (exit code, stderr, seconds from the signal to the exit).
+fn signalled_run(dir: &Path, extra: &[&str], after: u32, sig: &str) -> (Option<i32>, String, f64) {
+    let d = dir.to_str().unwrap();
+    let args = [
+        &["run", "--backend", "cpu", "--particles", "1500", "--out", d],
+        extra,
+    ]
+    .concat();
+    let child = spawn(&args);
+    wait_for(&dir.join(format!("particles_{after:04}.ply")));
+    signal(&child, sig);
+    let t = Instant::now();
+    let o = child.wait_with_output().unwrap();
+    (o.status.code(), text(&o.stderr), t.elapsed().as_secs_f64())
+}
+
+#[test]
+fn sigterm_stops_a_run_as_ctrl_c_does() {
+    let dir = scratch("sigterm");
+    let (code, e, _) = signalled_run(&dir, &["--frames", "100000", "--fps", "200"], 2, "TERM");
+    assert_eq!(code, Some(130), "{e}");
+    assert!(
+        e.contains("interrupted:") && e.contains("summary.json"),
+        "{e}"
+    );
+    let s = summary(&dir);
+    assert_eq!(s["interrupted"], true);
+    let frames = names(&dir)
+        .iter()
+        .filter(|n| n.starts_with("particles_"))
+        .count();
+    assert!(frames >= 3);
+    assert_eq!(s["particle_files"], frames as u64);
+    assert_eq!(names(&dir).len(), frames + 1, "{:?}", names(&dir));
+}
+
+#[test]
+fn ctrl_c_is_honoured_within_a_second_however_long_a_frame_is() {
+    let dir = scratch("long-frames");
+    // 0.1 fps: about 10⁵ steps per frame, minutes of steps before frame 1.
+    let (code, e, waited) = signalled_run(&dir, &["--frames", "3", "--fps", "0.1"], 0, "INT");
+    assert_eq!(code, Some(130), "{e}");
+    assert!(waited < 1.5, "the run took {waited:.2} s to stop: {e}");
+    let s = summary(&dir);
+    assert_eq!(s["interrupted"], true);
+    assert_eq!(s["particle_files"], 1);
+    assert_eq!(names(&dir), ["particles_0000.ply", "summary.json"]);
+}
+
+/// A folder with `frames` + 1 particle files of a short run.
+fn sequence(name: &str, frames: u32) -> PathBuf {
+    let dir = scratch(name);
+    let n = frames.to_string();
+    let args = [
+        "run",
+        "--backend",
+        "cpu",
+        "--particles",
+        "800",
+        "--frames",
+        &n,
+        "--fps",
+        "400",
+    ];
+    let o = sph(&[&args[..], &["--out", dir.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    dir
+}
+
+fn mesh_sequence(dir: &Path) -> Child {
+    let particles = dir.join("particles_{}.ply");
+    let meshes = dir.join("mesh_{}.obj");
+    spawn(&[
+        "mesh",
+        "--backend",
+        "cpu",
+        particles.to_str().unwrap(),
+        meshes.to_str().unwrap(),
+    ])
+}
+
+#[test]
+fn ctrl_c_stops_a_mesh_sequence_between_meshes_and_keeps_the_finished_ones() {
+    let dir = sequence("mesh-interrupt", 150);
+    let child = mesh_sequence(&dir);
+    wait_for(&dir.join("mesh_0002.obj"));
+    signal(&child, "INT");
+    let o = child.wait_with_output().unwrap();
+    let e = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{e}");
+    let meshes: Vec<String> = names(&dir)
+        .into_iter()
+        .filter(|n| n.starts_with("mesh_"))
+        .collect();
+    assert!(meshes.len() >= 3 && meshes.len() < 151, "{meshes:?}");
+    assert!(
+        e.contains(&format!(
+            "interrupted: {} of 151 meshes written",
+            meshes.len()
+        )),
+        "{e}"
+    );
+    // Frame order, no gap, each one whole; no temporary.
+    for (k, name) in meshes.iter().enumerate() {
+        assert_eq!(name, &format!("mesh_{k:04}.obj"));
+        let m = sph_core::io::read_obj_file(&dir.join(name)).unwrap();
+        assert!(m.triangle_count() > 0, "{name}");
+    }
+    assert!(!names(&dir).iter().any(|n| n.starts_with(".sph-tmp.")));
+}
+
+#[test]
+fn a_killed_mesh_leaves_no_temporary_after_the_next_mesh() {
+    let dir = sequence("mesh-killed", 60);
+    let child = mesh_sequence(&dir);
+    wait_for(&dir.join("mesh_0001.obj"));
+    signal(&child, "KILL");
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), None, "killed by a signal");
+    // As a kill mid-write leaves one (the kill above may land between two writes), and a
+    // user's file of the shape temporaries had before their prefix.
+    let stale = dir.join(".sph-tmp.mesh_0007.obj.9999999-3");
+    fs::write(&stale, b"half a mesh").unwrap();
+    let users = dir.join(".mesh_0007.obj.9999999-3.tmp");
+    fs::write(&users, b"mine").unwrap();
+    let one = dir.join("one.obj");
+    let o = sph(&[
+        "mesh",
+        "--backend",
+        "cpu",
+        dir.join("particles_0000.ply").to_str().unwrap(),
+        one.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let left: Vec<String> = names(&dir)
+        .into_iter()
+        .filter(|n| n.starts_with(".sph-tmp."))
+        .collect();
+    assert!(
+        left.is_empty() || !Path::new("/proc/self").exists(),
+        "{left:?}"
+    );
+    assert_eq!(fs::read(&users).unwrap(), b"mine");
+    assert!(one.exists());
 }

@@ -10,6 +10,7 @@ mod mesher;
 mod sequence;
 
 use crate::backend::BackendKind;
+use crate::interrupt::{self, Interrupted};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 pub use files::write_mesh;
@@ -238,6 +239,7 @@ fn mesh_one(args: &MeshArgs, params: &SurfaceParams) -> Result<()> {
     }
     check_not_own(&args.particles, &args.output)?;
     check_folder(&args.output)?;
+    crate::sweep::stale_temporaries(files::folder_of(&args.output))?;
     mesh_file(&args.particles, &args.output, args, params, &mut None, true)?;
     Ok(())
 }
@@ -259,6 +261,13 @@ fn sequence_jobs(args: &MeshArgs) -> Result<Vec<(PathBuf, PathBuf)>> {
         check_not_own(input, output)?;
         check_folder(output)?;
     }
+    // The temporaries an earlier, killed `sph mesh` left beside its meshes (each folder once).
+    let mut folders: Vec<&Path> = jobs.iter().map(|(_, o)| files::folder_of(o)).collect();
+    folders.sort();
+    folders.dedup();
+    for dir in folders {
+        crate::sweep::stale_temporaries(dir)?;
+    }
     Ok(jobs)
 }
 
@@ -276,7 +285,18 @@ fn mesh_sequence(args: &MeshArgs, params: &SurfaceParams) -> Result<()> {
     let t = Instant::now();
     let mut mesher = None;
     let mut total = Spent::default();
-    for (input, output) in &jobs {
+    interrupt::catch_interrupts("sph mesh", "stopping after the mesh in flight");
+    for (done, (input, output)) in jobs.iter().enumerate() {
+        if interrupt::interrupted() {
+            let last = match done.checked_sub(1) {
+                Some(i) => format!("; the last is {}", jobs[i].1.display()),
+                None => String::new(),
+            };
+            let n = jobs.len();
+            return Err(
+                Interrupted(format!("{done} of {n} meshes written, each complete{last}")).into(),
+            );
+        }
         let s = mesh_file(input, output, args, params, &mut mesher, false)?;
         total.read_s += s.read_s;
         total.mesh_s += s.mesh_s;

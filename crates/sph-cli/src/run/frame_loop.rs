@@ -3,11 +3,11 @@
 //! them where asked, log their measures, and hand their files to the writer thread while the
 //! solver steps on.
 
-use super::interrupt::{catch_interrupts, interrupted};
 use super::summary::FrameRecord;
 use super::{Plan, RunArgs};
 use crate::backend::Solver;
 use crate::frames;
+use crate::interrupt::{catch_interrupts, interrupted};
 use crate::png::PngFrames;
 use crate::writer_thread::WriterThread;
 use anyhow::{bail, Context, Result};
@@ -55,6 +55,23 @@ pub struct FrameLoop<'a> {
     pngs: Option<PngFrames>,
     bar: ProgressBar,
     rec: Recorded,
+    /// Steps per chunk, from the pace of the last chunk ([`next_chunk`]).
+    chunk: u64,
+}
+
+/// The wall time one chunk of steps aims at: the longest a Ctrl-C waits for the steps.
+const CHUNK_WALL: Duration = Duration::from_millis(100);
+
+/// The steps of the next chunk: as many as fit [`CHUNK_WALL`] at the pace of the last chunk
+/// (`m` steps in `took`), at most twice as many as that one, at least 1.
+fn next_chunk(m: u64, took: Duration) -> u64 {
+    let per_step = took.as_secs_f64() / m as f64;
+    let fit = if per_step > 0.0 {
+        (CHUNK_WALL.as_secs_f64() / per_step) as u64
+    } else {
+        u64::MAX
+    };
+    fit.clamp(1, m.saturating_mul(2))
 }
 
 /// A bar on a terminal; nothing where stderr is a file or a pipe.
@@ -101,12 +118,16 @@ impl<'a> FrameLoop<'a> {
             solver,
             pngs,
             rec,
+            chunk: 1,
         }
     }
 
     /// Frame 0 (the initial state) and `--frames` more, until done, an error or Ctrl-C.
     pub fn run(mut self) -> Result<Recorded> {
-        catch_interrupts();
+        catch_interrupts(
+            "sph run",
+            "stopping after the steps in flight, then writing summary.json",
+        );
         let mut writer = WriterThread::new()?;
         for k in 0..=self.set.args.frames {
             if k > 0 && !self.advance()? {
@@ -126,19 +147,22 @@ impl<'a> FrameLoop<'a> {
         Ok(self.rec)
     }
 
-    /// Steps to the next frame; false when Ctrl-C stopped it first. Pass timing stops after
-    /// the first frame where it slows the steps.
+    /// Steps to the next frame; false when Ctrl-C stopped it first. The steps go in chunks
+    /// of about [`CHUNK_WALL`] each (sized from the last chunk's time per step), so that a
+    /// Ctrl-C is seen within a fraction of a second however long a frame is. Pass timing
+    /// stops after the first frame where it slows the steps.
     fn advance(&mut self) -> Result<bool> {
-        let chunk = self.set.plan.steps_per_frame.div_ceil(20);
         let mut left = self.set.plan.steps_per_frame;
         while left > 0 {
             if interrupted() {
                 return Ok(false);
             }
-            let m = left.min(chunk);
+            let m = left.min(self.chunk);
             let t = Instant::now();
             self.solver.step(m)?;
-            self.rec.sim += t.elapsed();
+            let took = t.elapsed();
+            self.rec.sim += took;
+            self.chunk = next_chunk(m, took);
             self.bar.inc(m);
             left -= m;
         }

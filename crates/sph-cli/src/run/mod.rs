@@ -2,21 +2,20 @@
 //!
 //! [`run`] reads as its steps: load the scene, prepare the output folder, start the solver,
 //! plan the frames and say so, run the frame loop ([`frame_loop`]), write summary.json
-//! ([`summary`]) and report. Ctrl-C is handled in [`interrupt`], the folder in [`output`].
+//! ([`summary`]) and report. Ctrl-C is handled in [`crate::interrupt`], the folder in [`output`].
 
 mod frame_loop;
-mod interrupt;
 mod output;
 mod summary;
 
 use crate::backend::{self, BackendKind, Solver};
 use crate::frames::{self, MeshFormat, ParticleFormat};
+use crate::interrupt::{self, Interrupted};
 use crate::mesh::SurfaceArgs;
 use crate::png::{PngFrames, PngView};
 use anyhow::{ensure, Context, Result};
 use clap::{Args, ValueEnum};
 use frame_loop::{FrameLoop, Setting};
-pub use interrupt::Interrupted;
 use sph_core::scene::Scene;
 use sph_core::surface::SurfaceParams;
 use sph_core::Formulation;
@@ -299,11 +298,12 @@ pub fn run(args: RunArgs) -> Result<()> {
     let summary_path = summary.write(&out)?;
     print_result(&summary, &summary_path, &out, args.frames);
     if stopped {
-        return Err(Interrupted {
-            files: summary.particle_files,
-            planned: args.frames + 1,
-            out,
-        }
+        return Err(Interrupted(format!(
+            "{} of {} particle files written, and summary.json (\"interrupted\": true) in {}",
+            summary.particle_files,
+            args.frames + 1,
+            out.display()
+        ))
         .into());
     }
     Ok(())

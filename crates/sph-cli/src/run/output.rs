@@ -36,18 +36,7 @@ pub fn prepare(dir: &Path) -> Result<()> {
     })?;
     // Half-written files of a run that was killed (or stopped by a second Ctrl-C) in this
     // folder: nobody can finish them, so they go.
-    let stale = sph_core::io::stale_temporaries(dir);
-    for path in &stale {
-        std::fs::remove_file(path)
-            .with_context(|| format!("cannot remove the stale temporary {}", path.display()))?;
-    }
-    if !stale.is_empty() {
-        crate::say!(
-            "  removed {} temporary files left in {} by a run that was killed mid-write",
-            stale.len(),
-            dir.display()
-        );
-    }
+    crate::sweep::stale_temporaries(dir)?;
     Ok(())
 }
 

@@ -34,6 +34,11 @@ impl Drop for TempFile {
 
 static COUNTER: AtomicU64 = AtomicU64::new(0);
 
+/// The start of every temporary file name [`atomic_write`] makes: `.sph-tmp.NAME.PID-N`. Only
+/// names with this prefix are ever swept ([`stale_temporaries`]), so that a user's own file
+/// (`.notes.123-4.tmp`, say) is never taken for one of ours.
+pub const TEMP_PREFIX: &str = ".sph-tmp.";
+
 /// Writes `path` atomically: `write` fills a temporary file in the same folder, which is then
 /// flushed, synced to disk and renamed onto `path`. On any error (or a panic in `write`) the
 /// temporary file is removed and an earlier file at `path` is left intact.
@@ -67,7 +72,7 @@ where
         _ => Path::new("."),
     };
     let tmp_name = format!(
-        ".{}.{}-{}.tmp",
+        "{TEMP_PREFIX}{}.{}-{}",
         name.to_string_lossy(),
         std::process::id(),
         COUNTER.fetch_add(1, Ordering::Relaxed)
@@ -98,7 +103,8 @@ where
 }
 
 /// The temporary files that [`atomic_write`] left in `dir` when its process died mid-write (a
-/// kill, a second Ctrl-C): names `.NAME.PID-N.tmp` whose process is gone. Only where
+/// kill, a second Ctrl-C): names `.sph-tmp.NAME.PID-N` ([`TEMP_PREFIX`]) whose process is
+/// gone. Only where
 /// `/proc` tells which processes live (Linux); elsewhere none is reported, as none can be
 /// told apart from another process's write in progress.
 pub fn stale_temporaries(dir: &Path) -> Vec<PathBuf> {
@@ -117,8 +123,8 @@ pub fn stale_temporaries(dir: &Path) -> Vec<PathBuf> {
             let Some(name) = name.to_str() else {
                 return false;
             };
-            // ".NAME.PID-N.tmp": the PID is between the last '.' before "-N.tmp" and the '-'.
-            let Some(rest) = name.strip_prefix('.').and_then(|n| n.strip_suffix(".tmp")) else {
+            // ".sph-tmp.NAME.PID-N": the PID is between the last '.' before "-N" and the '-'.
+            let Some(rest) = name.strip_prefix(TEMP_PREFIX) else {
                 return false;
             };
             let Some((before, counter)) = rest.rsplit_once('-') else {
@@ -217,12 +223,16 @@ mod tests {
         // Past any pid_max (2^22 on Linux): no such process.
         let dead = 9_999_999u32;
         for name in [
+            format!(".sph-tmp.particles_0003.ply.{dead}-7"),
+            format!(".sph-tmp.mesh_0001.obj.{dead}-12"),
+            format!(".sph-tmp.particles_0004.ply.{me}-0"),
+            ".sph-tmp.summary.json.1-3".to_owned(),
+            format!(".sph-tmp.{dead}-7"),
+            format!(".sph-tmp.notes.{dead}"),
+            // A user's files of the shape temporaries had before the prefix: never ours.
             format!(".particles_0003.ply.{dead}-7.tmp"),
-            format!(".mesh_0001.obj.{dead}-12.tmp"),
-            format!(".particles_0004.ply.{me}-0.tmp"),
-            ".summary.json.1-3.tmp".to_owned(),
-            format!("particles_0003.ply.{dead}-7.tmp"),
-            format!(".notes.{dead}.tmp"),
+            format!(".notes.{dead}-1.tmp"),
+            format!("sph-tmp.particles_0003.ply.{dead}-7"),
             "particles_0003.ply".to_owned(),
         ] {
             fs::write(d.join(name), b"x").unwrap();
@@ -232,8 +242,8 @@ mod tests {
             assert_eq!(
                 found,
                 [
-                    d.join(format!(".mesh_0001.obj.{dead}-12.tmp")),
-                    d.join(format!(".particles_0003.ply.{dead}-7.tmp")),
+                    d.join(format!(".sph-tmp.mesh_0001.obj.{dead}-12")),
+                    d.join(format!(".sph-tmp.particles_0003.ply.{dead}-7")),
                 ]
             );
         } else {
