@@ -297,12 +297,17 @@ fn an_unwritable_output_folder_is_refused_before_simulating() {
 }
 
 #[test]
-fn a_run_failing_midway_keeps_the_earlier_summary_and_leaves_no_temporary() {
+fn a_run_failing_midway_leaves_its_own_frames_and_no_temporary() {
     let dir = scratch("midway");
     let d = dir.to_str().unwrap();
-    let o = sph(&["run", "--particles", "1500", "--frames", "0", "--out", d]);
+    let o = sph(&[
+        &["run", "--out", d],
+        &SHORT[..4],
+        &["--frames", "5", "--fps", "200"],
+    ]
+    .concat());
     assert!(o.status.success(), "{}", text(&o.stderr));
-    let summary0 = fs::read(dir.join("summary.json")).unwrap();
+    fs::remove_file(dir.join("particles_0002.ply")).unwrap();
     // A folder where frame 2 goes: renaming the finished file onto it fails.
     fs::create_dir(dir.join("particles_0002.ply")).unwrap();
     fs::write(dir.join("particles_0002.ply").join("keep"), b"x").unwrap();
@@ -310,14 +315,15 @@ fn a_run_failing_midway_keeps_the_earlier_summary_and_leaves_no_temporary() {
     assert!(!o.status.success());
     let e = text(&o.stderr);
     assert!(e.contains("particles_0002.ply"), "{e}");
-    assert_eq!(fs::read(dir.join("summary.json")).unwrap(), summary0);
+    // The earlier run's files went when this run started (its frames 3 to 5, and its
+    // summary, which would stand beside this run's frames); the folder in the way is no file
+    // of a run and stays.
     assert_eq!(
         names(&dir),
         [
             "particles_0000.ply",
             "particles_0001.ply",
             "particles_0002.ply",
-            "summary.json"
         ]
     );
     assert!(dir.join("particles_0002.ply").join("keep").exists());

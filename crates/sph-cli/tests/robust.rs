@@ -304,3 +304,162 @@ fn a_killed_mesh_leaves_no_temporary_after_the_next_mesh() {
     assert_eq!(fs::read(&users).unwrap(), b"mine");
     assert!(one.exists());
 }
+
+#[test]
+fn a_second_run_into_a_busy_folder_is_refused_naming_the_first() {
+    let dir = scratch("busy");
+    let d = dir.to_str().unwrap();
+    let first = spawn(&[
+        "run",
+        "--backend",
+        "cpu",
+        "--particles",
+        "1500",
+        "--frames",
+        "100000",
+        "--fps",
+        "200",
+        "--out",
+        d,
+    ]);
+    wait_for(&dir.join("particles_0001.ply"));
+    let o = sph(&[
+        "run",
+        "drop",
+        "--out",
+        d,
+        "--backend",
+        "cpu",
+        "--particles",
+        "1500",
+        "--frames",
+        "2",
+    ]);
+    let e = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains(&format!(
+            "output folder {d} is in use by another sph run (pid {}",
+            first.id()
+        )),
+        "{e}"
+    );
+    assert!(
+        !text(&o.stdout).contains("steps per frame"),
+        "{}",
+        text(&o.stdout)
+    );
+    signal(&first, "INT");
+    let o = first.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", text(&o.stderr));
+    // Every frame is the first run's (scene dam_break), and the lock went with it.
+    assert_eq!(summary(&dir)["scene"], "dam_break");
+    assert!(!dir.join(".sph-run.lock").exists(), "{:?}", names(&dir));
+    let frames = names(&dir)
+        .iter()
+        .filter(|n| n.starts_with("particles_"))
+        .count();
+    assert_eq!(summary(&dir)["particle_files"], frames as u64);
+    for k in 0..frames {
+        let header = fs::read(dir.join(format!("particles_{k:04}.ply"))).unwrap();
+        assert!(
+            text(&header[..400]).contains("comment scene dam_break"),
+            "frame {k}"
+        );
+    }
+    // Free again: the second run goes now.
+    let o = sph(&[
+        "run",
+        "drop",
+        "--out",
+        d,
+        "--backend",
+        "cpu",
+        "--particles",
+        "1500",
+        "--frames",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert_eq!(summary(&dir)["scene"], "drop");
+}
+
+#[test]
+fn the_lock_of_a_run_that_is_gone_is_taken_over() {
+    let dir = scratch("stale-lock");
+    // Past any pid_max: a run that was killed and left its lock file.
+    fs::write(dir.join(".sph-run.lock"), b"9999999\n").unwrap();
+    let o = sph(&[&["run", "--out", dir.to_str().unwrap()], &SHORT[..]].concat());
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).contains("took over the lock of an earlier run (pid 9999999)"),
+        "{}",
+        text(&o.stdout)
+    );
+    assert!(!dir.join(".sph-run.lock").exists());
+    assert_eq!(summary(&dir)["particle_files"], 4);
+}
+
+#[test]
+fn an_earlier_runs_files_are_removed_and_nothing_else() {
+    let dir = scratch("leftovers");
+    let d = dir.to_str().unwrap();
+    // An earlier, longer run with meshes, in another format, beside the user's own files.
+    let o = sph(&[
+        "run",
+        "--out",
+        d,
+        "--backend",
+        "cpu",
+        "--particles",
+        "1500",
+        "--frames",
+        "6",
+        "--fps",
+        "200",
+        "--format",
+        "vtk",
+        "--mesh",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for mine in [
+        "notes.txt",
+        "particles_final.ply",
+        "mesh_0001.obj.bak",
+        "frame_01.png",
+    ] {
+        fs::write(dir.join(mine), b"mine").unwrap();
+    }
+    fs::create_dir(dir.join("particles_0009.ply")).unwrap();
+    // A refused run (a bad --dt) removes nothing.
+    let before = names(&dir);
+    let o = sph(&[&["run", "--out", d, "--dt", "1"], &SHORT[..]].concat());
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(names(&dir), before);
+
+    let o = sph(&[&["run", "--out", d], &SHORT[..]].concat());
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    // 7 VTK frames, 7 meshes and the summary of the earlier run.
+    assert!(
+        text(&o.stdout).contains(&format!("removed 15 files of an earlier run from {d}")),
+        "{}",
+        text(&o.stdout)
+    );
+    assert_eq!(
+        names(&dir),
+        [
+            "frame_01.png",
+            "mesh_0001.obj.bak",
+            "notes.txt",
+            "particles_0000.ply",
+            "particles_0001.ply",
+            "particles_0002.ply",
+            "particles_0003.ply",
+            "particles_0009.ply",
+            "particles_final.ply",
+            "summary.json",
+        ]
+    );
+    assert_eq!(summary(&dir)["particle_format"], "ply");
+    assert_eq!(fs::read(dir.join("notes.txt")).unwrap(), b"mine");
+}

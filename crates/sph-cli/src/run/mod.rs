@@ -5,6 +5,7 @@
 //! ([`summary`]) and report. Ctrl-C is handled in [`crate::interrupt`], the folder in [`output`].
 
 mod frame_loop;
+mod lock;
 mod output;
 mod summary;
 
@@ -51,7 +52,12 @@ pub struct RunArgs {
     /// Frames per simulated second: each frame advances round((1/fps)/dt) steps.
     #[arg(long, default_value_t = 60.0)]
     pub fps: f64,
-    /// Output folder [default: output/SCENE, SCENE the scene's name].
+    /// Output folder [default: output/SCENE, SCENE the scene's name]. A run locks it: a second
+    /// run into the same folder is refused, naming the first one's pid. Once the run has
+    /// started (every check passed), it removes the files an earlier run left there under
+    /// the names `sph run` writes (particles_NNNN.ply/.vtk/.xyz, mesh_NNNN.obj/.ply,
+    /// frame_NNNN.png, summary.json), so the folder holds this run's files only; any other
+    /// file stays.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Which solver computes the run.
@@ -227,8 +233,8 @@ fn png_frames(
     Ok(Some(pngs))
 }
 
-/// The last lines: steps, times, files, the final state, and frames of an earlier run.
-fn print_result(summary: &Summary, summary_path: &Path, out: &Path, frames: u32) {
+/// The last lines: steps, times, files and the final state.
+fn print_result(summary: &Summary, summary_path: &Path) {
     let d = &summary.diagnostics;
     crate::say!(
         "{}: {} steps in {:.2} s ({:.3e} particle·steps/s), frames {:.2} s (files {:.2} s, beside the steps); {} particle files and {}",
@@ -250,13 +256,6 @@ fn print_result(summary: &Summary, summary_path: &Path, out: &Path, frames: u32)
         d.outside_box,
         summary.mean_neighbours
     );
-    let stale = output::stale_frames(out, frames);
-    if stale > 0 {
-        crate::say!(
-            "  note: {} holds {stale} particles_*.ply files past frame {frames} from an earlier run",
-            out.display(),
-        );
-    }
 }
 
 pub fn run(args: RunArgs) -> Result<()> {
@@ -271,12 +270,16 @@ pub fn run(args: RunArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| output::default_folder(&scene.name));
-    output::prepare(&out)?;
+    // Held until the run returns (its Drop removes the lock file).
+    let _lock = output::prepare(&out)?;
     let mut solver = backend::create(args.backend, &scene)
         .with_context(|| format!("cannot start the {} backend", args.backend.name()))?;
     let plan = Plan::new(&args, solver.derived().dt);
     print_plan(&args, &scene, solver.as_ref(), &plan, &out, &surface);
     let pngs = png_frames(&args, solver.as_ref(), &surface)?;
+    // Every check has passed and the solver runs: the earlier run's files go now, so that
+    // the folder holds this run's only.
+    output::remove_earlier(&out)?;
 
     let initial = solver.diagnostics()?;
     let setting = Setting {
@@ -296,7 +299,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     };
     let summary = Summary::new(&args, &scene, solver.as_mut(), &plan, outcome)?;
     let summary_path = summary.write(&out)?;
-    print_result(&summary, &summary_path, &out, args.frames);
+    print_result(&summary, &summary_path);
     if stopped {
         return Err(Interrupted(format!(
             "{} of {} particle files written, and summary.json (\"interrupted\": true) in {}",

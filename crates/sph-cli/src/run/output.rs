@@ -1,6 +1,8 @@
-//! The output folder of `sph run`: its default name, the checks before any step, and the
-//! note on frames an earlier, longer run left there.
+//! The output folder of `sph run`: its default name, the checks and the lock before any step
+//! ([`prepare`]), and the removal of an earlier run's files once the run starts
+//! ([`remove_earlier`]), so that the folder holds the files of one run only.
 
+use super::lock::FolderLock;
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
@@ -20,9 +22,9 @@ pub fn default_folder(scene_name: &str) -> PathBuf {
     Path::new("output").join(if s.is_empty() { "scene".into() } else { s })
 }
 
-/// Creates the output folder, checks a file can be written and removed in it, and removes
-/// the temporaries a killed run left.
-pub fn prepare(dir: &Path) -> Result<()> {
+/// Creates the output folder, checks a file can be written and removed in it, locks it
+/// against other runs, and removes the temporaries a killed run left.
+pub fn prepare(dir: &Path) -> Result<FolderLock> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create output folder {}", dir.display()))?;
     let probe = dir.join(format!(".sph-write-probe-{}", std::process::id()));
@@ -34,26 +36,93 @@ pub fn prepare(dir: &Path) -> Result<()> {
             probe.display()
         )
     })?;
+    let (lock, gone) = super::lock::lock(dir)?;
+    if let Some(pid) = gone {
+        crate::say!(
+            "  took over the lock of an earlier run (pid {pid}) that ended without releasing it"
+        );
+    }
     // Half-written files of a run that was killed (or stopped by a second Ctrl-C) in this
     // folder: nobody can finish them, so they go.
     crate::sweep::stale_temporaries(dir)?;
-    Ok(())
+    Ok(lock)
 }
 
-/// Particle files numbered past `last` (left by an earlier, longer run).
-pub fn stale_frames(dir: &Path, last: u32) -> usize {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return 0;
+/// True for the names `sph run` gives its files: `particles_NNNN.{ply,vtk,xyz}`,
+/// `mesh_NNNN.{obj,ply}`, `frame_NNNN.png` (four digits or more) and `summary.json`.
+pub fn is_run_output(name: &str) -> bool {
+    let numbered = |prefix: &str, exts: &[&str]| {
+        let Some(rest) = name.strip_prefix(prefix) else {
+            return false;
+        };
+        let Some((digits, ext)) = rest.split_once('.') else {
+            return false;
+        };
+        digits.len() >= 4 && digits.bytes().all(|b| b.is_ascii_digit()) && exts.contains(&ext)
     };
-    entries
-        .filter_map(|e| e.ok())
-        .filter(|e| {
-            let name = e.file_name();
-            let name = name.to_string_lossy();
-            name.strip_prefix("particles_")
-                .and_then(|s| s.strip_suffix(".ply"))
-                .and_then(|s| s.parse::<u32>().ok())
-                .is_some_and(|k| k > last)
-        })
-        .count()
+    name == "summary.json"
+        || numbered("particles_", &["ply", "vtk", "xyz"])
+        || numbered("mesh_", &["obj", "ply"])
+        || numbered("frame_", &["png"])
+}
+
+/// Removes the files of an earlier run in `dir`: plain files named as [`is_run_output`] says
+/// (frames past this run's count, meshes, pictures, files of another --format, the summary);
+/// nothing else. Called once the run has started, so a refused run loses nothing.
+pub fn remove_earlier(dir: &Path) -> Result<usize> {
+    let list = || format!("cannot list the output folder {}", dir.display());
+    let mut removed = 0;
+    for entry in std::fs::read_dir(dir).with_context(list)? {
+        let entry = entry.with_context(list)?;
+        let name = entry.file_name();
+        let is_file = entry.file_type().is_ok_and(|t| t.is_file());
+        if is_file && name.to_str().is_some_and(is_run_output) {
+            let path = entry.path();
+            std::fs::remove_file(&path).with_context(|| {
+                format!("cannot remove {}, a file of an earlier run", path.display())
+            })?;
+            removed += 1;
+        }
+    }
+    if removed > 0 {
+        crate::say!(
+            "  removed {removed} files of an earlier run from {}",
+            dir.display()
+        );
+    }
+    Ok(removed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_run_output;
+
+    #[test]
+    fn run_outputs_are_told_from_other_files() {
+        for name in [
+            "particles_0000.ply",
+            "particles_12345.vtk",
+            "particles_0003.xyz",
+            "mesh_0001.obj",
+            "mesh_0001.ply",
+            "frame_0002.png",
+            "summary.json",
+        ] {
+            assert!(is_run_output(name), "{name}");
+        }
+        for name in [
+            "particles_final.ply",
+            "particles_001.ply",
+            "particles_0001.ply.bak",
+            "particles_0001.obj",
+            "mesh_0001.vtk",
+            "frame_0001.jpg",
+            "notes.txt",
+            ".sph-run.lock",
+            "summary.json.old",
+            "my_particles_0001.ply",
+        ] {
+            assert!(!is_run_output(name), "{name}");
+        }
+    }
 }
