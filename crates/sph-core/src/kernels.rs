@@ -190,10 +190,22 @@ pub fn kernel(kind: KernelKind, r: f32, h: f32) -> f32 {
     }
 }
 
+/// Largest h/Δx the lattice sums take: they visit (2⌈ratio⌉ + 1)³ sites, 35 937 here, so a
+/// huge ratio cannot turn them into a hang. [`crate::SimParams`] refuses ratios well below it.
+pub const MAX_LATTICE_RATIO: f64 = 16.0;
+
+/// ⌈ratio⌉, the lattice's reach, where `ratio` is within (0, [`MAX_LATTICE_RATIO`]].
+fn lattice_reach(ratio: f64) -> Option<i64> {
+    (ratio > 0.0 && ratio <= MAX_LATTICE_RATIO).then(|| ratio.ceil() as i64)
+}
+
 /// Σ_j W(r_j) Δx³ over a cubic lattice of spacing Δx, self included, with h = ratio·Δx.
 /// The particle mass m = ρ0 Δx³ / S makes the interior density of the initial lattice ρ0.
+/// NaN for a ratio outside (0, [`MAX_LATTICE_RATIO`]] (NaN included), never a long loop.
 pub fn lattice_sum(kind: KernelKind, ratio: f64) -> f64 {
-    let n = ratio.ceil() as i64;
+    let Some(n) = lattice_reach(ratio) else {
+        return f64::NAN;
+    };
     let mut sum = 0.0f64;
     for i in -n..=n {
         for j in -n..=n {
@@ -222,9 +234,12 @@ pub fn lattice_sum(kind: KernelKind, ratio: f64) -> f64 {
 /// Gradient moment κ = −(1/S) Σ_j Δx³ z_j ∂W/∂z(x_j) of a kernel on the cubic lattice with
 /// h = ratio·Δx (S its lattice sum, as the mass normalisation uses): the factor by which the
 /// discrete gradient Σ_j (m/ρ) (f_j − f_i) ∇W_ij of a linear field f falls short of the exact
-/// one. 0.950 for Wendland C2 at h = 2Δx, → 1 as h/Δx grows.
+/// one. 0.950 for Wendland C2 at h = 2Δx, → 1 as h/Δx grows. NaN outside the ratios that
+/// [`lattice_sum`] takes.
 pub fn lattice_gradient_moment(kind: KernelKind, ratio: f64) -> f64 {
-    let n = ratio.ceil() as i64;
+    let Some(n) = lattice_reach(ratio) else {
+        return f64::NAN;
+    };
     let pi = std::f64::consts::PI;
     let mut sum = 0.0f64;
     for i in -n..=n {
@@ -304,6 +319,24 @@ mod tests {
         let k = lattice_gradient_moment(KernelKind::Wendland, 2.0);
         assert!((k - 0.9501).abs() < 1e-3, "wendland κ(2) = {k}");
         assert!((lattice_gradient_moment(KernelKind::Wendland, 5.0) - 1.0).abs() < 0.01);
+    }
+
+    #[test]
+    fn lattice_sums_refuse_huge_ratios_at_once() {
+        let t = std::time::Instant::now();
+        for ratio in [
+            1e30,
+            f64::INFINITY,
+            f64::NAN,
+            -1.0,
+            0.0,
+            MAX_LATTICE_RATIO * 1.01,
+        ] {
+            assert!(lattice_sum(KernelKind::Wendland, ratio).is_nan(), "{ratio}");
+            assert!(lattice_gradient_moment(KernelKind::Spiky, ratio).is_nan());
+        }
+        assert!(t.elapsed() < std::time::Duration::from_secs(1));
+        assert!(lattice_sum(KernelKind::Poly6, MAX_LATTICE_RATIO).is_finite());
     }
 
     #[test]

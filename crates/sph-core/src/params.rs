@@ -81,6 +81,7 @@ pub struct SimParams {
     /// The consistent formulation needs 0–0.05; classic needs 0.1–1 to stay together.
     pub viscosity: f32,
     /// Gravity \[m/s²\]. Default (0, −9.81, 0).
+    #[serde(with = "strict_vec3")]
     pub gravity: Vec3,
     /// Time step \[s\]. Default `None`: chosen from the stability limits with `cfl`.
     /// A given value past those limits is refused.
@@ -92,8 +93,10 @@ pub struct SimParams {
     /// hits a wall is reversed and scaled by e. Default 0.5.
     pub restitution: f32,
     /// Lower corner of the box that holds the fluid \[m\]. Default (0, 0, 0).
+    #[serde(with = "strict_vec3")]
     pub box_min: Vec3,
     /// Upper corner of the box \[m\]. Default (0.8, 0.3, 0.03).
+    #[serde(with = "strict_vec3")]
     pub box_max: Vec3,
     /// SPH equations. Default [`Formulation::Consistent`].
     pub formulation: Formulation,
@@ -132,6 +135,45 @@ impl Default for SimParams {
             no_slip: true,
             max_particles: 1 << 26,
         }
+    }
+}
+
+/// Largest h/spacing accepted: about 2 000 neighbours at 8 (h ≈ 2 spacing is the usual 30),
+/// and it bounds the kernel's lattice sums.
+pub const MAX_H_RATIO: f32 = 8.0;
+
+/// Smallest time step a run takes \[s\]: 1 ns. A step below it (given, or chosen because
+/// gravity, viscosity or stiffness is extreme) would need billions of steps per simulated
+/// millisecond: it is refused, not run.
+pub const MIN_DT: f32 = 1e-9;
+
+/// Largest number of grid cells (edge h) over the box: the solver holds several `u32` per
+/// cell and hashes cells into a `u32`.
+pub const MAX_CELLS: u64 = 1 << 28;
+
+/// Largest number of solver steps between two frames.
+pub const MAX_STEPS_PER_FRAME: u64 = 10_000_000;
+
+/// Largest number of solver steps of one run.
+pub const MAX_TOTAL_STEPS: u64 = 10_000_000_000;
+
+/// Largest number of frames of one run (each one is a file and a line of the frame log).
+pub const MAX_FRAMES: u32 = 1_000_000;
+
+/// A `Vec3` read from exactly three numbers: glam's own reader drops a 4th.
+pub(crate) mod strict_vec3 {
+    use glam::Vec3;
+    use serde::{de::Error, Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &Vec3, s: S) -> Result<S::Ok, S::Error> {
+        v.to_array().serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec3, D::Error> {
+        let v = Vec::<f32>::deserialize(d)?;
+        <[f32; 3]>::try_from(v.as_slice())
+            .map(Vec3::from_array)
+            .map_err(|_| D::Error::invalid_length(v.len(), &"3 numbers [x, y, z]"))
     }
 }
 
@@ -214,14 +256,51 @@ pub enum ParamError {
         c: f32,
         h: f32,
     },
+    /// h too large for the spacing: thousands of neighbours and long lattice sums.
+    #[error("h/spacing = {ratio:e} is above the limit of {max}: each particle would see thousands of neighbours (use h ≈ 2·spacing)")]
+    TooManyNeighbours { ratio: f32, max: f32 },
+    /// A time step (given or chosen) below [`MIN_DT`].
+    #[error("dt = {dt:e} s ({how}) is below the floor of {floor:e} s: the run would take unbounded steps")]
+    DtBelowFloor { dt: f32, floor: f32, how: String },
+    /// Too many grid cells over the box.
+    #[error("the box {min:?}..{max:?} holds {cells:.3e} grid cells of edge h = {h} m, more than the limit of {limit} (shrink the box or raise h)")]
+    TooManyCells {
+        cells: f64,
+        limit: u64,
+        min: Vec3,
+        max: Vec3,
+        h: f32,
+    },
     /// More particles than allowed.
     #[error("{count} particles is more than the maximum of {max} (parameter `max_particles`)")]
     TooManyParticles { count: u64, max: u64 },
+    /// More particles than allowed, by the estimate made before building them.
+    #[error("the fluid blocks and spheres hold about {count} particles at spacing {spacing} m, more than the maximum of {max} (parameter `max_particles`)")]
+    TooManyParticlesEstimated { count: u64, max: u64, spacing: f32 },
     /// The scene has no particle at all.
     #[error(
-        "the scene holds no particle: every fluid block and sphere is empty or outside the box"
+        "the scene holds no particle: no lattice site (spacing {spacing} m) falls in a fluid block or sphere inside the box"
     )]
-    NoParticles,
+    NoParticles { spacing: f32 },
+    /// A frame count past [`MAX_FRAMES`].
+    #[error("frames = {frames} is more than the limit of {max}")]
+    TooManyFrames { frames: u32, max: u32 },
+    /// A frame rate that puts too many steps between two frames.
+    #[error("fps = {fps:e} at dt = {dt:e} s gives {steps:.3e} steps per frame, more than the limit of {max} (raise fps or dt)")]
+    TooManyStepsPerFrame {
+        fps: f64,
+        dt: f32,
+        steps: f64,
+        max: u64,
+    },
+    /// A run of too many steps in all.
+    #[error("{frames} frames of {steps_per_frame} steps are {total:.3e} steps, more than the limit of {max} (fewer frames, a higher fps or a larger dt)")]
+    TooManySteps {
+        frames: u32,
+        steps_per_frame: u64,
+        total: f64,
+        max: u64,
+    },
     /// A particle placed outside the box.
     #[error("particle {index} at {pos:?} is outside the box {min:?}..{max:?}")]
     ParticleOutsideBox {
@@ -245,6 +324,74 @@ fn positive(field: &'static str, value: f32) -> Result<f32, ParamError> {
         Ok(value)
     } else {
         Err(ParamError::NotPositive { field, value })
+    }
+}
+
+fn in_range(
+    field: &'static str,
+    value: f32,
+    range: std::ops::RangeInclusive<f32>,
+    shown: &'static str,
+) -> Result<f32, ParamError> {
+    if range.contains(&finite(field, value)?) {
+        Ok(value)
+    } else {
+        Err(ParamError::OutOfRange {
+            field,
+            value,
+            range: shown,
+        })
+    }
+}
+
+/// How a run's frames fall on the solver's steps, every count bounded.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameSteps {
+    /// round((1/fps)/dt), at least 1, at most [`MAX_STEPS_PER_FRAME`].
+    pub steps_per_frame: u64,
+    /// steps_per_frame · frames, at most [`MAX_TOTAL_STEPS`].
+    pub total_steps: u64,
+}
+
+impl FrameSteps {
+    /// The steps of `frames` frames at `fps` frames per simulated second with time step `dt`;
+    /// every count checked before any loop or allocation is sized by it.
+    pub fn new(fps: f64, dt: f32, frames: u32) -> Result<Self, ParamError> {
+        if !(fps.is_finite() && fps > 0.0) {
+            return Err(ParamError::NotPositive {
+                field: "fps",
+                value: fps as f32,
+            });
+        }
+        positive("dt", dt)?;
+        if frames > MAX_FRAMES {
+            return Err(ParamError::TooManyFrames {
+                frames,
+                max: MAX_FRAMES,
+            });
+        }
+        let steps = ((1.0 / fps) / dt as f64).round().max(1.0);
+        if steps > MAX_STEPS_PER_FRAME as f64 {
+            return Err(ParamError::TooManyStepsPerFrame {
+                fps,
+                dt,
+                steps,
+                max: MAX_STEPS_PER_FRAME,
+            });
+        }
+        let steps_per_frame = steps as u64;
+        match steps_per_frame.checked_mul(frames as u64) {
+            Some(total_steps) if total_steps <= MAX_TOTAL_STEPS => Ok(Self {
+                steps_per_frame,
+                total_steps,
+            }),
+            _ => Err(ParamError::TooManySteps {
+                frames,
+                steps_per_frame,
+                total: steps * frames as f64,
+                max: MAX_TOTAL_STEPS,
+            }),
+        }
     }
 }
 
@@ -324,34 +471,34 @@ impl SimParams {
     /// Checks every field and computes the derived values for particles whose fastest initial
     /// speed is `initial_v_max` \[m/s\].
     pub fn derive(&self, initial_v_max: f32) -> Result<Derived, ParamError> {
+        self.check_fields()?;
+        let ratio = self.check_sizes()?;
+        finite("initial speed", initial_v_max)?;
+        let v_max_estimate = self.v_max_estimate(initial_v_max);
+        let limits = self.limits(v_max_estimate);
+        let dt = self.time_step(&limits)?;
+        let lattice_sum = lattice_sum(self.formulation.density_kernel(), ratio as f64) as f32;
+        Ok(Derived {
+            mass: self.mass(),
+            lattice_sum,
+            gradient_correction: self.gradient_correction(),
+            sound_speed: self.sound_speed(),
+            v_max_estimate,
+            limits,
+            dt,
+        })
+    }
+
+    /// Each field on its own: finite, positive, in its range.
+    fn check_fields(&self) -> Result<(), ParamError> {
         positive("spacing", self.spacing)?;
         positive("h", self.h)?;
         positive("rest_density", self.rest_density)?;
         positive("stiffness", self.stiffness)?;
         positive("cfl", self.cfl)?;
-        finite("viscosity", self.viscosity)?;
-        if self.viscosity < 0.0 {
-            return Err(ParamError::OutOfRange {
-                field: "viscosity",
-                value: self.viscosity,
-                range: "[0, ∞)",
-            });
-        }
-        if self.cfl > 0.4 {
-            return Err(ParamError::OutOfRange {
-                field: "cfl",
-                value: self.cfl,
-                range: "(0, 0.4]",
-            });
-        }
-        finite("restitution", self.restitution)?;
-        if !(0.0..=1.0).contains(&self.restitution) {
-            return Err(ParamError::OutOfRange {
-                field: "restitution",
-                value: self.restitution,
-                range: "[0, 1]",
-            });
-        }
+        in_range("viscosity", self.viscosity, 0.0..=f32::MAX, "[0, ∞)")?;
+        in_range("cfl", self.cfl, 0.0..=0.4, "(0, 0.4]")?;
+        in_range("restitution", self.restitution, 0.0..=1.0, "[0, 1]")?;
         for (f, v) in [
             ("gravity", self.gravity),
             ("box_min", self.box_min),
@@ -361,6 +508,14 @@ impl SimParams {
                 finite(f, c)?;
             }
         }
+        // |g| itself must be finite: the limits divide by it.
+        finite("gravity", self.gravity.length())?;
+        Ok(())
+    }
+
+    /// The box and h/spacing, bounded: the work of the lattice sums and the grid's cells.
+    /// Returns h/spacing.
+    fn check_sizes(&self) -> Result<f32, ParamError> {
         if !(self.box_min.cmplt(self.box_max).all()) {
             return Err(ParamError::EmptyBox {
                 min: self.box_min,
@@ -371,11 +526,32 @@ impl SimParams {
         if ratio < 1.5 {
             return Err(ParamError::TooFewNeighbours { ratio });
         }
-        finite("initial speed", initial_v_max)?;
-        let v_max_estimate = self.v_max_estimate(initial_v_max);
-        let limits = self.limits(v_max_estimate);
+        if ratio > MAX_H_RATIO {
+            return Err(ParamError::TooManyNeighbours {
+                ratio,
+                max: MAX_H_RATIO,
+            });
+        }
+        // As `Grid::new` counts them, in f64 so that no product overflows.
+        let extent = (self.box_max.as_dvec3() - self.box_min.as_dvec3()) / self.h as f64;
+        let cells = extent.ceil().max(glam::DVec3::ONE).element_product();
+        if cells.is_nan() || cells > MAX_CELLS as f64 {
+            return Err(ParamError::TooManyCells {
+                cells,
+                limit: MAX_CELLS,
+                min: self.box_min,
+                max: self.box_max,
+                h: self.h,
+            });
+        }
+        Ok(ratio)
+    }
+
+    /// The given time step checked against the limits, or the chosen one; either at least
+    /// [`MIN_DT`].
+    fn time_step(&self, limits: &StabilityLimits) -> Result<f32, ParamError> {
         let (tight, which) = limits.tightest();
-        let dt = match self.dt {
+        let (dt, how) = match self.dt {
             Some(dt) => {
                 positive("dt", dt)?;
                 if dt > tight {
@@ -387,22 +563,26 @@ impl SimParams {
                         h: self.h,
                     });
                 }
-                dt
+                (dt, "given".to_owned())
             }
-            None => (limits.cfl * self.cfl / 0.4)
-                .min(limits.viscous)
-                .min(limits.force),
+            None => {
+                let dt = (limits.cfl * self.cfl / 0.4)
+                    .min(limits.viscous)
+                    .min(limits.force);
+                let how = format!(
+                    "chosen by the {which} stability limit; check `gravity`, `viscosity`, `stiffness` and `h`"
+                );
+                (dt, how)
+            }
         };
-        let lattice_sum = lattice_sum(self.formulation.density_kernel(), ratio as f64) as f32;
-        Ok(Derived {
-            mass: self.mass(),
-            lattice_sum,
-            gradient_correction: self.gradient_correction(),
-            sound_speed: self.sound_speed(),
-            v_max_estimate,
-            limits,
-            dt,
-        })
+        if dt.is_nan() || dt < MIN_DT {
+            return Err(ParamError::DtBelowFloor {
+                dt,
+                floor: MIN_DT,
+                how,
+            });
+        }
+        Ok(dt)
     }
 
     /// Checks the particles a solver starts from (their count, each inside the box) and derives
@@ -434,7 +614,9 @@ impl SimParams {
             });
         }
         if count == 0 {
-            return Err(ParamError::NoParticles);
+            return Err(ParamError::NoParticles {
+                spacing: self.spacing,
+            });
         }
         Ok(count as u32)
     }
@@ -557,11 +739,102 @@ mod tests {
             p.check_count(1001),
             Err(ParamError::TooManyParticles { .. })
         ));
-        assert!(matches!(p.check_count(0), Err(ParamError::NoParticles)));
+        assert!(matches!(
+            p.check_count(0),
+            Err(ParamError::NoParticles { .. })
+        ));
         let big = SimParams {
             max_particles: u32::MAX,
             ..SimParams::default()
         };
         assert!(big.check_count(u32::MAX as usize + 1).is_err());
+    }
+
+    /// Each parameter that could make the work unbounded is refused, naming itself, its value
+    /// and the limit, and at once.
+    #[test]
+    fn unbounded_work_is_refused_with_the_parameter_and_the_limit() {
+        let base = SimParams::default();
+        let t = std::time::Instant::now();
+        let cases: Vec<(SimParams, &[&str])> = vec![
+            (
+                SimParams {
+                    dt: Some(1e-38),
+                    ..base
+                },
+                &["1e-38", "given", "floor of 1e-9"],
+            ),
+            (
+                SimParams {
+                    viscosity: 3e38,
+                    ..base
+                },
+                &["viscous", "floor of 1e-9"],
+            ),
+            (
+                SimParams {
+                    gravity: Vec3::new(0.0, -1e15, 0.0),
+                    ..base
+                },
+                &["chosen by the", "floor of 1e-9"],
+            ),
+            (
+                SimParams {
+                    gravity: Vec3::splat(-3e38),
+                    ..base
+                },
+                &["`gravity` is not finite"],
+            ),
+            (
+                SimParams { h: 1e30, ..base },
+                &["h/spacing = 2e32", "limit of 8"],
+            ),
+            (
+                SimParams {
+                    box_min: Vec3::splat(-3e38),
+                    box_max: Vec3::splat(3e38),
+                    ..base
+                },
+                &["2.160e122 grid cells", "limit of 268435456"],
+            ),
+        ];
+        for (p, expect) in cases {
+            let e = p.derive(0.0).unwrap_err().to_string();
+            for x in expect {
+                assert!(e.contains(x), "{e:?} should mention {x}");
+            }
+        }
+        assert!(t.elapsed() < std::time::Duration::from_secs(2));
+        let ok = SimParams { h: 0.04, ..base }.derive(0.0).unwrap();
+        assert!(ok.mass.is_finite() && ok.dt >= MIN_DT);
+    }
+
+    #[test]
+    fn frame_steps_are_bounded() {
+        let f = FrameSteps::new(60.0, 7e-5, 60).unwrap();
+        assert_eq!(f.steps_per_frame, 238);
+        assert_eq!(f.total_steps, 238 * 60);
+        assert_eq!(FrameSteps::new(1e30, 7e-5, 3).unwrap().steps_per_frame, 1);
+        let err = |fps, dt, frames| FrameSteps::new(fps, dt, frames).unwrap_err().to_string();
+        let e = err(1e-300, 7e-5, 60);
+        assert!(
+            e.contains("fps = 1e-300") && e.contains("limit of 10000000"),
+            "{e}"
+        );
+        let e = err(60.0, 1e-38, 60);
+        assert!(e.contains("steps per frame"), "{e}");
+        let e = err(60.0, 7e-5, 1_000_000_000);
+        assert!(
+            e.contains("frames = 1000000000") && e.contains("limit of 1000000"),
+            "{e}"
+        );
+        let e = err(1.0, 1e-6, 1_000_000);
+        assert!(
+            e.contains("steps, more than the limit of 10000000000"),
+            "{e}"
+        );
+        for fps in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(err(fps, 7e-5, 1).contains("`fps`"));
+        }
     }
 }
