@@ -23,22 +23,28 @@
 //! velocity = [0.0, -1.0, 0.0]
 //! ```
 
-use crate::params::{Derived, ParamError, SimParams};
-use glam::{UVec3, Vec3};
+use crate::params::{strict_vec3, Derived, ParamError, SimParams};
+use glam::Vec3;
 use serde::{Deserialize, Serialize};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
+
+mod checks;
+mod lattice;
 
 /// An axis-aligned block of fluid.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Block {
-    /// Lower corner \[m\].
+    /// Lower corner \[m\], inside the box.
+    #[serde(with = "strict_vec3")]
     pub min: Vec3,
-    /// Upper corner \[m\].
+    /// Upper corner \[m\], inside the box.
+    #[serde(with = "strict_vec3")]
     pub max: Vec3,
     /// Initial velocity \[m/s\]. Default 0.
-    #[serde(default)]
+    #[serde(default, with = "strict_vec3")]
     pub velocity: Vec3,
 }
 
@@ -47,11 +53,12 @@ pub struct Block {
 #[serde(deny_unknown_fields)]
 pub struct Sphere {
     /// Centre \[m\].
+    #[serde(with = "strict_vec3")]
     pub center: Vec3,
-    /// Radius \[m\].
+    /// Radius \[m\]. A ball reaching past the box is cut by it (with a warning).
     pub radius: f32,
     /// Initial velocity \[m/s\]. Default 0.
-    #[serde(default)]
+    #[serde(default, with = "strict_vec3")]
     pub velocity: Vec3,
 }
 
@@ -82,7 +89,7 @@ fn default_seed() -> u64 {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
-    /// Scene name (file stem for files).
+    /// Scene name (file stem for files), at most [`MAX_NAME_BYTES`] bytes.
     pub name: String,
     /// One line saying what the scene shows.
     #[serde(default)]
@@ -122,6 +129,13 @@ pub enum SceneError {
         column: usize,
         message: String,
     },
+    /// The scene file is larger than [`MAX_SCENE_BYTES`].
+    #[error("scene file {path} is {size} bytes, more than the limit of {limit} bytes for a scene")]
+    TooLarge {
+        path: PathBuf,
+        size: u64,
+        limit: u64,
+    },
     /// No built-in scene of that name.
     #[error("no built-in scene named '{0}' (known: {known})", known = BUILTIN_NAMES.join(", "))]
     UnknownBuiltin(String),
@@ -132,6 +146,13 @@ pub enum SceneError {
     #[error("scene '{scene}': {source}")]
     Params { scene: String, source: ParamError },
 }
+
+/// Largest scene file read \[bytes\]: a scene is a few dozen lines; a larger file is not one.
+pub const MAX_SCENE_BYTES: u64 = 1 << 20;
+
+/// Longest scene name \[bytes\]: the name goes into every file's header, and the readers of
+/// those files bound their header lines.
+pub const MAX_NAME_BYTES: usize = 200;
 
 /// The built-in scenes' TOML files (`scenes/` at the top of the repository), the default
 /// first; embedded, so that a binary needs no file beside it. A scene added here is known to
@@ -156,6 +177,14 @@ pub const BUILTIN_NAMES: [&str; BUILTIN_FILES.len()] = {
     }
     names
 };
+
+/// The key a TOML line sets (`key = …`), if it is one.
+fn key_of_line(line: &str) -> Option<&str> {
+    let line = line.lines().next()?;
+    let key = line.split_once('=')?.0.trim();
+    let plain = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-';
+    (!key.is_empty() && key.chars().all(plain)).then_some(key)
+}
 
 /// Deterministic per-lattice-site noise in [−1, 1) (SplitMix64 of seed and site).
 fn site_noise(seed: u64, site: u64, axis: u64) -> f32 {
@@ -185,43 +214,65 @@ impl Scene {
             .ok_or_else(|| SceneError::UnknownBuiltin(name.into()))
     }
 
-    /// Parses a scene from TOML text; `path` names the source in errors.
+    /// Parses a scene from TOML text; `path` names the source in errors, and the key of the
+    /// line the error is on where the message does not name it.
     pub fn from_toml(text: &str, path: &Path) -> Result<Scene, SceneError> {
         toml::from_str::<Scene>(text).map_err(|e| {
-            let (line, column) = e
-                .span()
-                .map(|s| {
-                    let before = &text[..s.start.min(text.len())];
-                    let line = before.matches('\n').count() + 1;
-                    let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-                    (line, column)
-                })
-                .unwrap_or((1, 1));
+            let start = e.span().map_or(0, |s| s.start.min(text.len()));
+            let before = &text[..start];
+            let line = before.matches('\n').count() + 1;
+            let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+            let column = before.len() - line_start + 1;
+            let mut message = e.message().to_owned();
+            if let Some(key) = key_of_line(&text[line_start..]) {
+                if !message.contains(&format!("`{key}`")) {
+                    message = format!("`{key}`: {message}");
+                }
+            }
             SceneError::Parse {
                 path: path.to_owned(),
                 line,
                 column,
-                message: e.message().to_owned(),
+                message,
             }
         })
     }
 
-    /// Reads a scene file.
+    /// Reads a scene file of at most [`MAX_SCENE_BYTES`].
     pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        let io = |source| SceneError::Io {
             path: path.to_owned(),
             source,
-        })?;
+        };
+        let file = std::fs::File::open(path).map_err(io)?;
+        let mut bytes = Vec::new();
+        // Read one byte past the limit, so that a file growing meanwhile is caught too.
+        file.take(MAX_SCENE_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(io)?;
+        if bytes.len() as u64 > MAX_SCENE_BYTES {
+            let size = std::fs::metadata(path).map_or(bytes.len() as u64, |m| m.len());
+            return Err(SceneError::TooLarge {
+                path: path.to_owned(),
+                size,
+                limit: MAX_SCENE_BYTES,
+            });
+        }
+        let text = String::from_utf8(bytes)
+            .map_err(|e| io(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
         Scene::from_toml(&text, path)
     }
 
-    /// A built-in name, or else a path to a TOML file.
+    /// A built-in name, or else a path to a TOML file. A name with a path separator or a dot
+    /// is taken as a path (built-in names have neither), so that a mistyped path is reported
+    /// as a missing file.
     pub fn load(name_or_path: &str) -> Result<Scene, SceneError> {
         if BUILTIN_NAMES.contains(&name_or_path) {
             return Scene::builtin(name_or_path);
         }
         let path = Path::new(name_or_path);
-        if path.extension().is_some_and(|e| e == "toml") || path.exists() {
+        let path_like = name_or_path.contains(['/', '\\', '.']);
+        if path_like || path.exists() {
             Scene::from_file(path)
         } else {
             Err(SceneError::UnknownBuiltin(name_or_path.into()))
@@ -233,110 +284,36 @@ impl Scene {
         toml::to_string_pretty(self).expect("a scene always serialises")
     }
 
-    fn check_shapes(&self) -> Result<(), SceneError> {
-        let err = |what: String| SceneError::Shape {
-            scene: self.name.clone(),
-            what,
-        };
-        for (i, b) in self.blocks.iter().enumerate() {
-            if !(b.min.is_finite() && b.max.is_finite() && b.velocity.is_finite()) {
-                return Err(err(format!("block {i} has a non-finite value")));
-            }
-            if !b.min.cmplt(b.max).all() {
-                return Err(err(format!(
-                    "block {i}: min {:?} must be below max {:?} on every axis",
-                    b.min, b.max
-                )));
-            }
-        }
-        for (i, s) in self.spheres.iter().enumerate() {
-            if !(s.center.is_finite() && s.radius.is_finite() && s.velocity.is_finite())
-                || s.radius <= 0.0
-            {
-                return Err(err(format!(
-                    "sphere {i} needs a finite centre and velocity and a radius > 0"
-                )));
-            }
-        }
-        if !(0.0..=0.45).contains(&self.jitter) {
-            return Err(err(format!(
-                "jitter = {} must be within [0, 0.45] (a fraction of the spacing)",
-                self.jitter
-            )));
-        }
-        Ok(())
-    }
-
-    /// Lattice sites of the box: count per axis.
-    fn lattice_dims(&self) -> UVec3 {
-        let p = &self.params;
-        ((p.box_max - p.box_min) / p.spacing)
-            .floor()
-            .max(Vec3::ZERO)
-            .as_uvec3()
-    }
-
     /// The initial particles: box lattice sites (spacing Δx, half a spacing from the walls) that
     /// lie in a block or sphere, jittered but kept at least Δx/2 from the walls. The order is
-    /// the lattice order, x slowest.
+    /// the lattice order, x slowest. Their count is estimated from the shapes and checked
+    /// against `max_particles` before any is built.
     pub fn particles(&self) -> Result<Vec<InitialParticle>, SceneError> {
         self.check_shapes()?;
         let p = &self.params;
+        let params = |source| SceneError::Params {
+            scene: self.short_name(),
+            source,
+        };
         // Refuse unsound parameters (h ≤ 0, NaN, …) before they shape the lattice; the time
         // step is checked again for the particles' own speeds in `derive`.
-        p.derive(0.0).map_err(|source| SceneError::Params {
-            scene: self.name.clone(),
-            source,
-        })?;
-        let dims = self.lattice_dims();
-        let sites = dims.x as u64 * dims.y as u64 * dims.z as u64;
-        if sites > 4 * p.max_particles as u64 + 1_000_000 {
-            return Err(SceneError::Params {
-                scene: self.name.clone(),
-                source: ParamError::TooManyParticles {
-                    count: sites,
-                    max: p.max_particles as u64,
-                },
-            });
+        p.derive(0.0).map_err(params)?;
+        let max = p.max_particles as u64;
+        let too_many = |count: u64| {
+            params(ParamError::TooManyParticlesEstimated {
+                count,
+                max,
+                spacing: p.spacing,
+            })
+        };
+        let estimate = self.estimate_particles();
+        if estimate > max {
+            return Err(too_many(estimate));
         }
-        let mut out = Vec::new();
-        // Jitter never brings a particle nearer a wall than the lattice's half spacing: its
-        // mirror image (see `reference::walls`) would sit closer than a neighbour does and
-        // raise its density by several percent per wall.
-        let margin = 0.5 * p.spacing;
-        for x in 0..dims.x {
-            for y in 0..dims.y {
-                for z in 0..dims.z {
-                    let site = p.box_min + (UVec3::new(x, y, z).as_vec3() + 0.5) * p.spacing;
-                    let vel = self
-                        .blocks
-                        .iter()
-                        .find(|b| site.cmpge(b.min).all() && site.cmplt(b.max).all())
-                        .map(|b| b.velocity)
-                        .or_else(|| {
-                            self.spheres
-                                .iter()
-                                .find(|s| site.distance_squared(s.center) < s.radius * s.radius)
-                                .map(|s| s.velocity)
-                        });
-                    let Some(vel) = vel else { continue };
-                    let id = (x as u64 * dims.y as u64 + y as u64) * dims.z as u64 + z as u64;
-                    let j = Vec3::new(
-                        site_noise(self.seed, id, 0),
-                        site_noise(self.seed, id, 1),
-                        site_noise(self.seed, id, 2),
-                    );
-                    let pos = (site + j * self.jitter * p.spacing)
-                        .clamp(p.box_min + margin, p.box_max - margin);
-                    out.push(InitialParticle { pos, vel });
-                }
-            }
-        }
-        p.check_count(out.len())
-            .map_err(|source| SceneError::Params {
-                scene: self.name.clone(),
-                source,
-            })?;
+        let out = self
+            .fill(max)
+            .map_err(|found| too_many(estimate.max(found as u64)))?;
+        p.check_count(out.len()).map_err(params)?;
         Ok(out)
     }
 
@@ -344,7 +321,7 @@ impl Scene {
     pub fn derive(&self, particles: &[InitialParticle]) -> Result<Derived, SceneError> {
         let v0 = particles.iter().map(|q| q.vel.length()).fold(0.0, f32::max);
         self.params.derive(v0).map_err(|source| SceneError::Params {
-            scene: self.name.clone(),
+            scene: self.short_name(),
             source,
         })
     }
@@ -386,6 +363,11 @@ impl Scene {
         tops.fold(0.0, f32::max)
     }
 }
+
+#[cfg(test)]
+mod input_tests;
+#[cfg(test)]
+mod mutation_tests;
 
 #[cfg(test)]
 mod tests {

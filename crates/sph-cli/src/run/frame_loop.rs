@@ -88,7 +88,8 @@ impl<'a> FrameLoop<'a> {
         let rec = Recorded {
             written: 0,
             write_busy: Duration::ZERO,
-            frame_log: Vec::with_capacity(set.args.frames as usize + 1),
+            // Grown as frames come: a large --frames reserves nothing up front.
+            frame_log: Vec::with_capacity((set.args.frames as usize + 1).min(1024)),
             sim: Duration::ZERO,
             io: Duration::ZERO,
             mesh: Duration::ZERO,

@@ -17,9 +17,10 @@ use anyhow::{ensure, Context, Result};
 use clap::{Args, ValueEnum};
 use frame_loop::{FrameLoop, Setting};
 pub use interrupt::Interrupted;
+use sph_core::params::FrameSteps;
 use sph_core::scene::Scene;
 use sph_core::surface::SurfaceParams;
-use sph_core::Formulation;
+use sph_core::{Derived, Formulation};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use summary::{Outcome, Summary};
@@ -99,7 +100,21 @@ pub fn load_scene(
     formulation: Option<FormulationArg>,
     dt: Option<f32>,
 ) -> Result<Scene> {
+    load_scene_derived(name, particles, formulation, dt).map(|(scene, _)| scene)
+}
+
+/// [`load_scene`], with the values derived for its particles (the time step among them).
+/// Its warnings (overlapping shapes) go to stderr.
+pub fn load_scene_derived(
+    name: &str,
+    particles: Option<usize>,
+    formulation: Option<FormulationArg>,
+    dt: Option<f32>,
+) -> Result<(Scene, Derived)> {
     let mut scene = Scene::load(name).with_context(|| format!("cannot load scene '{name}'"))?;
+    for w in scene.warnings() {
+        eprintln!("warning: scene '{}': {w}", scene.name);
+    }
     if let Some(n) = particles {
         ensure!(n > 0, "--particles must be at least 1");
         scene = scene.with_particles(n);
@@ -111,13 +126,19 @@ pub fn load_scene(
         scene.params.dt = Some(dt);
     }
     // Scene::particles checks the parameters too (a bad dt may be refused there already).
-    let invalid = || match dt {
-        Some(dt) => format!("scene '{name}' with --dt {dt} is not valid"),
-        None => format!("scene '{name}' is not valid"),
+    let invalid = || {
+        let mut flags = String::new();
+        if let Some(n) = particles {
+            flags += &format!(" with --particles {n}");
+        }
+        if let Some(dt) = dt {
+            flags += &format!(" with --dt {dt:?}");
+        }
+        format!("scene '{name}'{flags} is not valid")
     };
     let initial = scene.particles().with_context(invalid)?;
-    scene.derive(&initial).with_context(invalid)?;
-    Ok(scene)
+    let derived = scene.derive(&initial).with_context(invalid)?;
+    Ok((scene, derived))
 }
 
 /// How the run's frames fall on the solver's steps.
@@ -132,14 +153,23 @@ struct Plan {
 }
 
 impl Plan {
-    fn new(args: &RunArgs, dt: f32) -> Self {
-        let steps_per_frame = ((1.0 / args.fps) / dt as f64).round().max(1.0) as u64;
-        Self {
+    /// Every count bounded ([`FrameSteps`]), before a folder is touched.
+    fn new(args: &RunArgs, dt: f32) -> Result<Self> {
+        let FrameSteps {
+            steps_per_frame,
+            total_steps,
+        } = FrameSteps::new(args.fps, dt, args.frames).with_context(|| {
+            format!(
+                "--frames {} at --fps {:?} cannot be run with dt {dt:e} s",
+                args.frames, args.fps
+            )
+        })?;
+        Ok(Self {
             dt,
             steps_per_frame,
             frame_interval: steps_per_frame as f64 * dt as f64,
-            total_steps: steps_per_frame * args.frames as u64,
-        }
+            total_steps,
+        })
     }
 }
 
@@ -266,7 +296,10 @@ pub fn run(args: RunArgs) -> Result<()> {
         "--fps must be a positive number, got {}",
         args.fps
     );
-    let scene = load_scene(&args.scene, args.particles, args.formulation, args.dt)?;
+    let (scene, derived) =
+        load_scene_derived(&args.scene, args.particles, args.formulation, args.dt)?;
+    // Every count of the frames bounded before the folder is touched.
+    Plan::new(&args, derived.dt)?;
     let surface = args.surface.params()?;
     let out = args
         .out
@@ -275,7 +308,8 @@ pub fn run(args: RunArgs) -> Result<()> {
     output::prepare(&out)?;
     let mut solver = backend::create(args.backend, &scene)
         .with_context(|| format!("cannot start the {} backend", args.backend.name()))?;
-    let plan = Plan::new(&args, solver.derived().dt);
+    // The solver's own dt (the same derivation, for the same particles) sets the frames.
+    let plan = Plan::new(&args, solver.derived().dt)?;
     print_plan(&args, &scene, solver.as_ref(), &plan, &out, &surface);
     let pngs = png_frames(&args, solver.as_ref(), &surface)?;
     std::io::stdout().flush().ok();
