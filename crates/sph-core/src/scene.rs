@@ -6,6 +6,13 @@
 //! `original` (the original program's slab and two balls, with correct physics).
 //! `sph scenes --show NAME` prints one, to copy and edit.
 //!
+//! A file holds at most [`MAX_SCENE_BYTES`], a name at most [`MAX_NAME_BYTES`]; a vector is
+//! exactly three numbers. A block must lie inside the box (it is refused otherwise); a sphere
+//! may reach past it and is cut, with a warning ([`Scene::warnings`]), as are shapes that
+//! overlap (their common part is filled once, with the first one's velocity). The particle
+//! count is estimated from the shapes and checked against `max_particles` before any particle
+//! is built.
+//!
 //! ```toml
 //! name = "my_tank"
 //! jitter = 0.02         # ± fraction of the spacing, seeded (0 gives a perfect lattice)

@@ -49,9 +49,11 @@ pub struct RunArgs {
     #[arg(default_value = "dam_break")]
     pub scene: String,
     /// Frames to simulate after the initial state; frame 0 (the initial state) is written too.
+    /// At most 1 000 000, and 10^10 steps in all.
     #[arg(long, default_value_t = 60)]
     pub frames: u32,
-    /// Frames per simulated second: each frame advances round((1/fps)/dt) steps.
+    /// Frames per simulated second: each frame advances round((1/fps)/dt) steps, at most
+    /// 10 000 000.
     #[arg(long, default_value_t = 60.0)]
     pub fps: f64,
     /// Output folder [default: output/SCENE, SCENE the scene's name].
@@ -61,7 +63,7 @@ pub struct RunArgs {
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: BackendKind,
     /// Time step in seconds, instead of the one chosen from the stability limits (a step past
-    /// those limits is refused).
+    /// those limits, or below 1e-9 s, is refused).
     #[arg(long)]
     pub dt: Option<f32>,
     /// Rescale the scene's spacing (and h) to hold about this many particles.
