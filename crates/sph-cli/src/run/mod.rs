@@ -17,9 +17,10 @@ use crate::png::{PngFrames, PngView};
 use anyhow::{ensure, Context, Result};
 use clap::{Args, ValueEnum};
 use frame_loop::{FrameLoop, Setting};
+use sph_core::params::FrameSteps;
 use sph_core::scene::Scene;
 use sph_core::surface::SurfaceParams;
-use sph_core::Formulation;
+use sph_core::{Derived, Formulation};
 use std::path::{Path, PathBuf};
 use summary::{Outcome, Summary};
 
@@ -47,9 +48,11 @@ pub struct RunArgs {
     #[arg(default_value = "dam_break")]
     pub scene: String,
     /// Frames to simulate after the initial state; frame 0 (the initial state) is written too.
+    /// At most 1 000 000, and 10^10 steps in all.
     #[arg(long, default_value_t = 60)]
     pub frames: u32,
-    /// Frames per simulated second: each frame advances round((1/fps)/dt) steps.
+    /// Frames per simulated second: each frame advances round((1/fps)/dt) steps, at most
+    /// 10 000 000.
     #[arg(long, default_value_t = 60.0)]
     pub fps: f64,
     /// Output folder [default: output/SCENE, SCENE the scene's name]. A run locks it: a second
@@ -64,7 +67,7 @@ pub struct RunArgs {
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: BackendKind,
     /// Time step in seconds, instead of the one chosen from the stability limits (a step past
-    /// those limits is refused).
+    /// those limits, or below 1e-9 s, is refused).
     #[arg(long)]
     pub dt: Option<f32>,
     /// Rescale the scene's spacing (and h) to hold about this many particles.
@@ -103,7 +106,21 @@ pub fn load_scene(
     formulation: Option<FormulationArg>,
     dt: Option<f32>,
 ) -> Result<Scene> {
+    load_scene_derived(name, particles, formulation, dt).map(|(scene, _)| scene)
+}
+
+/// [`load_scene`], with the values derived for its particles (the time step among them).
+/// Its warnings (overlapping shapes) go to stderr.
+pub fn load_scene_derived(
+    name: &str,
+    particles: Option<usize>,
+    formulation: Option<FormulationArg>,
+    dt: Option<f32>,
+) -> Result<(Scene, Derived)> {
     let mut scene = Scene::load(name).with_context(|| format!("cannot load scene '{name}'"))?;
+    for w in scene.warnings() {
+        eprintln!("warning: scene '{}': {w}", scene.name);
+    }
     if let Some(n) = particles {
         ensure!(n > 0, "--particles must be at least 1");
         scene = scene.with_particles(n);
@@ -115,13 +132,19 @@ pub fn load_scene(
         scene.params.dt = Some(dt);
     }
     // Scene::particles checks the parameters too (a bad dt may be refused there already).
-    let invalid = || match dt {
-        Some(dt) => format!("scene '{name}' with --dt {dt} is not valid"),
-        None => format!("scene '{name}' is not valid"),
+    let invalid = || {
+        let mut flags = String::new();
+        if let Some(n) = particles {
+            flags += &format!(" with --particles {n}");
+        }
+        if let Some(dt) = dt {
+            flags += &format!(" with --dt {dt:?}");
+        }
+        format!("scene '{name}'{flags} is not valid")
     };
     let initial = scene.particles().with_context(invalid)?;
-    scene.derive(&initial).with_context(invalid)?;
-    Ok(scene)
+    let derived = scene.derive(&initial).with_context(invalid)?;
+    Ok((scene, derived))
 }
 
 /// How the run's frames fall on the solver's steps.
@@ -136,14 +159,23 @@ struct Plan {
 }
 
 impl Plan {
-    fn new(args: &RunArgs, dt: f32) -> Self {
-        let steps_per_frame = ((1.0 / args.fps) / dt as f64).round().max(1.0) as u64;
-        Self {
+    /// Every count bounded ([`FrameSteps`]), before a folder is touched.
+    fn new(args: &RunArgs, dt: f32) -> Result<Self> {
+        let FrameSteps {
+            steps_per_frame,
+            total_steps,
+        } = FrameSteps::new(args.fps, dt, args.frames).with_context(|| {
+            format!(
+                "--frames {} at --fps {:?} cannot be run with dt {dt:e} s",
+                args.frames, args.fps
+            )
+        })?;
+        Ok(Self {
             dt,
             steps_per_frame,
             frame_interval: steps_per_frame as f64 * dt as f64,
-            total_steps: steps_per_frame * args.frames as u64,
-        }
+            total_steps,
+        })
     }
 }
 
@@ -264,7 +296,10 @@ pub fn run(args: RunArgs) -> Result<()> {
         "--fps must be a positive number, got {}",
         args.fps
     );
-    let scene = load_scene(&args.scene, args.particles, args.formulation, args.dt)?;
+    let (scene, derived) =
+        load_scene_derived(&args.scene, args.particles, args.formulation, args.dt)?;
+    // Every count of the frames bounded before the folder is touched.
+    Plan::new(&args, derived.dt)?;
     let surface = args.surface.params()?;
     let out = args
         .out
@@ -274,7 +309,8 @@ pub fn run(args: RunArgs) -> Result<()> {
     let _lock = output::prepare(&out)?;
     let mut solver = backend::create(args.backend, &scene)
         .with_context(|| format!("cannot start the {} backend", args.backend.name()))?;
-    let plan = Plan::new(&args, solver.derived().dt);
+    // The solver's own dt (the same derivation, for the same particles) sets the frames.
+    let plan = Plan::new(&args, solver.derived().dt)?;
     print_plan(&args, &scene, solver.as_ref(), &plan, &out, &surface);
     let pngs = png_frames(&args, solver.as_ref(), &surface)?;
     // Every check has passed and the solver runs: the earlier run's files go now, so that
