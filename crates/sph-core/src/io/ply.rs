@@ -79,6 +79,17 @@ pub enum PlyError {
         /// Instances declared in the header.
         count: u64,
     },
+    /// Bytes after the last element the header declares: its count (or an earlier one) is
+    /// smaller than the body, or data was appended.
+    #[error("{bytes} bytes follow the end of the last element, {element} (the header declares {count}): a count smaller than the body, or trailing data")]
+    TrailingData {
+        /// The last element's name.
+        element: String,
+        /// Its instances, as the header declares.
+        count: u64,
+        /// Bytes after it.
+        bytes: u64,
+    },
     /// A value that cannot be parsed or does not fit its type.
     #[error("{element} {index}, property `{property}`: {message}")]
     BadValue {
@@ -373,9 +384,10 @@ impl VertexLayout {
         Ok(Self { slots, seen })
     }
 
-    /// Empty arrays for `n` particles: those of the properties the element has.
+    /// Empty arrays for `n` particles: those of the properties the element has. The header's
+    /// count reserves a little only: the arrays grow with what the body really holds.
     fn arrays(&self, n: u64, comments: Vec<String>) -> PlyParticles {
-        let cap = n.min(1 << 20) as usize;
+        let cap = n.min(1 << 10) as usize;
         PlyParticles {
             pos: Vec::with_capacity(cap),
             vel: self.seen[3].then(|| Vec::with_capacity(cap)),
@@ -455,35 +467,32 @@ fn read_vertices<R: BufRead>(
     Ok(())
 }
 
-/// The spacing in the [`RUN_ELEMENT`] element among `after` (the elements after `vertex`,
-/// read past up to it); `None` where there is no such element or no positive, finite value.
+/// The spacing in `run` (the [`RUN_ELEMENT`] element), its other instances read past;
+/// `None` where it has no `spacing` or no positive, finite value.
 fn read_run_spacing<R: BufRead>(
     body: &mut BodyReader<R>,
-    after: &[Element],
+    run: &Element,
 ) -> Result<Option<f32>, PlyError> {
-    let Some(at) = after.iter().position(|e| e.name == RUN_ELEMENT) else {
-        return Ok(None);
-    };
-    for el in &after[..at] {
-        body.skip(el)?;
-    }
-    let run = &after[at];
-    let Some(k) = run.props.iter().position(|p| p.name == "spacing") else {
-        return Ok(None);
-    };
+    let k = run.props.iter().position(|p| p.name == "spacing");
     let mut value = None;
     if run.count > 0 {
         body.instance(run, 0, |j, v| {
-            if j == k {
+            if Some(j) == k {
                 value = Some(v as f32);
             }
             Ok(())
         })?;
     }
+    let rest = Element {
+        count: run.count.saturating_sub(1),
+        ..run.clone()
+    };
+    body.skip(&rest)?;
     Ok(value.filter(|s| spacing::plausible(*s)))
 }
 
 /// Reads particles from a PLY stream (see the module documentation for what is accepted).
+/// Every element is read to its end and nothing may follow the last one.
 pub fn read_particles<R: BufRead>(mut r: R) -> Result<PlyParticles, PlyError> {
     let header = read_header(&mut r)?;
     let vi = header
@@ -495,14 +504,18 @@ pub fn read_particles<R: BufRead>(mut r: R) -> Result<PlyParticles, PlyError> {
     let layout = VertexLayout::of(vertex)?;
     let mut out = layout.arrays(vertex.count, header.comments);
     let mut body = BodyReader::new(r, header.format);
-    for el in &header.elements[..vi] {
-        body.skip(el)?;
+    let mut run_spacing = None;
+    for (i, el) in header.elements.iter().enumerate() {
+        if i == vi {
+            read_vertices(&mut body, vertex, &layout, &mut out)?;
+        } else if i > vi && el.name == RUN_ELEMENT {
+            run_spacing = read_run_spacing(&mut body, el)?;
+        } else {
+            body.skip(el)?;
+        }
     }
-    read_vertices(&mut body, vertex, &layout, &mut out)?;
-    out.spacing = match read_run_spacing(&mut body, &header.elements[vi + 1..])? {
-        Some(s) => Some(s),
-        None => spacing::from_comments(&out.comments),
-    };
+    body.finish(header.elements.last().expect("the vertex element at least"))?;
+    out.spacing = run_spacing.or_else(|| spacing::from_comments(&out.comments));
     Ok(out)
 }
 

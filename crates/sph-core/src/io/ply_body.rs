@@ -1,5 +1,10 @@
 //! The body of a PLY file: one element instance at a time, ascii or binary little-endian,
 //! each scalar property's value handed to a sink (list properties are read past).
+//!
+//! No loop runs longer than the file: a binary element of fixed size is passed over as one
+//! run of bytes (O(1) for instances of no size, whatever their count), and every other
+//! instance consumes at least one byte (a line, a list's count). [`BodyReader::finish`]
+//! refuses what follows the last element, so a count smaller than its body is an error too.
 
 use super::ply::PlyError;
 use super::ply_header::{Element, Format, PropKind, Property, Scalar};
@@ -47,6 +52,14 @@ impl At<'_> {
     }
 }
 
+/// Bytes per instance of `el` where all its properties are scalars; `None` with a list.
+fn fixed_size(el: &Element) -> Option<u64> {
+    el.props.iter().try_fold(0u64, |sum, p| match p.kind {
+        PropKind::Scalar(t) => Some(sum + t.size() as u64),
+        PropKind::List { .. } => None,
+    })
+}
+
 impl<R: BufRead> BodyReader<R> {
     pub(super) fn new(r: R, format: Format) -> Self {
         Self {
@@ -74,8 +87,55 @@ impl<R: BufRead> BodyReader<R> {
 
     /// Reads every instance of `el`, keeping none of it.
     pub(super) fn skip(&mut self, el: &Element) -> Result<(), PlyError> {
+        if let (Format::BinaryLe, Some(size)) = (self.format, fixed_size(el)) {
+            return self.skip_bytes(el, size);
+        }
+        // Each instance consumes a byte at least (a line, a list's count), so this loop ends
+        // with the file whatever the header's count.
         for index in 0..el.count {
             self.instance(el, index, |_, _| Ok(()))?;
+        }
+        Ok(())
+    }
+
+    /// Passes over `el`'s instances of `size` bytes each as one run of bytes: the work is
+    /// what the file holds, not the header's count.
+    fn skip_bytes(&mut self, el: &Element, size: u64) -> Result<(), PlyError> {
+        if size == 0 {
+            return Ok(());
+        }
+        let total = el.count.saturating_mul(size);
+        let got = io::copy(&mut (&mut self.r).take(total), &mut io::sink())?;
+        if got < total {
+            return Err(At {
+                el,
+                index: got / size,
+            }
+            .truncated());
+        }
+        Ok(())
+    }
+
+    /// Checks that nothing but (in ascii) white space follows the last element, `last`:
+    /// bytes past it mean a header count smaller than its body, or data appended.
+    pub(super) fn finish(&mut self, last: &Element) -> Result<(), PlyError> {
+        let (mut bytes, mut blank) = (0u64, true);
+        loop {
+            let buf = self.r.fill_buf()?;
+            if buf.is_empty() {
+                break;
+            }
+            blank &= buf.iter().all(u8::is_ascii_whitespace);
+            let n = buf.len();
+            bytes += n as u64;
+            self.r.consume(n);
+        }
+        if bytes > 0 && (self.format == Format::BinaryLe || !blank) {
+            return Err(PlyError::TrailingData {
+                element: last.name.clone(),
+                count: last.count,
+                bytes,
+            });
         }
         Ok(())
     }

@@ -11,11 +11,17 @@
 //! [`read_vtk_particles`] reads such files back: binary POLYDATA or UNSTRUCTURED_GRID with
 //! `POINTS` as float or double, the point data above and the field `spacing` where present,
 //! other sections and fields skipped.
+//!
+//! The counts of a file are not trusted: a section's data is read in growing chunks, so what
+//! the reader holds is what the file holds, whatever the count says (a count whose bytes
+//! overflow is refused before any read); `POINT_DATA` must give the `POINTS` count; and a line
+//! where a section keyword should stand that is binary or overlong (data past its count) is
+//! refused with the line's number.
 
 use super::atomic::{atomic_write, WriteError};
 use super::ply::{ParticleFields, PlyParticles};
 use glam::Vec3;
-use std::io::{self, BufRead, Write};
+use std::io::{self, BufRead, Read, Write};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -32,9 +38,19 @@ pub enum VtkError {
     #[error("line {line}: {message}")]
     Format { line: usize, message: String },
     /// The file ends inside a section.
-    #[error("the file ends inside the {0} data (truncated?)")]
-    Truncated(String),
+    #[error("the file ends inside the {section} data: {expected} bytes expected, {found} there (truncated, or a count larger than the data?)")]
+    Truncated {
+        /// The section or array.
+        section: String,
+        /// Bytes its counts give.
+        expected: u64,
+        /// Bytes the file still held.
+        found: u64,
+    },
 }
+
+/// Section lines are cut at this length: a longer one is data, not a section line.
+const LINE_MAX: u64 = 4096;
 
 /// The legacy format's title line holds at most 256 characters.
 const TITLE_MAX: usize = 255;
@@ -115,14 +131,21 @@ struct Lines<R> {
 }
 
 impl<R: BufRead> Lines<R> {
-    /// The next non-empty line, trimmed; `None` at the end of the file.
+    /// The next non-empty line, trimmed; `None` at the end of the file. A line of more than
+    /// [`LINE_MAX`] bytes or not UTF-8 is refused: it is data where a keyword should be.
     fn next(&mut self) -> Result<Option<String>, VtkError> {
         loop {
-            let mut s = String::new();
-            if self.r.read_line(&mut s)? == 0 {
+            let mut b = Vec::new();
+            if self.r.by_ref().take(LINE_MAX).read_until(b'\n', &mut b)? == 0 {
                 return Ok(None);
             }
             self.line += 1;
+            let long = b.last() != Some(&b'\n') && b.len() as u64 >= LINE_MAX;
+            let Some(s) = String::from_utf8(b).ok().filter(|_| !long) else {
+                return Err(self.err(
+                    "binary data where a section line should be (a count smaller than its data, or data appended?)",
+                ));
+            };
             let t = s.trim();
             if !t.is_empty() {
                 return Ok(Some(t.to_owned()));
@@ -137,17 +160,28 @@ impl<R: BufRead> Lines<R> {
         }
     }
 
-    fn bytes(&mut self, len: usize, what: &str) -> Result<Vec<u8>, VtkError> {
-        let mut buf = vec![0u8; len];
-        self.r.read_exact(&mut buf).map_err(|e| match e.kind() {
-            io::ErrorKind::UnexpectedEof => VtkError::Truncated(what.to_owned()),
-            _ => VtkError::Io(e),
+    /// `count` items of `size` bytes, read in growing chunks: the buffer holds what the file
+    /// holds, never what a count claims beyond it.
+    fn bytes(&mut self, count: u64, size: u64, what: &str) -> Result<Vec<u8>, VtkError> {
+        let len = count.checked_mul(size).ok_or_else(|| {
+            self.err(format!(
+                "{what}: {count} values of {size} bytes are more than any file holds"
+            ))
         })?;
+        let mut buf = Vec::new();
+        self.r.by_ref().take(len).read_to_end(&mut buf)?;
+        if (buf.len() as u64) < len {
+            return Err(VtkError::Truncated {
+                section: what.to_owned(),
+                expected: len,
+                found: buf.len() as u64,
+            });
+        }
         Ok(buf)
     }
 
     /// `count` big-endian values of the VTK type `ty`, as f64.
-    fn values(&mut self, ty: &str, count: usize, what: &str) -> Result<Vec<f64>, VtkError> {
+    fn values(&mut self, ty: &str, count: u64, what: &str) -> Result<Vec<f64>, VtkError> {
         let size = match ty {
             "float" | "int" | "unsigned_int" => 4,
             "double" | "long" | "unsigned_long" | "vtktypeint64" => 8,
@@ -155,7 +189,7 @@ impl<R: BufRead> Lines<R> {
             "char" | "unsigned_char" | "bit" => 1,
             _ => return Err(self.err(format!("unknown data type `{ty}`"))),
         };
-        let b = self.bytes(count * size, what)?;
+        let b = self.bytes(count, size as u64, what)?;
         Ok(b.chunks_exact(size)
             .map(|c| match (ty, size) {
                 ("float", _) => f32::from_be_bytes(c.try_into().unwrap()) as f64,
@@ -173,25 +207,38 @@ impl<R: BufRead> Lines<R> {
     }
 }
 
-fn number(l: &Lines<impl BufRead>, s: Option<&str>, what: &str) -> Result<usize, VtkError> {
+fn number(l: &Lines<impl BufRead>, s: Option<&str>, what: &str) -> Result<u64, VtkError> {
     s.and_then(|s| s.parse().ok())
         .ok_or_else(|| l.err(format!("expected {what}")))
 }
 
+/// The product of `factors`, refused where it overflows (no file holds that many values).
+fn product(l: &Lines<impl BufRead>, factors: &[u64], what: &str) -> Result<u64, VtkError> {
+    factors
+        .iter()
+        .try_fold(1u64, |p, &f| p.checked_mul(f))
+        .ok_or_else(|| {
+            l.err(format!(
+                "{what}: {factors:?} values are more than any file holds"
+            ))
+        })
+}
+
 /// Reads the `arrays` arrays of a `FIELD` section (each `name components tuples type`, then
 /// its values); returns the value of a one-value array `spacing`, the others read past.
-fn read_field(l: &mut Lines<impl BufRead>, arrays: usize) -> Result<Option<f32>, VtkError> {
+fn read_field(l: &mut Lines<impl BufRead>, arrays: u64) -> Result<Option<f32>, VtkError> {
     let mut spacing = None;
     for _ in 0..arrays {
+        // Each array takes a line at least: this loop ends with the file.
         let line = l
             .next()?
-            .ok_or_else(|| VtkError::Truncated("FIELD".into()))?;
+            .ok_or_else(|| l.err("the file ends inside a FIELD section"))?;
         let mut it = line.split_whitespace();
         let name = it.next().unwrap_or_default().to_owned();
         let comps = number(l, it.next(), "the field array's component count")?;
         let tuples = number(l, it.next(), "the field array's tuple count")?;
         let ty = it.next().unwrap_or("float").to_owned();
-        let v = l.values(&ty, comps * tuples, &name)?;
+        let v = l.values(&ty, product(l, &[comps, tuples], &name)?, &name)?;
         if name == "spacing" && v.len() == 1 {
             spacing = Some(v[0] as f32).filter(|s| super::spacing::plausible(*s));
         }
@@ -226,7 +273,7 @@ fn vectors(v: &[f64]) -> Vec<Vec3> {
 struct Sections {
     out: PlyParticles,
     /// The point count, once `POINTS` is read.
-    points: Option<usize>,
+    points: Option<u64>,
 }
 
 impl Sections {
@@ -243,21 +290,30 @@ impl Sections {
             "POINTS" => {
                 let n = number(l, it.next(), "the point count")?;
                 let ty = it.next().unwrap_or("float").to_owned();
-                self.out.pos = vectors(&l.values(&ty, 3 * n, "POINTS")?);
+                self.out.pos = vectors(&l.values(&ty, product(l, &[3, n], "POINTS")?, "POINTS")?);
                 self.points = Some(n);
             }
             "VERTICES" | "LINES" | "POLYGONS" | "TRIANGLE_STRIPS" | "CELLS" => {
                 let _cells = number(l, it.next(), "the cell count")?;
                 let size = number(l, it.next(), "the cell list size")?;
-                l.bytes(4 * size, &key)?;
+                l.bytes(size, 4, &key)?;
             }
             "CELL_TYPES" => {
                 let n = number(l, it.next(), "the cell count")?;
-                l.bytes(4 * n, &key)?;
+                l.bytes(n, 4, &key)?;
             }
-            "POINT_DATA" | "CELL_DATA" => {
+            "POINT_DATA" => {
+                let n = number(l, it.next(), "the count")?;
+                if self.points.is_some_and(|p| p != n) {
+                    return Err(l.err(format!(
+                        "POINT_DATA {n} disagrees with POINTS {}",
+                        self.points.unwrap_or_default()
+                    )));
+                }
+            }
+            "CELL_DATA" => {
                 number(l, it.next(), "the count")?;
-                return Ok(key == "POINT_DATA");
+                return Ok(false);
             }
             "VECTORS" | "NORMALS" | "SCALARS" => self.attribute(l, &key, it)?,
             "FIELD" => {
@@ -269,7 +325,10 @@ impl Sections {
                     self.out.spacing = self.out.spacing.or(spacing);
                 }
             }
-            _ => return Err(l.err(format!("unknown section `{key}`"))),
+            _ => {
+                let key: String = key.chars().take(40).collect();
+                return Err(l.err(format!("unknown section `{key}`")));
+            }
         }
         Ok(true)
     }
@@ -299,7 +358,7 @@ impl Sections {
         } else {
             3
         };
-        let v = l.values(&ty, comps * n, &name)?;
+        let v = l.values(&ty, product(l, &[comps, n], &name)?, &name)?;
         let out = &mut self.out;
         match (name.as_str(), comps) {
             ("velocity", 3) => out.vel = Some(vectors(&v)),
@@ -435,7 +494,7 @@ mod tests {
         let mut buf = Vec::new();
         write_vtk_particles(&mut buf, &f, &[]).unwrap();
         let e = read_vtk_particles(&buf[..buf.len() / 2]).unwrap_err();
-        assert!(matches!(e, VtkError::Truncated(_)), "{e}");
+        assert!(matches!(e, VtkError::Truncated { .. }), "{e}");
         let e = read_vtk_particles(&b"ply\nformat ascii 1.0\n"[..]).unwrap_err();
         assert!(e.to_string().contains("not a legacy VTK file"), "{e}");
         let ascii = b"# vtk DataFile Version 3.0\nt\nASCII\nDATASET POLYDATA\n";

@@ -1,0 +1,201 @@
+//! The readers against files whose header numbers lie (issue 12, item 3): each example of
+//! the issue, as a file on disk read through the file readers, gives a typed error that names
+//! the file, the element or section and the numbers, without allocating what the header
+//! claims and without a loop as long as its count.
+
+use sph_core::io::{
+    read_particles, read_particles_file, read_vtk_particles, read_vtk_particles_file, PlyError,
+    VtkError,
+};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// A fresh folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("sph-hostile-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The 90-byte-ish VTK of the issue: a header, then `POINTS <count> float` and 4 bytes.
+fn vtk_with_points(count: &str) -> Vec<u8> {
+    let mut v = format!(
+        "# vtk DataFile Version 3.0\nhostile\nBINARY\nDATASET POLYDATA\nPOINTS {count} float\n"
+    )
+    .into_bytes();
+    v.extend_from_slice(&1f32.to_be_bytes());
+    v
+}
+
+#[test]
+fn a_vtk_point_count_larger_than_the_file_is_truncation_not_an_allocation() {
+    let dir = scratch("vtk-points");
+    let path = dir.join("big.vtk");
+    std::fs::write(&path, vtk_with_points("4294967295")).unwrap();
+    assert!(std::fs::metadata(&path).unwrap().len() < 100);
+    let e = read_vtk_particles_file(&path).unwrap_err();
+    let VtkError::InFile { error, .. } = &e else {
+        panic!("{e}")
+    };
+    assert!(
+        matches!(
+            **error,
+            VtkError::Truncated { ref section, expected: 51_539_607_540, found: 4 } if section == "POINTS"
+        ),
+        "{e}"
+    );
+    let text = e.to_string();
+    assert!(
+        text.starts_with(&path.display().to_string())
+            && text.contains("POINTS data: 51539607540 bytes expected, 4 there"),
+        "{text}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_vtk_point_count_whose_bytes_overflow_is_refused_before_reading() {
+    let e = read_vtk_particles(&vtk_with_points("18446744073709551615")[..]).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "line 5: POINTS: [3, 18446744073709551615] values are more than any file holds"
+    );
+    // A count that is not a number at all (one past u64) is named as such.
+    let e = read_vtk_particles(&vtk_with_points("18446744073709551616")[..]).unwrap_err();
+    assert_eq!(e.to_string(), "line 5: expected the point count");
+}
+
+#[test]
+fn vtk_point_data_must_give_the_points_count_and_data_past_a_count_is_refused() {
+    let mut v = vtk_with_points("1");
+    v.extend_from_slice(&[0; 8]);
+    v.extend_from_slice(b"\nPOINT_DATA 2\n");
+    let e = read_vtk_particles(&v[..]).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "line 7: POINT_DATA 2 disagrees with POINTS 1"
+    );
+    // POINTS 1 with the data of two points: the second point's bytes stand where the next
+    // section line should.
+    let mut v = vtk_with_points("1");
+    v.extend_from_slice(&[0; 8]);
+    v.extend_from_slice(&[0xff; 12]);
+    v.extend_from_slice(b"\nPOINT_DATA 1\n");
+    let e = read_vtk_particles(&v[..]).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("line 6: binary data where a section line should be"),
+        "{e}"
+    );
+}
+
+fn ply(format: &str, header: &str, body: &[u8]) -> Vec<u8> {
+    let mut v = format!("ply\nformat {format} 1.0\n{header}end_header\n").into_bytes();
+    v.extend_from_slice(body);
+    v
+}
+
+const XYZ: &str = "property float x\nproperty float y\nproperty float z\n";
+
+fn floats(values: &[f32]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+#[test]
+fn a_ply_element_of_no_size_and_huge_count_is_passed_over_at_once() {
+    let header = format!("element nothing 18446744073709551615\nelement vertex 1\n{XYZ}");
+    let bytes = ply("binary_little_endian", &header, &floats(&[1.0, 2.0, 3.0]));
+    let start = Instant::now();
+    let p = read_particles(&bytes[..]).unwrap();
+    assert!(
+        start.elapsed() < Duration::from_secs(1),
+        "{:?}",
+        start.elapsed()
+    );
+    assert_eq!(p.pos, [glam::Vec3::new(1.0, 2.0, 3.0)]);
+    // Elements of some size and a huge count end with the file, whatever their position.
+    let header =
+        format!("element pad 18446744073709551615\nproperty uchar a\nelement vertex 1\n{XYZ}");
+    let e = read_particles(&ply("binary_little_endian", &header, &[0; 12])[..]).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "the file ends in pad 12 of 18446744073709551615 (truncated?)"
+    );
+    // In ascii an instance is a line: the vertex line is not an instance of `nothing`.
+    let header = format!("element nothing 18446744073709551615\nelement vertex 1\n{XYZ}");
+    let e = read_particles(&ply("ascii", &header, b"1 2 3\n")[..]).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "nothing 0: 3 values on the line, the header declares 0"
+    );
+}
+
+#[test]
+fn a_ply_body_longer_or_shorter_than_its_header_is_refused() {
+    let dir = scratch("ply-body");
+    let header = format!("element vertex 2\n{XYZ}");
+    let two = floats(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    let cases: [(&str, Vec<u8>, &str); 6] = [
+        (
+            "long.ply",
+            ply(
+                "binary_little_endian",
+                "element vertex 1\nproperty float x\nproperty float y\nproperty float z\n",
+                &two,
+            ),
+            "12 bytes follow the end of the last element, vertex (the header declares 1)",
+        ),
+        (
+            "trailing.ply",
+            ply("binary_little_endian", &header, &[&two[..], b"\n"].concat()),
+            "1 bytes follow the end of the last element, vertex (the header declares 2)",
+        ),
+        (
+            "short.ply",
+            ply("binary_little_endian", &header, &two[..20]),
+            "the file ends in vertex 1 of 2 (truncated?)",
+        ),
+        (
+            "long_ascii.ply",
+            ply("ascii", &header, b"1 2 3\n4 5 6\n7 8 9\n"),
+            "6 bytes follow the end of the last element, vertex (the header declares 2)",
+        ),
+        (
+            "short_ascii.ply",
+            ply("ascii", &header, b"1 2 3\n"),
+            "the file ends in vertex 1 of 2 (truncated?)",
+        ),
+        (
+            "trailing_run.ply",
+            ply(
+                "binary_little_endian",
+                &format!("{header}element sph 1\nproperty float spacing\n"),
+                &[&two[..], &floats(&[0.01, 0.02])].concat(),
+            ),
+            "4 bytes follow the end of the last element, sph (the header declares 1)",
+        ),
+    ];
+    for (name, bytes, message) in cases {
+        let path = dir.join(name);
+        std::fs::write(&path, &bytes).unwrap();
+        let e = read_particles_file(&path).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "{}: {message}{}",
+                path.display(),
+                if message.contains("follow") {
+                    ": a count smaller than the body, or trailing data"
+                } else {
+                    ""
+                }
+            )
+        );
+        assert!(matches!(e, PlyError::InFile { .. }));
+    }
+    // White space after an ascii body is no data: still read.
+    let p = read_particles(&ply("ascii", &header, b"1 2 3\n4 5 6\n\n  \r\n")[..]).unwrap();
+    assert_eq!(p.len(), 2);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
