@@ -199,3 +199,19 @@ fn a_ply_body_longer_or_shorter_than_its_header_is_refused() {
     assert_eq!(p.len(), 2);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn an_obj_line_that_is_not_text_is_named_by_its_number() {
+    let dir = scratch("obj");
+    let path = dir.join("binary.obj");
+    std::fs::write(&path, b"v 0 0 0\nv 1 0 0\n\xff\xfe\x00\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let e = sph_core::io::read_obj_file(&path).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!("{}: line 3: not UTF-8 text", path.display())
+    );
+    // CRLF line ends are still read as line ends.
+    let m = sph_core::io::read_obj(&b"v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 3\r\n"[..]).unwrap();
+    assert_eq!(m.indices, [[0, 1, 2]]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

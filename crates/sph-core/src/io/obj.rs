@@ -116,10 +116,10 @@ pub fn read_obj<R: BufRead>(r: R) -> Result<Mesh, ObjError> {
     let mut mesh = Mesh::default();
     let mut vn: Vec<Vec3> = Vec::new();
     let mut normal_of: Vec<Option<usize>> = Vec::new();
-    for (no, text) in r.lines().enumerate() {
-        let text = text?;
+    for (no, text) in r.split(b'\n').enumerate() {
         let line = no + 1;
         let bad = |message: String| ObjError::Line { line, message };
+        let text = String::from_utf8(text?).map_err(|_| bad("not UTF-8 text".into()))?;
         let mut words = text.split_whitespace();
         let Some(tag) = words.next() else { continue };
         let mut floats = |n: usize| -> Result<Vec3, ObjError> {
