@@ -29,9 +29,9 @@ use std::time::{Duration, Instant};
 
 /// A reader may hold this many bytes per input byte (an ascii `1 2 3` line of 6 bytes gives
 /// 12 bytes of position, and vectors double as they grow) …
-const ALLOC_FACTOR: usize = 48;
+const ALLOC_FACTOR: usize = 8;
 /// … plus this much whatever the input (buffers reserved up front, error messages).
-const ALLOC_SLACK: usize = 256 << 10;
+const ALLOC_SLACK: usize = 32 << 10;
 
 /// Longest a case may take (a slow debug build on a busy machine included).
 const CASE_TIME: Duration = Duration::from_secs(2);
@@ -212,7 +212,13 @@ fn ply_seeds() -> Vec<Vec<u8>> {
     .into_bytes();
     zero_size.extend([1f32, 2.0, 3.0].iter().flat_map(|v| v.to_le_bytes()));
     let short_count = [&plain[..], &plain[plain.len() - 36..]].concat();
+    // Many short lines: the most particles per byte an ascii file gives.
+    let dense = format!(
+        "ply\nformat ascii 1.0\nelement vertex 3000\n{xyz}end_header\n{}",
+        "0 1 2\n".repeat(3000)
+    );
     vec![
+        dense.into_bytes(),
         plain,
         spaced,
         mesh,
@@ -239,7 +245,11 @@ fn vtk_seeds() -> Vec<Vec<u8>> {
     grid.extend_from_slice(b"POINT_DATA 1\nSCALARS density float 1\nLOOKUP_TABLE default\n");
     grid.extend_from_slice(&[0x44, 0x7a, 0, 0]);
     grid.extend_from_slice(b"\nCELL_DATA 1\n");
-    vec![spaced, huge, grid]
+    let (pos, vel, rho, p) = particles(1000);
+    let f = ParticleFields::new(&pos, &vel, &rho, &p, None).unwrap();
+    let mut big = Vec::new();
+    write_vtk_particles(&mut big, &f, &[]).unwrap();
+    vec![spaced, huge, grid, big]
 }
 
 fn obj_seeds() -> Vec<Vec<u8>> {
@@ -247,13 +257,22 @@ fn obj_seeds() -> Vec<Vec<u8>> {
     write_obj(&mut written, &tetrahedron(), &["seed"]).unwrap();
     let other = b"# other tools\no thing\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\n\
         vn 0 0 1\ng g\ns off\nusemtl m\nf 1/1/1 2/1/1 3/1/1 4/1/1\nf -4 -3 -2\nf 1//1 3//1 4//1\n";
-    vec![written, other.to_vec()]
+    // Many short lines and a polygon of many corners: the most data per byte an OBJ gives.
+    let dense = format!(
+        "{}f {}\n{}",
+        "v 0 0 0\nvn 0 0 1\n".repeat(1000),
+        "1//1 ".repeat(1000),
+        "f 1 1 1\n".repeat(1000)
+    );
+    vec![written, other.to_vec(), dense.into_bytes()]
 }
 
 fn xyz_seeds() -> Vec<Vec<u8>> {
     let mut b = Vec::new();
     write_xyz(&mut b, &particles(5).0).unwrap();
-    vec![b]
+    let mut big = Vec::new();
+    write_xyz(&mut big, &particles(2000).0).unwrap();
+    vec![b, big]
 }
 
 /// An accepted particle file is consistent: every array as long as `pos`, and no more

@@ -387,7 +387,7 @@ impl VertexLayout {
     /// Empty arrays for `n` particles: those of the properties the element has. The header's
     /// count reserves a little only: the arrays grow with what the body really holds.
     fn arrays(&self, n: u64, comments: Vec<String>) -> PlyParticles {
-        let cap = n.min(1 << 10) as usize;
+        let cap = n.min(256) as usize;
         PlyParticles {
             pos: Vec::with_capacity(cap),
             vel: self.seen[3].then(|| Vec::with_capacity(cap)),
