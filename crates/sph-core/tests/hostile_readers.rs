@@ -215,3 +215,28 @@ fn an_obj_line_that_is_not_text_is_named_by_its_number() {
     assert_eq!(m.indices, [[0, 1, 2]]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A regular XYZ file's length is checked before it is read: a sparse file of 12 GB and one
+/// byte is refused at once, not read into memory first.
+#[test]
+fn an_xyz_file_of_a_bad_length_is_refused_before_it_is_read() {
+    let dir = scratch("xyz");
+    let path = dir.join("sparse.xyz");
+    let len = 12_000_000_001u64;
+    std::fs::File::create(&path).unwrap().set_len(len).unwrap();
+    let start = Instant::now();
+    let e = sph_core::io::read_xyz_file(&path).unwrap_err();
+    assert!(
+        start.elapsed() < Duration::from_secs(1),
+        "{:?}",
+        start.elapsed()
+    );
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "{}: {len} bytes is not a whole number of 12-byte particles (x y z as f32); truncated, or not a raw XYZ file?",
+            path.display()
+        )
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -55,20 +55,31 @@ pub fn parse_xyz(bytes: &[u8]) -> Option<Vec<Vec3>> {
     )
 }
 
-/// Reads an XYZ file.
+/// Reads an XYZ file. A regular file's length is checked before any byte is read, and no
+/// more is read than that length (so that a file growing meanwhile is not followed); other
+/// files (pipes) are read to their end.
 pub fn read_xyz_file(path: &Path) -> Result<Vec<Vec3>, XyzError> {
     let io = |error| XyzError::Io {
         path: path.to_owned(),
         error,
     };
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|mut f| f.read_to_end(&mut bytes))
-        .map_err(io)?;
-    parse_xyz(&bytes).ok_or_else(|| XyzError::Length {
+    let bad_length = |len| XyzError::Length {
         path: path.to_owned(),
-        len: bytes.len() as u64,
-    })
+        len,
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let meta = file.metadata().map_err(io)?;
+    let limit = if meta.is_file() {
+        if !meta.len().is_multiple_of(12) {
+            return Err(bad_length(meta.len()));
+        }
+        meta.len()
+    } else {
+        u64::MAX
+    };
+    let mut bytes = Vec::new();
+    file.take(limit).read_to_end(&mut bytes).map_err(io)?;
+    parse_xyz(&bytes).ok_or_else(|| bad_length(bytes.len() as u64))
 }
 
 #[cfg(test)]
