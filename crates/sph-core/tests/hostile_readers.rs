@@ -240,3 +240,35 @@ fn an_xyz_file_of_a_bad_length_is_refused_before_it_is_read() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A header of very many elements and properties is read in time proportional to its length
+/// (the names are checked for repeats in a set, not against every earlier one).
+#[test]
+fn a_ply_header_of_many_elements_and_properties_is_read_in_linear_time() {
+    let mut header = String::new();
+    for i in 0..60_000 {
+        header.push_str(&format!("element e{i} 0\n"));
+    }
+    header.push_str(&format!("element vertex 1\n{XYZ}"));
+    for i in 0..60_000 {
+        header.push_str(&format!("property uchar p{i}\n"));
+    }
+    let mut body = floats(&[1.0, 2.0, 3.0]);
+    body.resize(12 + 60_000, 7);
+    let bytes = ply("binary_little_endian", &header, &body);
+    let start = Instant::now();
+    let p = read_particles(&bytes[..]).unwrap();
+    assert!(
+        start.elapsed() < Duration::from_secs(5),
+        "{:?}",
+        start.elapsed()
+    );
+    assert_eq!(p.pos, [glam::Vec3::new(1.0, 2.0, 3.0)]);
+    let repeated = ply(
+        "ascii",
+        &format!("element vertex 0\n{XYZ}element a 0\nproperty float x\nelement a 0\n"),
+        b"",
+    );
+    let e = read_particles(&repeated[..]).unwrap_err();
+    assert_eq!(e.to_string(), "header line 9: a second element named `a`");
+}

@@ -2,6 +2,7 @@
 //! its comments, read line by line with errors that name the line.
 
 use super::ply::PlyError;
+use std::collections::HashSet;
 use std::io::{BufRead, Read};
 
 /// A PLY scalar type.
@@ -159,12 +160,16 @@ impl<R: BufRead> HeaderLines<'_, R> {
     }
 }
 
-/// A header as far as it is read.
+/// A header as far as it is read. The names seen are kept in sets, so that a header of many
+/// elements or properties is read in time proportional to its length.
 #[derive(Default)]
 struct Partial {
     format: Option<Format>,
     elements: Vec<Element>,
     comments: Vec<String>,
+    element_names: HashSet<String>,
+    /// The property names of the last element.
+    property_names: HashSet<String>,
 }
 
 impl Partial {
@@ -219,9 +224,10 @@ impl Partial {
                 "element `{name}`: count `{count}` is not a non-negative integer"
             ))
         })?;
-        if self.elements.iter().any(|e| e.name == name) {
+        if !self.element_names.insert(name.into()) {
             return Err(bad(format!("a second element named `{name}`")));
         }
+        self.property_names.clear();
         self.elements.push(Element {
             name: name.into(),
             count,
@@ -237,7 +243,7 @@ impl Partial {
             return Err(bad("a property before any `element` line".into()));
         };
         let property = parse_property(rest, text, line)?;
-        if el.props.iter().any(|p| p.name == property.name) {
+        if !self.property_names.insert(property.name.clone()) {
             return Err(bad(format!(
                 "element `{}` has a second property `{}`",
                 el.name, property.name
