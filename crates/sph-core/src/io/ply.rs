@@ -13,6 +13,12 @@
 //! from a comment, see [`super::spacing`]). Property types: `char uchar short ushort int uint
 //! float double` and their aliases `int8 uint8 int16 uint16 int32 uint32 float32 float64`;
 //! list properties are read past.
+//!
+//! The header's counts are not trusted: the arrays grow with what the body holds (the count
+//! reserves 256 particles at most), elements are read past in time proportional to their
+//! bytes (those of no size at once), every element is read to its end, and bytes after the
+//! last one ([`PlyError::TrailingData`]) or a body that ends early ([`PlyError::Truncated`])
+//! are refused.
 
 use super::atomic::{atomic_write, WriteError};
 use super::ply_body::BodyReader;
