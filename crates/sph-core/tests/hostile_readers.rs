@@ -272,3 +272,13 @@ fn a_ply_header_of_many_elements_and_properties_is_read_in_linear_time() {
     let e = read_particles(&repeated[..]).unwrap_err();
     assert_eq!(e.to_string(), "header line 9: a second element named `a`");
 }
+
+#[test]
+fn binary_data_in_an_ascii_ply_body_is_named_by_its_instance() {
+    let header = format!("element vertex 2\n{XYZ}");
+    let e = read_particles(&ply("ascii", &header, b"1 2 3\n\xff\xfe 1 2\n")[..]).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "vertex 1: the line is not UTF-8 text (binary data in an ascii file?)"
+    );
+}

@@ -96,6 +96,14 @@ pub enum PlyError {
         /// Bytes after it.
         bytes: u64,
     },
+    /// An ascii body line that is not text (binary data in an ascii file).
+    #[error("{element} {index}: the line is not UTF-8 text (binary data in an ascii file?)")]
+    NotText {
+        /// Element name.
+        element: String,
+        /// Index of the instance, from 0.
+        index: u64,
+    },
     /// A value that cannot be parsed or does not fit its type.
     #[error("{element} {index}, property `{property}`: {message}")]
     BadValue {

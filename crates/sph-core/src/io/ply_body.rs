@@ -14,7 +14,7 @@ use std::io::{self, BufRead, Read};
 pub(super) struct BodyReader<R> {
     pub(super) r: R,
     pub(super) format: Format,
-    pub(super) line: String,
+    pub(super) line: Vec<u8>,
     pub(super) bytes: [u8; 8],
 }
 
@@ -65,7 +65,7 @@ impl<R: BufRead> BodyReader<R> {
         Self {
             r,
             format,
-            line: String::new(),
+            line: Vec::new(),
             bytes: [0; 8],
         }
     }
@@ -176,12 +176,19 @@ impl<R: BufRead> BodyReader<R> {
     fn ascii_line(&mut self, at: &At) -> Result<String, PlyError> {
         loop {
             self.line.clear();
-            if self.r.read_line(&mut self.line)? == 0 {
+            if self.r.read_until(b'\n', &mut self.line)? == 0 {
                 return Err(at.truncated());
             }
-            if !self.line.trim().is_empty() {
-                return Ok(std::mem::take(&mut self.line));
+            let text = String::from_utf8(std::mem::take(&mut self.line)).map_err(|_| {
+                PlyError::NotText {
+                    element: at.el.name.clone(),
+                    index: at.index,
+                }
+            })?;
+            if !text.trim().is_empty() {
+                return Ok(text);
             }
+            self.line = text.into_bytes();
         }
     }
 
@@ -228,7 +235,7 @@ impl<R: BufRead> BodyReader<R> {
             return Err(at.count(expected, used + extra));
         }
         // Hand the buffer back, so that the next line reuses its allocation.
-        self.line = line;
+        self.line = line.into_bytes();
         Ok(())
     }
 
