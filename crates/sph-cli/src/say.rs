@@ -2,7 +2,7 @@
 //!
 //! `sph run … | head -1` closes the pipe after one line; `println!` would then panic ("failed
 //! printing to stdout: Broken pipe", exit 101) and lose the run. Every line `sph` prints on
-//! stdout goes through [`say!`](crate::say) instead: a line that cannot be written is dropped,
+//! stdout goes through [`say!`](macro@crate::say) instead: a line that cannot be written is dropped,
 //! and the command goes on, writes its files and exits as it would have. After the first failed
 //! write nothing more is tried, so a closed stdout costs no further work.
 
@@ -18,7 +18,7 @@ pub fn line(args: std::fmt::Arguments<'_>) {
     text(format_args!("{args}\n"));
 }
 
-/// Writes `args` to stdout as they are (no newline added), flushed, as [`line`] does.
+/// Writes `args` to stdout as they are (no newline added), flushed, as [`line()`] does.
 pub fn text(args: std::fmt::Arguments<'_>) {
     if CLOSED.load(Ordering::Relaxed) {
         return;
