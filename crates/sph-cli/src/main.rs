@@ -5,7 +5,6 @@ mod backend;
 mod bench;
 mod frames;
 mod gpu;
-mod headless;
 mod interrupt;
 mod mesh;
 mod png;
@@ -55,7 +54,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    headless::quiet_device_select();
+    sph_wgpu::context::quiet_device_select();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Scenes(args) => scenes::scenes(args),

@@ -8,30 +8,11 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 mod common;
-use common::{names, sph};
+use common::{names, sph, summary, text, SHORT};
 
 fn scratch(name: &str) -> PathBuf {
     common::scratch("cli", name)
 }
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
-
-fn summary(dir: &Path) -> Value {
-    serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
-}
-
-const SHORT: [&str; 8] = [
-    "--backend",
-    "cpu",
-    "--particles",
-    "1500",
-    "--frames",
-    "3",
-    "--fps",
-    "200",
-];
 
 #[test]
 fn scenes_lists_every_builtin_with_its_description() {

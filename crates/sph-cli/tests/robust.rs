@@ -1,7 +1,6 @@
 //! The `sph` binary against a hostile environment: a closed stdout, a display-less machine,
 //! two runs into one folder, leftovers of earlier runs, signals.
 
-use serde_json::Value;
 use std::fs;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -9,30 +8,11 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{names, sph};
+use common::{names, sph, summary, text, SHORT};
 
 fn scratch(name: &str) -> PathBuf {
     common::scratch("robust", name)
 }
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
-
-fn summary(dir: &Path) -> Value {
-    serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
-}
-
-const SHORT: [&str; 8] = [
-    "--backend",
-    "cpu",
-    "--particles",
-    "1500",
-    "--frames",
-    "3",
-    "--fps",
-    "200",
-];
 
 /// `sph ARGS` started with stdout and stderr piped.
 fn spawn(args: &[&str]) -> Child {

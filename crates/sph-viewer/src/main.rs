@@ -175,24 +175,8 @@ fn run(cli: Cli) -> Result<()> {
     })
 }
 
-/// Mesa's device-select Vulkan layer asks the Wayland display which GPU drives it, and
-/// libwayland-client prints "error: XDG_RUNTIME_DIR is invalid or not set in the environment."
-/// where there is none (a headless `--screenshot`). With no Wayland session reachable and no
-/// choice of the user's (`NODEVICE_SELECT`, `MESA_VK_DEVICE_SELECT`), the layer is switched off
-/// for this process; the same as `sph` does (sph-cli's `headless.rs`). Called before any thread.
-fn quiet_device_select() {
-    let chosen = ["NODEVICE_SELECT", "MESA_VK_DEVICE_SELECT"]
-        .iter()
-        .any(|v| std::env::var_os(v).is_some());
-    let runtime_dir = std::env::var_os("XDG_RUNTIME_DIR");
-    let wayland_possible = runtime_dir.is_some_and(|d| Path::new(&d).is_dir());
-    if !chosen && !wayland_possible {
-        std::env::set_var("NODEVICE_SELECT", "1");
-    }
-}
-
 fn main() -> ExitCode {
-    quiet_device_select();
+    sph_wgpu::context::quiet_device_select();
     // wgpu probes every backend; EGL's failure to load a DRI driver on a machine that renders
     // with Vulkan is noise, so it is silenced unless RUST_LOG asks for it.
     env_logger::Builder::from_env(

@@ -180,6 +180,25 @@ pub fn create_headless_with(opts: &ContextOptions) -> Result<GpuContext, GpuErro
     })
 }
 
+/// Switches Mesa's device-select Vulkan layer off for this process where no Wayland session can
+/// exist. The layer (`VK_LAYER_MESA_device_select`, implicit) asks the Wayland display which GPU
+/// drives it, and without `XDG_RUNTIME_DIR` libwayland-client prints "error: XDG_RUNTIME_DIR is
+/// invalid or not set in the environment." on each try (four times for `sph adapters`). For a
+/// headless program that is no error: there is no display whose GPU to prefer. A user's own
+/// choice wins: `NODEVICE_SELECT` or `MESA_VK_DEVICE_SELECT` already set leaves everything as
+/// it is. Sets a process-wide variable, so call it first thing in `main`, before any thread
+/// starts and before wgpu loads Vulkan (`sph` and `sph-viewer` do).
+pub fn quiet_device_select() {
+    let chosen = ["NODEVICE_SELECT", "MESA_VK_DEVICE_SELECT"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some());
+    let runtime_dir = std::env::var_os("XDG_RUNTIME_DIR");
+    let wayland_possible = runtime_dir.is_some_and(|d| std::path::Path::new(&d).is_dir());
+    if !chosen && !wayland_possible {
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
+}
+
 /// Makes every uncaptured wgpu error (a validation error of a pass, say) panic with its
 /// message, so a test fails where the error happened instead of computing garbage.
 pub fn panic_on_uncaptured_errors(device: &wgpu::Device) {

@@ -42,3 +42,25 @@ pub fn names(dir: &Path) -> Vec<String> {
     v.sort();
     v
 }
+
+/// Bytes of a child's output as text.
+pub fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// The summary.json of a run folder.
+pub fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// A short CPU run: 1500 particles, 3 frames at 200 fps.
+pub const SHORT: [&str; 8] = [
+    "--backend",
+    "cpu",
+    "--particles",
+    "1500",
+    "--frames",
+    "3",
+    "--fps",
+    "200",
+];
