@@ -303,18 +303,22 @@ fn a_second_run_into_a_busy_folder_is_refused_naming_the_first() {
         d,
     ]);
     wait_for(&dir.join("particles_0001.ply"));
-    let o = sph(&[
-        "run",
-        "drop",
-        "--out",
-        d,
-        "--backend",
-        "cpu",
-        "--particles",
-        "1500",
-        "--frames",
-        "2",
-    ]);
+    // The same second run, refused now and taken once the first is gone.
+    let second = || {
+        sph(&[
+            "run",
+            "drop",
+            "--out",
+            d,
+            "--backend",
+            "cpu",
+            "--particles",
+            "1500",
+            "--frames",
+            "2",
+        ])
+    };
+    let o = second();
     let e = text(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(
@@ -348,18 +352,7 @@ fn a_second_run_into_a_busy_folder_is_refused_naming_the_first() {
         );
     }
     // Free again: the second run goes now.
-    let o = sph(&[
-        "run",
-        "drop",
-        "--out",
-        d,
-        "--backend",
-        "cpu",
-        "--particles",
-        "1500",
-        "--frames",
-        "2",
-    ]);
+    let o = second();
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert_eq!(summary(&dir)["scene"], "drop");
 }
