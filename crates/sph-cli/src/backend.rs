@@ -144,14 +144,14 @@ pub fn auto_context(what: &str) -> Option<sph_wgpu::GpuContext> {
         Ok(ctx) if ctx.info.device_type != sph_wgpu::wgpu::DeviceType::Cpu => Some(ctx),
         Ok(ctx) if std::env::var_os("WGPU_ADAPTER_NAME").is_some() => Some(ctx),
         Ok(ctx) => {
-            eprintln!(
+            crate::warn!(
                 "note: only the software adapter {} is present; {what} on the CPU, which is faster here (--backend gpu takes it anyway)",
                 ctx.info.name
             );
             None
         }
         Err(e) => {
-            eprintln!("warning: {e}; {what} on the CPU");
+            crate::warn!("warning: {e}; {what} on the CPU");
             None
         }
     }

@@ -33,7 +33,7 @@ pub fn catch_interrupts(command: &'static str, what: &'static str) {
             );
         });
         if let Err(e) = installed {
-            eprintln!("note: Ctrl-C will end {command} at once ({e})");
+            crate::warn!("note: Ctrl-C will end {command} at once ({e})");
         }
     });
 }

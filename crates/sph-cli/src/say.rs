@@ -39,3 +39,17 @@ macro_rules! say {
         $crate::say::line(format_args!($($arg)*))
     };
 }
+
+/// Writes `args` and a newline to stderr; a closed stderr drops the line (`eprintln!` would
+/// panic on a broken pipe and end the run).
+pub fn warn_line(args: std::fmt::Arguments<'_>) {
+    let _ = writeln!(std::io::stderr().lock(), "{args}");
+}
+
+/// `eprintln!` for warnings and notes: a closed stderr drops the line instead of panicking.
+#[macro_export]
+macro_rules! warn {
+    ($($arg:tt)*) => {
+        $crate::say::warn_line(format_args!($($arg)*))
+    };
+}

@@ -119,7 +119,7 @@ pub fn load_scene_derived(
 ) -> Result<(Scene, Derived)> {
     let mut scene = Scene::load(name).with_context(|| format!("cannot load scene '{name}'"))?;
     for w in scene.warnings() {
-        eprintln!("warning: scene '{}': {w}", scene.name);
+        crate::warn!("warning: scene '{}': {w}", scene.name);
     }
     if let Some(n) = particles {
         ensure!(n > 0, "--particles must be at least 1");
