@@ -13,7 +13,7 @@
 use super::atomic::{atomic_write, WriteError};
 use crate::surface::Mesh;
 use glam::Vec3;
-use std::io::{self, BufRead, Write};
+use std::io::{self, BufRead, Read, Write};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -111,15 +111,33 @@ fn face_corners<'w>(
     Ok(out)
 }
 
+/// The longest line [`read_obj`] takes, in bytes. A face of this many bytes has thousands of
+/// corners; a longer line is refused rather than read into memory whole, so that an endless
+/// input without line breaks (a pipe, a device file) cannot grow memory without bound.
+pub const MAX_OBJ_LINE: usize = 1 << 20;
+
 /// Reads an OBJ mesh (see the module documentation for what is understood).
-pub fn read_obj<R: BufRead>(r: R) -> Result<Mesh, ObjError> {
+pub fn read_obj<R: BufRead>(mut r: R) -> Result<Mesh, ObjError> {
     let mut mesh = Mesh::default();
     let mut vn: Vec<Vec3> = Vec::new();
     let mut normal_of: Vec<Option<usize>> = Vec::new();
-    for (no, text) in r.split(b'\n').enumerate() {
-        let line = no + 1;
+    let mut raw = Vec::new();
+    for line in 1.. {
         let bad = |message: String| ObjError::Line { line, message };
-        let text = String::from_utf8(text?).map_err(|_| bad("not UTF-8 text".into()))?;
+        raw.clear();
+        let read = r
+            .by_ref()
+            .take(MAX_OBJ_LINE as u64 + 1)
+            .read_until(b'\n', &mut raw)?;
+        if read == 0 {
+            break;
+        }
+        if raw.len() > MAX_OBJ_LINE {
+            return Err(bad(format!(
+                "longer than {MAX_OBJ_LINE} bytes (is this an OBJ file?)"
+            )));
+        }
+        let text = std::str::from_utf8(&raw).map_err(|_| bad("not UTF-8 text".into()))?;
         let mut words = text.split_whitespace();
         let Some(tag) = words.next() else { continue };
         let mut floats = |n: usize| -> Result<Vec3, ObjError> {
@@ -232,5 +250,23 @@ mod tests {
             let e = read_obj(bad.as_bytes()).unwrap_err().to_string();
             assert!(e.contains(expect), "{e:?} should contain {expect:?}");
         }
+    }
+
+    #[test]
+    fn an_endless_line_is_refused_after_the_cap_not_read_whole() {
+        // A reader that never ends and never breaks a line, like /dev/zero read as OBJ text.
+        let endless = io::BufReader::new(io::repeat(b'7'));
+        let e = read_obj(endless).unwrap_err().to_string();
+        assert!(e.contains("line 1: longer than 1048576 bytes"), "{e}");
+        // The line at the cap is still taken; the one past it, on line 3, is not.
+        let mut ok = b"v 0 0 0\n# ".to_vec();
+        ok.resize(8 + MAX_OBJ_LINE - 1, b'x');
+        ok.push(b'\n');
+        assert_eq!(read_obj(ok.as_slice()).unwrap().positions.len(), 1);
+        let mut long = ok.clone();
+        long.extend_from_slice(b"# ");
+        long.resize(ok.len() + MAX_OBJ_LINE + 1, b'y');
+        let e = read_obj(long.as_slice()).unwrap_err().to_string();
+        assert!(e.contains("line 3: longer than"), "{e}");
     }
 }
