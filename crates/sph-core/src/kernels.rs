@@ -32,6 +32,7 @@ pub enum KernelKind {
 /// kernel, the pressure gradient and the viscosity term of a pair, as the solver sums them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Kernels {
+    /// Which kernel family (the original's poly6/spiky/viscosity, or Wendland C2).
     pub formulation: Formulation,
     /// Support radius h \[m\].
     pub h: f32,

@@ -20,6 +20,8 @@
 //! assert!(d.non_finite == 0 && d.density_min > 0.0);
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod diagnostics;
 pub mod grid;
 pub mod io;

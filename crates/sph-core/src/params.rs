@@ -230,83 +230,158 @@ pub struct Derived {
 pub enum ParamError {
     /// A value that is NaN or infinite.
     #[error("parameter `{field}` is not finite ({value})")]
-    NonFinite { field: &'static str, value: f32 },
+    NonFinite {
+        /// The parameter's name as in a scene file's `[params]`.
+        field: &'static str,
+        /// The value given.
+        value: f32,
+    },
     /// A value that must be positive and is not.
     #[error("parameter `{field}` must be > 0, got {value}")]
-    NotPositive { field: &'static str, value: f32 },
+    NotPositive {
+        /// The parameter's name as in a scene file's `[params]`.
+        field: &'static str,
+        /// The value given.
+        value: f32,
+    },
     /// A value outside its allowed range.
     #[error("parameter `{field}` = {value} is outside {range}")]
     OutOfRange {
+        /// The parameter's name as in a scene file's `[params]`.
         field: &'static str,
+        /// The value given.
         value: f32,
+        /// The allowed range, as text.
         range: &'static str,
     },
     /// h too small for the spacing: too few neighbours.
     #[error("h/spacing = {ratio:.3} is below 1.5: each particle would see almost only itself (use h ≈ 2·spacing)")]
-    TooFewNeighbours { ratio: f32 },
+    TooFewNeighbours {
+        /// h / spacing.
+        ratio: f32,
+    },
     /// The box has no volume.
     #[error("box is empty: box_min {min:?} must be below box_max {max:?} on every axis")]
-    EmptyBox { min: Vec3, max: Vec3 },
+    EmptyBox {
+        /// The box's lower corner \[m\].
+        min: Vec3,
+        /// The box's upper corner \[m\].
+        max: Vec3,
+    },
     /// A given time step past a stability limit.
     #[error("dt = {dt:e} s is past the {which} stability limit {limit:e} s (sound speed {c:.2} m/s, h = {h} m); lower dt or leave it out to have it chosen")]
     DtTooLarge {
+        /// The time step given \[s\].
         dt: f32,
+        /// The stability limit \[s\].
         limit: f32,
+        /// Which condition sets the limit: `CFL`, `viscous` or `force`.
         which: &'static str,
+        /// The sound speed \[m/s\].
         c: f32,
+        /// The support radius \[m\].
         h: f32,
     },
     /// h too large for the spacing: thousands of neighbours and long lattice sums.
     #[error("h/spacing = {ratio:e} is above the limit of {max}: each particle would see thousands of neighbours (use h ≈ 2·spacing)")]
-    TooManyNeighbours { ratio: f32, max: f32 },
+    TooManyNeighbours {
+        /// h / spacing.
+        ratio: f32,
+        /// The largest h / spacing allowed.
+        max: f32,
+    },
     /// A time step (given or chosen) below [`MIN_DT`].
     #[error("dt = {dt:e} s ({how}) is below the floor of {floor:e} s: the run would take unbounded steps")]
-    DtBelowFloor { dt: f32, floor: f32, how: String },
+    DtBelowFloor {
+        /// The time step \[s\].
+        dt: f32,
+        /// The floor, [`MIN_DT`] \[s\].
+        floor: f32,
+        /// Whether it was given or chosen, and from what.
+        how: String,
+    },
     /// Too many grid cells over the box.
     #[error("the box {min:?}..{max:?} holds {cells:.3e} grid cells of edge h = {h} m, more than the limit of {limit} (shrink the box or raise h)")]
     TooManyCells {
+        /// Grid cells the box would hold.
         cells: f64,
+        /// The most cells allowed.
         limit: u64,
+        /// The box's lower corner \[m\].
         min: Vec3,
+        /// The box's upper corner \[m\].
         max: Vec3,
+        /// The support radius \[m\].
         h: f32,
     },
     /// More particles than allowed.
     #[error("{count} particles is more than the maximum of {max} (parameter `max_particles`)")]
-    TooManyParticles { count: u64, max: u64 },
+    TooManyParticles {
+        /// Particles asked for or built.
+        count: u64,
+        /// The most allowed (`max_particles`).
+        max: u64,
+    },
     /// More particles than allowed, by the estimate made before building them.
     #[error("the fluid blocks and spheres hold about {count} particles at spacing {spacing} m, more than the maximum of {max} (parameter `max_particles`)")]
-    TooManyParticlesEstimated { count: u64, max: u64, spacing: f32 },
+    TooManyParticlesEstimated {
+        /// Particles the estimate gives.
+        count: u64,
+        /// The most allowed (`max_particles`).
+        max: u64,
+        /// The particle spacing \[m\].
+        spacing: f32,
+    },
     /// The scene has no particle at all.
     #[error(
         "the scene holds no particle: no lattice site (spacing {spacing} m) falls in a fluid block or sphere inside the box"
     )]
-    NoParticles { spacing: f32 },
+    NoParticles {
+        /// The particle spacing \[m\].
+        spacing: f32,
+    },
     /// A frame count past [`MAX_FRAMES`].
     #[error("frames = {frames} is more than the limit of {max}")]
-    TooManyFrames { frames: u32, max: u32 },
+    TooManyFrames {
+        /// Frames asked for.
+        frames: u32,
+        /// The most allowed, [`MAX_FRAMES`].
+        max: u32,
+    },
     /// A frame rate that puts too many steps between two frames.
     #[error("fps = {fps:e} at dt = {dt:e} s gives {steps:.3e} steps per frame, more than the limit of {max} (raise fps or dt)")]
     TooManyStepsPerFrame {
+        /// Frames per simulated second.
         fps: f64,
+        /// The time step \[s\].
         dt: f32,
+        /// Steps per frame they give.
         steps: f64,
+        /// The most steps per frame allowed.
         max: u64,
     },
     /// A run of too many steps in all.
     #[error("{frames} frames of {steps_per_frame} steps are {total:.3e} steps, more than the limit of {max} (fewer frames, a higher fps or a larger dt)")]
     TooManySteps {
+        /// Frames asked for.
         frames: u32,
+        /// Steps per frame.
         steps_per_frame: u64,
+        /// Steps in all.
         total: f64,
+        /// The most steps allowed in one run.
         max: u64,
     },
     /// A particle placed outside the box.
     #[error("particle {index} at {pos:?} is outside the box {min:?}..{max:?}")]
     ParticleOutsideBox {
+        /// The particle's index in the scene.
         index: usize,
+        /// Its position \[m\].
         pos: Vec3,
+        /// The box's lower corner \[m\].
         min: Vec3,
+        /// The box's upper corner \[m\].
         max: Vec3,
     },
 }

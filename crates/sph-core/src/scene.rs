@@ -125,22 +125,31 @@ pub enum SceneError {
     /// The scene file cannot be read.
     #[error("cannot read scene file {path}: {source}")]
     Io {
+        /// The scene file.
         path: PathBuf,
+        /// Why.
         source: std::io::Error,
     },
     /// The scene file is not valid TOML or not a valid scene.
     #[error("{path}:{line}:{column}: {message}")]
     Parse {
+        /// The scene file.
         path: PathBuf,
+        /// Line, from 1.
         line: usize,
+        /// Column, from 1.
         column: usize,
+        /// What the parser says.
         message: String,
     },
     /// The scene file is larger than [`MAX_SCENE_BYTES`].
     #[error("scene file {path} is {size} bytes, more than the limit of {limit} bytes for a scene")]
     TooLarge {
+        /// The scene file.
         path: PathBuf,
+        /// Its size in bytes.
         size: u64,
+        /// The limit, [`MAX_SCENE_BYTES`].
         limit: u64,
     },
     /// No built-in scene of that name.
@@ -148,10 +157,20 @@ pub enum SceneError {
     UnknownBuiltin(String),
     /// A shape of the scene is malformed.
     #[error("scene '{scene}': {what}")]
-    Shape { scene: String, what: String },
+    Shape {
+        /// The scene's name.
+        scene: String,
+        /// What is wrong.
+        what: String,
+    },
     /// The parameters are unsound.
     #[error("scene '{scene}': {source}")]
-    Params { scene: String, source: ParamError },
+    Params {
+        /// The scene's name.
+        scene: String,
+        /// The parameter error.
+        source: ParamError,
+    },
 }
 
 /// Largest scene file read \[bytes\]: a scene is a few dozen lines; a larger file is not one.

@@ -30,13 +30,23 @@ use thiserror::Error;
 pub enum VtkError {
     /// An error in a named file.
     #[error("{path}: {error}", path = path.display())]
-    InFile { path: PathBuf, error: Box<VtkError> },
+    InFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        error: Box<VtkError>,
+    },
     /// Reading failed.
     #[error("read error: {0}")]
     Io(#[from] io::Error),
     /// The header or a section line is not what the legacy format says.
     #[error("line {line}: {message}")]
-    Format { line: usize, message: String },
+    Format {
+        /// Line number, from 1.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
     /// The file ends inside a section.
     #[error("the file ends inside the {section} data: {expected} bytes expected, {found} there (truncated, or a count larger than the data?)")]
     Truncated {

@@ -13,10 +13,20 @@ use thiserror::Error;
 pub enum XyzError {
     /// Reading failed.
     #[error("{path}: read error: {error}", path = path.display())]
-    Io { path: PathBuf, error: io::Error },
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's error.
+        error: io::Error,
+    },
     /// The length is not a whole number of particles.
     #[error("{path}: {len} bytes is not a whole number of 12-byte particles (x y z as f32); truncated, or not a raw XYZ file?", path = path.display())]
-    Length { path: PathBuf, len: u64 },
+    Length {
+        /// The file.
+        path: PathBuf,
+        /// Its length in bytes.
+        len: u64,
+    },
 }
 
 /// Writes positions as little-endian f32 triplets.

@@ -10,15 +10,26 @@ use glam::Vec3A;
 pub struct Constants {
     /// The kernels of the formulation at h.
     pub kernels: Kernels,
+    /// Particle mass \[kg\].
     pub mass: f32,
+    /// Rest density ρ0 \[kg/m³\].
     pub rest_density: f32,
+    /// Equation-of-state stiffness k \[Pa·m³/kg\]: p = k (ρ − ρ0).
     pub stiffness: f32,
+    /// Negative pressures set to 0 (no tension).
     pub clamp_pressure: bool,
+    /// The mirror walls' missing-neighbour term is added to density and forces.
     pub wall_correction: bool,
+    /// No-slip walls: the mirror images beyond a wall move opposite to the fluid.
     pub no_slip: bool,
+    /// Gravity \[m/s²\].
     pub gravity: Vec3A,
+    /// The box's lower corner \[m\].
     pub box_min: Vec3A,
+    /// The box's upper corner \[m\].
     pub box_max: Vec3A,
+    /// Coefficient of restitution: a particle that hits a wall has its normal velocity reversed
+    /// and scaled by this.
     pub restitution: f32,
     /// m μ 45/(π h⁶).
     pub viscosity_coef: f32,

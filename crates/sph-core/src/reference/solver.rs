@@ -12,11 +12,17 @@ use std::time::{Duration, Instant};
 /// and ranges twins together).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct CpuPassTimes {
+    /// Leapfrog and walls.
     pub integrate: Duration,
+    /// Cell hash and histogram.
     pub hash: Duration,
+    /// Scan, scatter and ranges.
     pub sort: Duration,
+    /// Gathering particles into cell order.
     pub reorder: Duration,
+    /// Density and pressure sums.
     pub density: Duration,
+    /// Force sums.
     pub forces: Duration,
 }
 

@@ -19,7 +19,9 @@ use glam::Vec3A;
 /// A mirror of the box: R(x) = sign ⊙ x + offset (a reflection across one, two or three walls).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Mirror {
+    /// +1 or −1 per axis (−1 on the mirrored axes).
     pub sign: Vec3A,
+    /// The translation after the sign \[m\].
     pub offset: Vec3A,
 }
 

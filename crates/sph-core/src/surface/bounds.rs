@@ -63,7 +63,9 @@ pub fn bounds_words(positions: &[Vec3]) -> BoundsWords {
 /// Positions that are NaN or infinite: how many, and the index of the first.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct NonFinite {
+    /// How many positions are not finite.
     pub count: u32,
+    /// The index of the first of them.
     pub first: u32,
 }
 

@@ -29,6 +29,7 @@ pub struct CellCounts {
     /// scans them into each group's first vertex and triangle, and the last entry into the
     /// totals).
     pub group_vertices: Vec<u32>,
+    /// The same for triangles.
     pub group_triangles: Vec<u32>,
 }
 
@@ -40,7 +41,9 @@ pub fn case_triangles(case: usize) -> u32 {
 /// The sampled field as the cell and emission stages read it: the fixed-point values of the
 /// active bricks, 0 elsewhere (no particle reaches there).
 pub struct FieldView<'a> {
+    /// The sampling grid.
     pub grid: &'a SampleGrid,
+    /// The active bricks whose values are held.
     pub bricks: &'a ActiveBricks,
     /// One fixed-point value per point of the active bricks.
     pub values: &'a [u32],
@@ -58,6 +61,7 @@ impl FieldView<'_> {
             .map_or(0.0, |i| self.values[i] as f32 * self.from_fixed)
     }
 
+    /// Whether grid point `g` is inside the surface (its field at or above the iso value).
     pub fn inside(&self, g: UVec3) -> bool {
         self.at(g) >= self.iso
     }

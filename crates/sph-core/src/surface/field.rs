@@ -256,6 +256,7 @@ pub fn fixed_point_scale(plateau: f32) -> f32 {
 /// ([`ActiveBricks::index_of`]), each particle adding `round(f(s) · to_fixed)`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct BrickField {
+    /// One fixed-point value per point of the active bricks.
     pub values: Vec<u32>,
     /// A sum passed 2³² (it wrapped; the GPU reports this instead of a mesh).
     pub overflow: bool,

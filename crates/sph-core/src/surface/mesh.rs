@@ -21,29 +21,62 @@ pub struct Mesh {
 pub enum MeshDefect {
     /// The position and normal arrays differ in length.
     #[error("{positions} positions but {normals} normals")]
-    NormalCount { positions: usize, normals: usize },
+    NormalCount {
+        /// Positions.
+        positions: usize,
+        /// Normals.
+        normals: usize,
+    },
     /// A triangle names a vertex that does not exist.
     #[error("triangle {triangle} names vertex {index} of {vertices}")]
     IndexOutOfRange {
+        /// The triangle's index.
         triangle: usize,
+        /// The vertex index it names.
         index: u32,
+        /// Vertices the mesh has.
         vertices: usize,
     },
     /// A triangle names one vertex twice.
     #[error("triangle {triangle} names a vertex twice")]
-    Degenerate { triangle: usize },
+    Degenerate {
+        /// The triangle's index.
+        triangle: usize,
+    },
     /// An edge with a single triangle: the mesh has a hole.
     #[error("edge {a}-{b} is used by one triangle only (the mesh is open)")]
-    Boundary { a: u32, b: u32 },
+    Boundary {
+        /// One end of the edge.
+        a: u32,
+        /// The other end.
+        b: u32,
+    },
     /// An edge with more than two triangles.
     #[error("edge {a}-{b} is used by {count} triangles (not a manifold)")]
-    NonManifold { a: u32, b: u32, count: usize },
+    NonManifold {
+        /// One end of the edge.
+        a: u32,
+        /// The other end.
+        b: u32,
+        /// Triangles on the edge.
+        count: usize,
+    },
     /// Two triangles run along their shared edge the same way: one of them is flipped.
     #[error("edge {a}-{b} is run the same way by both its triangles (inconsistent orientation)")]
-    Orientation { a: u32, b: u32 },
+    Orientation {
+        /// One end of the edge.
+        a: u32,
+        /// The other end.
+        b: u32,
+    },
     /// The triangles around a vertex form more than one fan: surfaces touch at a point.
     #[error("vertex {vertex} joins {fans} separate fans of triangles (surfaces touch there)")]
-    PinchedVertex { vertex: u32, fans: usize },
+    PinchedVertex {
+        /// The vertex.
+        vertex: u32,
+        /// Separate fans around it.
+        fans: usize,
+    },
 }
 
 impl Mesh {

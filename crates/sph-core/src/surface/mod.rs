@@ -131,20 +131,32 @@ impl Default for SurfaceParams {
 pub enum SurfaceError {
     /// A parameter that is NaN or infinite.
     #[error("surface parameter `{field}` is not finite ({value})")]
-    NonFinite { field: &'static str, value: f32 },
+    NonFinite {
+        /// The parameter's name.
+        field: &'static str,
+        /// The value given.
+        value: f32,
+    },
     /// A parameter outside its range.
     #[error("surface parameter `{field}` = {value} is outside {range}")]
     OutOfRange {
+        /// The parameter's name.
         field: &'static str,
+        /// The value given.
         value: f32,
+        /// The allowed range, as text.
         range: &'static str,
     },
     /// The cell too large or too small for the radius.
     #[error("surface cell = {cell} spacings must lie within radius/64 ..= radius/2 = {min} ..= {max} for radius = {radius}")]
     CellForRadius {
+        /// The cell edge, in particle spacings.
         cell: f32,
+        /// The particle radius, in spacings.
         radius: f32,
+        /// The smallest cell allowed.
         min: f32,
+        /// The largest cell allowed.
         max: f32,
     },
     /// The particle spacing is not a positive finite length.
@@ -152,10 +164,22 @@ pub enum SurfaceError {
     Spacing(f32),
     /// A particle position that is NaN or infinite.
     #[error("particle {index} has a non-finite position {pos:?}")]
-    NonFiniteParticle { index: usize, pos: Vec3 },
+    NonFiniteParticle {
+        /// The particle's index.
+        index: usize,
+        /// Its position.
+        pos: Vec3,
+    },
     /// The sampling grid would be too large.
     #[error("the surface grid would have {dims} = {points} points, more than {max}: raise `cell` or mesh a smaller region")]
-    GridTooLarge { dims: UVec3, points: u64, max: u64 },
+    GridTooLarge {
+        /// Grid points per axis.
+        dims: UVec3,
+        /// Grid points in all.
+        points: u64,
+        /// The most allowed.
+        max: u64,
+    },
 }
 
 impl SurfaceParams {
