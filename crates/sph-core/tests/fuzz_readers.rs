@@ -1,5 +1,5 @@
 //! A seeded mutation fuzzer over every reader (PLY particles, PLY meshes through the same
-//! reader, VTK, XYZ, OBJ), run by `cargo test` for a bounded time.
+//! reader, VTK, VTU, XYZ, OBJ), run by `cargo test` for a bounded time.
 //!
 //! Seeds are valid files of each format as the writers make them, hand-written variants of
 //! other tools, and the hostile classes of issue 12 (counts larger or smaller than the body,
@@ -18,8 +18,9 @@
 
 use glam::Vec3;
 use sph_core::io::{
-    read_obj, read_particles, read_vtk_particles, write_mesh_ply, write_obj, write_particles,
-    write_vtk_particles, write_xyz, xyz::parse_xyz, ParticleFields, PlyParticles,
+    read_obj, read_particles, read_vtk_particles, read_vtu_particles, write_mesh_ply, write_obj,
+    write_particles, write_vtk_particles, write_vtu_particles, write_xyz, xyz::parse_xyz,
+    ParticleFields, PlyParticles,
 };
 use sph_core::surface::Mesh;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -252,6 +253,39 @@ fn vtk_seeds() -> Vec<Vec<u8>> {
     vec![spaced, huge, grid, big]
 }
 
+fn vtu_seeds() -> Vec<Vec<u8>> {
+    let (pos, vel, rho, p) = particles(3);
+    let f = ParticleFields::new(&pos, &vel, &rho, &p, None).unwrap();
+    let mut spaced = Vec::new();
+    write_vtu_particles(&mut spaced, &f.with_spacing(0.02), &["seed"]).unwrap();
+    // Another tool's: UInt32 headers, Float64 points, UInt8 density, blocks out of order;
+    // and the same with a point count far past its blocks.
+    let other = |points: &str| {
+        let mut v = format!(
+            "<?xml version=\"1.0\"?><VTKFile type=\"UnstructuredGrid\" \
+             byte_order=\"LittleEndian\"><UnstructuredGrid><Piece NumberOfPoints=\"{points}\" \
+             NumberOfCells=\"0\"><PointData><DataArray type=\"UInt8\" Name=\"density\" \
+             format=\"appended\" offset=\"28\"/></PointData><Points><DataArray type=\"Float64\" \
+             NumberOfComponents=\"3\" format=\"appended\" offset=\"0\"/></Points></Piece>\
+             </UnstructuredGrid><AppendedData encoding=\"raw\">_"
+        )
+        .into_bytes();
+        v.extend_from_slice(&24u32.to_le_bytes());
+        v.extend([1f64, 2.0, 3.0].iter().flat_map(|v| v.to_le_bytes()));
+        v.extend_from_slice(&1u32.to_le_bytes());
+        v.extend_from_slice(b"\x07</AppendedData></VTKFile>");
+        v
+    };
+    let (one, huge) = (other("1"), other("4294967295"));
+    let head_end = one.windows(6).position(|w| w == b"raw\">_").unwrap() + 6;
+    let head_only = one[..head_end].to_vec();
+    let (pos, vel, rho, p) = particles(1000);
+    let f = ParticleFields::new(&pos, &vel, &rho, &p, None).unwrap();
+    let mut big = Vec::new();
+    write_vtu_particles(&mut big, &f, &[]).unwrap();
+    vec![spaced, one, huge, big, head_only]
+}
+
 fn obj_seeds() -> Vec<Vec<u8>> {
     let mut written = Vec::new();
     write_obj(&mut written, &tetrahedron(), &["seed"]).unwrap();
@@ -307,12 +341,16 @@ fn check_mesh(m: &Mesh) -> Result<(), String> {
 
 type Reader = fn(&[u8]) -> Result<(), String>;
 
-const READERS: [(&str, Reader); 4] = [
+const READERS: [(&str, Reader); 5] = [
     ("ply", |b| match read_particles(b) {
         Ok(p) => check_particles(&p, b.len()),
         Err(e) => nonempty(e.to_string()),
     }),
     ("vtk", |b| match read_vtk_particles(b) {
+        Ok(p) => check_particles(&p, b.len()),
+        Err(e) => nonempty(e.to_string()),
+    }),
+    ("vtu", |b| match read_vtu_particles(b) {
         Ok(p) => check_particles(&p, b.len()),
         Err(e) => nonempty(e.to_string()),
     }),
@@ -395,6 +433,11 @@ fn ply_reader_survives_mutated_files() {
 #[test]
 fn vtk_reader_survives_mutated_files() {
     fuzz("vtk", vtk_seeds());
+}
+
+#[test]
+fn vtu_reader_survives_mutated_files() {
+    fuzz("vtu", vtu_seeds());
 }
 
 #[test]

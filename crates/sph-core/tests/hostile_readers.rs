@@ -282,3 +282,51 @@ fn binary_data_in_an_ascii_ply_body_is_named_by_its_instance() {
         "vertex 1: the line is not UTF-8 text (binary data in an ascii file?)"
     );
 }
+
+/// A VTU of one point whose head claims 2^32 − 1: the block's byte count disagrees with the
+/// count, refused before the block is read, the file and the array named.
+#[test]
+fn a_vtu_point_count_larger_than_its_blocks_is_refused_before_reading() {
+    let dir = scratch("vtu-points");
+    let mut v = b"<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" byte_order=\"LittleEndian\" header_type=\"UInt64\"><UnstructuredGrid>\
+        <Piece NumberOfPoints=\"4294967295\" NumberOfCells=\"0\"><Points><DataArray type=\"Float32\" Name=\"Points\" \
+        NumberOfComponents=\"3\" format=\"appended\" offset=\"0\"/></Points></Piece></UnstructuredGrid>\
+        <AppendedData encoding=\"raw\">_"
+        .to_vec();
+    v.extend_from_slice(&12u64.to_le_bytes());
+    v.extend_from_slice(&[0; 12]);
+    v.extend_from_slice(b"</AppendedData></VTKFile>");
+    let path = dir.join("big.vtu");
+    std::fs::write(&path, &v).unwrap();
+    let e = sph_core::io::read_vtu_particles_file(&path).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "{}: array `Points`: its block holds 12 bytes; 4294967295 tuples of 3 × 4 bytes are 51539607540",
+            path.display()
+        )
+    );
+    // A block whose own count passes the file: truncation, not an allocation.
+    let at = v.len() - 12 - 8 - 25;
+    v[at..at + 8].copy_from_slice(&51_539_607_540u64.to_le_bytes());
+    let e = sph_core::io::read_vtu_particles(&v[..]).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "the file ends inside the block of `Points`: 51539607540 bytes expected, 37 there (truncated, or a count larger than the data?)"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A file with no appended data is refused once its head passes the bound, not read to its
+/// end into memory.
+#[test]
+fn a_vtu_head_past_its_bound_is_refused() {
+    let mut v = b"<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\">".to_vec();
+    v.resize(3 << 20, b' ');
+    let e = sph_core::io::read_vtu_particles(&v[..]).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("no `<AppendedData encoding=\"raw\">` and `_` in the first 1048576 bytes"),
+        "{e}"
+    );
+}

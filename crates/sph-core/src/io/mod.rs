@@ -11,6 +11,9 @@
 //! - [`ply_mesh`]: surface meshes as binary little-endian PLY (`x y z nx ny nz`, face lists).
 //! - [`vtk`]: particle files as binary legacy VTK (POLYDATA points, velocity, density,
 //!   pressure, id) for ParaView, and a reader.
+//! - [`vtu`]: particle files as VTK XML unstructured grids of vertex cells (raw appended
+//!   binary data) for ParaView, pyvista and meshio, a reader, and the `.pvd` collection of
+//!   a run's frames with their times.
 //! - [`xyz`]: particle positions as raw little-endian f32 triplets (splashsurf's `.xyz`).
 
 pub mod atomic;
@@ -23,6 +26,7 @@ pub mod spacing;
 #[cfg(test)]
 mod test_fixtures;
 pub mod vtk;
+pub mod vtu;
 pub mod xyz;
 
 pub use atomic::{atomic_write, stale_temporaries, WriteError};
@@ -35,6 +39,10 @@ pub use ply_mesh::{write_mesh_ply, write_mesh_ply_file};
 pub use vtk::{
     read_vtk_particles, read_vtk_particles_file, write_vtk_particles, write_vtk_particles_file,
     VtkError,
+};
+pub use vtu::{
+    read_vtu_particles, read_vtu_particles_file, write_pvd, write_pvd_file, write_vtu_particles,
+    write_vtu_particles_file, VtuError,
 };
 pub use xyz::{read_xyz_file, write_xyz, write_xyz_file, XyzError};
 
