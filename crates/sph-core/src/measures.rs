@@ -7,8 +7,8 @@
 //! neighbours. A drop of spray ahead of the front, or thrown above the pool, has fewer and
 //! would otherwise set the front or the height on its own.
 //!
-//! [`estimate_spacing`] recovers the lattice spacing of particles that come without it (another
-//! tool's file), for the surface settings, which are in spacings.
+//! [`estimate_spacing`] gives the median nearest-neighbour distance of particles that come
+//! without their spacing, where [`crate::io::spacing::estimate`] starts.
 
 use glam::{IVec3, Vec3};
 use std::collections::HashMap;
@@ -115,9 +115,10 @@ impl Buckets {
     }
 }
 
-/// The lattice spacing of particles given without it: the median distance to the nearest
-/// neighbour over (up to) 20 000 of them. Δx for a lattice-like fluid, a few percent less once
-/// jittered or compressed; `None` for fewer than two particles.
+/// The median distance to the nearest neighbour over (up to) 20 000 of the particles: Δx for
+/// a lattice-like fluid, a few percent less once jittered, 10–20% less once it splashes (4.19
+/// mm for 5 mm at frame 30 of the dam break); `None` for fewer than two particles. The start
+/// of [`crate::io::spacing::estimate`], which reads a splashing fluid's spacing within 1%.
 pub fn estimate_spacing(pos: &[Vec3]) -> Option<f32> {
     if pos.len() < 2 {
         return None;
