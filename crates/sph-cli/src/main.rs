@@ -7,6 +7,7 @@ mod frames;
 mod gpu;
 mod interrupt;
 mod mesh;
+mod plot;
 mod png;
 mod run;
 mod say;
@@ -51,6 +52,12 @@ enum Command {
     /// Ctrl-C or SIGTERM stops a sequence between two meshes, the finished meshes kept, exit
     /// status 130. The temporaries a killed `sph` left in the output folder are removed.
     Mesh(mesh::MeshArgs),
+    /// Draw a run's validations as PNG charts from its summary.json and last frame: the
+    /// surge front against Martin & Moyce, the pressure against ρ0·g·depth, the energies.
+    ///
+    /// Writes plot_front.png, plot_pressure.png and plot_energy.png into the run folder (or
+    /// --out). Text is drawn with a font shipped in the binary: no system font is needed.
+    Plot(plot::PlotArgs),
 }
 
 fn main() -> ExitCode {
@@ -62,6 +69,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::bench(args),
         Command::Adapters => adapters::adapters(),
         Command::Mesh(args) => mesh::mesh(args),
+        Command::Plot(args) => plot::plot(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,4 +1,5 @@
-//! `sph scenes`: the built-in scenes, one line each, or one scene's TOML file to copy.
+//! `sph scenes`: the built-in scenes, one line each (name, particles, box, description), or
+//! one scene's TOML file to copy.
 
 use anyhow::{Context, Result};
 use clap::Args;
@@ -22,7 +23,22 @@ pub fn scenes(args: ScenesArgs) -> Result<()> {
             let width = BUILTIN_NAMES.iter().map(|n| n.len()).max().unwrap_or(0);
             for name in BUILTIN_NAMES {
                 let scene = Scene::builtin(name)?;
-                crate::say!("{name:width$}  {}", scene.description);
+                let count = scene
+                    .particles()
+                    .with_context(|| format!("built-in scene {name}"))?
+                    .len();
+                let p = &scene.params;
+                let (lo, hi) = (p.box_min, p.box_max);
+                crate::say!(
+                    "{name:width$}  {count:>6} particles  box ({}, {}, {}) – ({}, {}, {}) m  {}",
+                    lo.x,
+                    lo.y,
+                    lo.z,
+                    hi.x,
+                    hi.y,
+                    hi.z,
+                    scene.description
+                );
             }
         }
     }

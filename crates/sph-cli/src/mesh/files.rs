@@ -3,7 +3,9 @@
 
 use anyhow::{bail, Result};
 use glam::Vec3;
-use sph_core::io::{read_particles_file, read_vtk_particles_file, read_xyz_file};
+use sph_core::io::{
+    read_particles_file, read_vtk_particles_file, read_vtu_particles_file, read_xyz_file,
+};
 use sph_core::surface::Mesh;
 use std::path::Path;
 
@@ -11,35 +13,45 @@ use std::path::Path;
 pub type Noted = (f32, &'static str);
 
 /// Positions of a particle file, by its extension, and the spacing it gives, with where that
-/// came from.
+/// came from: the file's own data, else (XYZ) the summary.json of the run beside it.
 pub fn read_positions(path: &Path) -> Result<(Vec<Vec3>, Option<Noted>)> {
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
-    let from_file = |s: Option<f32>| s.map(|s| (s, "from the file"));
-    Ok(match ext.as_str() {
+    let (pos, spacing) = match ext.as_str() {
         "vtk" => {
             let p = read_vtk_particles_file(path)?;
-            (p.pos, from_file(p.spacing))
+            (p.pos, p.spacing)
         }
-        "xyz" => (
-            read_xyz_file(path)?,
-            spacing_beside(path).map(|s| (s, "from the summary.json beside it")),
-        ),
+        "vtu" => {
+            let p = read_vtu_particles_file(path)?;
+            (p.pos, p.spacing)
+        }
+        "xyz" => (read_xyz_file(path)?, None),
         _ => {
             let p = read_particles_file(path)?;
-            (p.pos, from_file(p.spacing))
+            (p.pos, p.spacing)
         }
-    })
+    };
+    // Our PLY, VTK and VTU frames carry their spacing: one of them without it is another
+    // tool's, which the summary.json of a run in the same folder does not describe.
+    let noted = match spacing {
+        Some(s) => Some((s, "from the file")),
+        None if ext == "xyz" => {
+            spacing_beside(path, &ext).map(|s| (s, "from the summary.json beside it"))
+        }
+        None => None,
+    };
+    Ok((pos, noted))
 }
 
-/// The spacing in the summary.json of the `sph run` that wrote the XYZ frames in the folder
-/// of `xyz` (raw positions carry nothing else).
-fn spacing_beside(xyz: &Path) -> Option<f32> {
-    let text = std::fs::read_to_string(folder_of(xyz).join("summary.json")).ok()?;
+/// The spacing in the summary.json of the `sph run` that wrote frames of format `ext` in the
+/// folder of `file` (raw XYZ frames carry nothing else).
+fn spacing_beside(file: &Path, ext: &str) -> Option<f32> {
+    let text = std::fs::read_to_string(folder_of(file).join("summary.json")).ok()?;
     let summary: serde_json::Value = serde_json::from_str(&text).ok()?;
-    if summary["particle_format"] != "xyz" {
+    if summary["particle_format"] != ext {
         return None;
     }
     let s = summary["spacing"].as_f64()? as f32;

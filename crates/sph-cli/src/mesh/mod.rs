@@ -18,7 +18,7 @@ use files::{check_folder, read_positions, same_file, Noted};
 use glam::Vec3;
 use mesher::Mesher;
 use sequence::{frame_output, frames_matching, FRAME};
-use sph_core::measures;
+use sph_core::io::spacing;
 use sph_core::surface::{surface_grid, Mesh, SurfaceParams};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -54,8 +54,8 @@ impl SurfaceArgs {
 
 #[derive(Args, Debug)]
 pub struct MeshArgs {
-    /// Particle file: PLY (a vertex element with x y z), binary legacy VTK, or raw XYZ
-    /// (little-endian f32 triplets), by extension. A `{}` in the file name (as in
+    /// Particle file: PLY (a vertex element with x y z), binary legacy VTK, VTK XML (.vtu,
+    /// raw appended data), or raw XYZ (little-endian f32 triplets), by extension. A `{}` in the file name (as in
     /// `particles_{}.ply` or splashsurf's `frame_{}.xyz`) meshes every file it matches, a
     /// number standing for the `{}`, in frame order.
     pub particles: PathBuf,
@@ -65,8 +65,9 @@ pub struct MeshArgs {
     #[command(flatten)]
     pub surface: SurfaceArgs,
     /// The particles' lattice spacing Δx in metres, the unit of --cell and --radius. Default: the
-    /// spacing `sph run` writes into its PLY and VTK frames (for XYZ frames, into the
-    /// summary.json beside them), else the median distance to the nearest neighbour.
+    /// spacing `sph run` writes into its PLY, VTK and VTU frames, else the one in the
+    /// summary.json of the run beside the file (XYZ frames hold positions only), else an
+    /// estimate from the particles (the interior's number density), said on stderr.
     #[arg(long)]
     pub spacing: Option<f32>,
     /// Where to compute the mesh.
@@ -82,8 +83,9 @@ struct Spent {
     write_s: f64,
 }
 
-/// The spacing to mesh with, and where it came from: `--spacing`, else what the file notes,
-/// else estimated from the particles.
+/// The spacing to mesh with, and where it came from: `--spacing`, else what the file (or the
+/// summary.json beside it) notes, else estimated from the particles, which is said on stderr
+/// with the value.
 fn choose_spacing(
     given: Option<f32>,
     noted: Option<Noted>,
@@ -93,16 +95,22 @@ fn choose_spacing(
     Ok(match (given, noted) {
         (Some(s), _) => (s, "given"),
         (None, Some(noted)) => noted,
-        (None, None) => (
-            measures::estimate_spacing(pos).with_context(|| {
+        (None, None) => {
+            let e = spacing::estimate(pos).with_context(|| {
                 format!(
-                    "{} holds {} particles: too few to estimate their spacing; pass --spacing",
+                    "{} holds {} particles: too few (or non-finite) to estimate their spacing; pass --spacing",
                     particles.display(),
                     pos.len()
                 )
-            })?,
-            "estimated: median nearest-neighbour distance",
-        ),
+            })?;
+            crate::warn!(
+                "note: {} holds no spacing, nor does a summary.json beside it: estimated {} m from the particles ({}); pass --spacing to set it",
+                particles.display(),
+                e.spacing,
+                e.method
+            );
+            (e.spacing, "estimated")
+        }
     })
 }
 

@@ -242,6 +242,7 @@ impl<'a> FrameLoop<'a> {
             backend: self.solver.backend(),
             formulation: p.formulation.name(),
             spacing: p.spacing,
+            frame_interval: self.set.plan.frame_interval,
         };
         let path = self
             .set

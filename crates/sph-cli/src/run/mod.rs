@@ -58,8 +58,8 @@ pub struct RunArgs {
     /// Output folder [default: output/SCENE, SCENE the scene's name]. A run locks it: a second
     /// run into the same folder is refused, naming the first one's pid. Once the run has
     /// started (every check passed), it removes the files an earlier run left there under
-    /// the names `sph run` writes (particles_NNNN.ply/.vtk/.xyz, mesh_NNNN.obj/.ply,
-    /// frame_NNNN.png, summary.json), so the folder holds this run's files only; any other
+    /// the names `sph run` writes (particles_NNNN.ply/.vtk/.vtu/.xyz, particles.pvd,
+    /// mesh_NNNN.obj/.ply, frame_NNNN.png, summary.json, and the plot_*.png of `sph plot`), so the folder holds this run's files only; any other
     /// file stays.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -326,6 +326,10 @@ pub fn run(args: RunArgs) -> Result<()> {
         plan: &plan,
     };
     let recorded = FrameLoop::new(setting, solver.as_mut(), pngs).run()?;
+    if args.format == ParticleFormat::Vtu {
+        // Every frame written, whichever the last one was (an interrupted run's included).
+        frames::write_collection(&out, recorded.written, plan.frame_interval)?;
+    }
     // A Ctrl-C after the last frame's files changes nothing.
     let stopped = interrupt::interrupted() && recorded.written <= args.frames;
     let outcome = Outcome {

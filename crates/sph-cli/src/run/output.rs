@@ -48,8 +48,9 @@ pub fn prepare(dir: &Path) -> Result<FolderLock> {
     Ok(lock)
 }
 
-/// True for the names `sph run` gives its files: `particles_NNNN.{ply,vtk,xyz}`,
-/// `mesh_NNNN.{obj,ply}`, `frame_NNNN.png` (four digits or more) and `summary.json`.
+/// True for the names `sph run` gives its files: `particles_NNNN.{ply,vtk,vtu,xyz}`,
+/// `mesh_NNNN.{obj,ply}`, `frame_NNNN.png` (four digits or more), `particles.pvd` and
+/// `summary.json`, and the plots `sph plot` makes of them ([`crate::plot::PLOT_NAMES`]).
 pub fn is_run_output(name: &str) -> bool {
     let numbered = |prefix: &str, exts: &[&str]| {
         let Some(rest) = name.strip_prefix(prefix) else {
@@ -61,7 +62,9 @@ pub fn is_run_output(name: &str) -> bool {
         digits.len() >= 4 && digits.bytes().all(|b| b.is_ascii_digit()) && exts.contains(&ext)
     };
     name == "summary.json"
-        || numbered("particles_", &["ply", "vtk", "xyz"])
+        || name == crate::frames::PVD_NAME
+        || crate::plot::PLOT_NAMES.contains(&name)
+        || numbered("particles_", &["ply", "vtk", "vtu", "xyz"])
         || numbered("mesh_", &["obj", "ply"])
         || numbered("frame_", &["png"])
 }
@@ -103,6 +106,9 @@ mod tests {
             "particles_0000.ply",
             "particles_12345.vtk",
             "particles_0003.xyz",
+            "particles_0042.vtu",
+            "particles.pvd",
+            "plot_front.png",
             "mesh_0001.obj",
             "mesh_0001.ply",
             "frame_0002.png",
@@ -113,6 +119,9 @@ mod tests {
         for name in [
             "particles_final.ply",
             "particles_001.ply",
+            "particles_001.vtu",
+            "particles.pvd.bak",
+            "plot_mine.png",
             "particles_0001.ply.bak",
             "particles_0001.obj",
             "mesh_0001.vtk",

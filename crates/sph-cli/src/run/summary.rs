@@ -1,10 +1,16 @@
-//! summary.json: what `sph run` ran (scene, backend, parameters), how its frames fell on the
-//! steps, what it wrote, what it took, and the measures of each frame.
+//! summary.json: what `sph run` ran (scene, box, backend, parameters), how its frames fell on
+//! the steps, what it wrote, what it took, and the measures of each frame.
+//!
+//! The frame log's `front_x` is [`measures::surge_front`] with the wall at `box.min[0]`: over
+//! the particles of the fluid body (at least [`measures::BODY_NEIGHBOURS`] other particles
+//! closer than h), the 99.5th percentile of x − box.min.x, in metres (0 when no particle
+//! belongs to the body). Divided by the column width a it is Martin & Moyce's Z.
 
 use super::frame_loop::Recorded;
 use super::{Plan, RunArgs};
 use crate::backend::{pass_ms_per_step, Solver};
 use anyhow::Result;
+use glam::DVec3;
 use serde::Serialize;
 use sph_core::diagnostics::Diagnostics;
 use sph_core::io::atomic_write;
@@ -26,12 +32,15 @@ pub struct FrameRecord {
     kinetic_energy: f64,
     /// Kinetic + potential + internal \[J\].
     total_energy: f64,
+    /// Σ m v, x y z \[kg·m/s\].
+    momentum: DVec3,
     /// \[m/s\]
     v_max: f32,
     /// \[kg/m³\]
     density_max: f32,
-    /// Surge front: how far the fluid body reaches from the wall at box_min.x
-    /// (`sph_core::measures::surge_front`, VALIDATION.md's measure, sprays left out) \[m\].
+    /// Surge front \[m\]: the 99.5th percentile of x − box.min.x over the fluid body, the
+    /// particles with at least 5 others closer than h (`sph_core::measures::surge_front`,
+    /// VALIDATION.md's measure; spray and the farthest 0.5% left out).
     front_x: f32,
     /// Highest y − box_min.y over the fluid body (`sph_core::measures::fluid_height`) \[m\].
     height: f32,
@@ -50,6 +59,7 @@ impl FrameRecord {
             time_s,
             kinetic_energy: d.kinetic_energy,
             total_energy: d.total_energy(),
+            momentum: d.momentum,
             v_max: d.v_max,
             density_max: d.density_max,
             front_x: measures::surge_front(&snap.pos, &snap.neighbours, p.box_min.x),
@@ -58,15 +68,28 @@ impl FrameRecord {
     }
 }
 
+/// The box that holds the fluid: its lower and upper corners, x y z \[m\].
+#[derive(Serialize)]
+pub struct BoxRecord {
+    /// \[m\]
+    min: [f32; 3],
+    /// \[m\]
+    max: [f32; 3],
+}
+
 /// What summary.json holds.
 #[derive(Serialize)]
 pub struct Summary<'a> {
     scene: &'a str,
     scene_source: &'a str,
     description: &'a str,
+    /// The box's corners \[m\]; the walls the particles are kept within.
+    #[serde(rename = "box")]
+    box_: BoxRecord,
     backend: &'a str,
     adapter: &'a str,
     formulation: &'static str,
+    /// The scene's particle count, as run (after --particles).
     particles: usize,
     /// \[m\]
     h: f32,
@@ -83,6 +106,8 @@ pub struct Summary<'a> {
     sound_speed: f32,
     /// \[Pa·s\]
     viscosity: f32,
+    /// x y z \[m/s²\]
+    gravity: [f32; 3],
     /// \[s\]
     dt: f32,
     dt_given: bool,
@@ -176,6 +201,10 @@ impl<'a> Summary<'a> {
             scene: &scene.name,
             scene_source: &args.scene,
             description: &scene.description,
+            box_: BoxRecord {
+                min: p.box_min.to_array(),
+                max: p.box_max.to_array(),
+            },
             backend: solver.backend(),
             adapter: solver.adapter(),
             formulation: p.formulation.name(),
@@ -187,6 +216,7 @@ impl<'a> Summary<'a> {
             stiffness: p.stiffness,
             sound_speed: d.sound_speed,
             viscosity: p.viscosity,
+            gravity: p.gravity.to_array(),
             dt: plan.dt,
             dt_given: p.dt.is_some(),
             steps,
