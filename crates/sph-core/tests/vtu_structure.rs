@@ -7,8 +7,11 @@ use glam::Vec3;
 use sph_core::io::vtu::VTK_VERTEX;
 use sph_core::io::{write_pvd, write_vtu_particles, ParticleFields};
 
+/// Positions, velocities, densities, pressures and ids.
+type Fields = (Vec<Vec3>, Vec<Vec3>, Vec<f32>, Vec<f32>, Vec<u32>);
+
 /// `n` particles with values that differ per field and per particle.
-fn fields(n: usize) -> (Vec<Vec3>, Vec<Vec3>, Vec<f32>, Vec<f32>, Vec<u32>) {
+fn fields(n: usize) -> Fields {
     (
         (0..n)
             .map(|i| Vec3::new(0.01 * i as f32, 0.2 - 0.003 * i as f32, 0.05))

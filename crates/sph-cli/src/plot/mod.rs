@@ -141,8 +141,8 @@ pub fn plot(args: PlotArgs) -> Result<()> {
     );
     write(&front_chart(&run), &out, PLOT_NAMES[0], args.size)?;
     match run.pressure_profile()? {
-        Some((_, frame, points)) => write(
-            &pressure_chart(&run, frame, points),
+        Some(profile) => write(
+            &pressure_chart(&run, profile.frame, profile.points),
             &out,
             PLOT_NAMES[1],
             args.size,

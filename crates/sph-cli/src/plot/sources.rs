@@ -20,6 +20,15 @@ pub struct FrameLog {
     pub height: f64,
 }
 
+/// One frame's pressures against depth.
+pub struct Profile {
+    /// The frame's number.
+    pub frame: usize,
+    /// (depth below the surface \[m\], pressure \[Pa\]) of each particle; the surface is
+    /// half a spacing above the frame's `height`.
+    pub points: Vec<(f64, f64)>,
+}
+
 /// The parts of a summary.json the plots use.
 pub struct RunSummary {
     pub dir: PathBuf,
@@ -126,10 +135,9 @@ impl RunSummary {
         ]
     }
 
-    /// The last particle file, its frame number, and (depth below the surface \[m\],
-    /// pressure \[Pa\]) of each of its particles; the surface is half a spacing above the
-    /// frame's `height`. `None` where the frames hold no pressure (XYZ).
-    pub fn pressure_profile(&self) -> Result<Option<(PathBuf, usize, Vec<(f64, f64)>)>> {
+    /// The pressures of the last particle file against depth (see [`Profile`]); `None` where
+    /// the frames hold no pressure (XYZ).
+    pub fn pressure_profile(&self) -> Result<Option<Profile>> {
         let k = self.frames.len() - 1;
         let path = self
             .dir
@@ -150,6 +158,6 @@ impl RunSummary {
             .zip(&pressure)
             .map(|(x, &p)| (surface - x.y as f64, p as f64))
             .collect();
-        Ok(Some((path, k, points)))
+        Ok(Some(Profile { frame: k, points }))
     }
 }
