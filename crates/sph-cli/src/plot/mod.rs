@@ -38,9 +38,19 @@ const ORANGE: RGBColor = RGBColor(230, 115, 0);
 const GREEN: RGBColor = RGBColor(44, 160, 44);
 const GREY: RGBColor = RGBColor(90, 90, 90);
 
-/// The surge front Z = x/a against T = t √(2g/a), and Martin & Moyce's.
+/// Past the last point of Martin & Moyce's table (T = 3.33) the chart shows this much more,
+/// so that the comparison is not squeezed by the rest of the run (the front reaches the far
+/// wall at T ≈ 6 in the default tank).
+const FRONT_T_MAX: f64 = 4.0;
+
+/// The surge front Z = x/a against T = t √(2g/a) up to [`FRONT_T_MAX`], and Martin & Moyce's.
 fn front_chart(run: &RunSummary) -> Chart<'static> {
     let a = run.column_width();
+    let points = run
+        .front()
+        .into_iter()
+        .filter(|p| p.0 <= FRONT_T_MAX)
+        .collect();
     Chart {
         title: "Dam-break surge front",
         x_label: "T = t √(2g/a)",
@@ -48,7 +58,7 @@ fn front_chart(run: &RunSummary) -> Chart<'static> {
         series: vec![
             Series {
                 label: format!("{} (a = {a:.4} m)", run.scene),
-                points: run.front(),
+                points,
                 mark: Mark::Line,
                 color: BLUE,
             },
@@ -63,9 +73,23 @@ fn front_chart(run: &RunSummary) -> Chart<'static> {
     }
 }
 
+/// The mean pressure of each layer one spacing deep: (its mean depth, its mean pressure).
+fn layer_means(points: &[(f64, f64)], spacing: f64) -> Vec<(f64, f64)> {
+    let mut layers: std::collections::BTreeMap<i64, (f64, f64, u32)> = Default::default();
+    for &(d, p) in points {
+        let e = layers.entry((d / spacing).floor() as i64).or_default();
+        *e = (e.0 + d, e.1 + p, e.2 + 1);
+    }
+    layers
+        .into_values()
+        .map(|(d, p, n)| (d / n as f64, p / n as f64))
+        .collect()
+}
+
 /// Each particle's pressure against its depth, and ρ0·g·depth.
 fn pressure_chart(run: &RunSummary, frame: usize, points: Vec<(f64, f64)>) -> Chart<'static> {
     let deepest = points.iter().map(|p| p.0).fold(0.0, f64::max);
+    let layers = layer_means(&points, run.spacing);
     let k = run.rest_density * run.gravity;
     Chart {
         title: "Pressure against depth",
@@ -77,6 +101,12 @@ fn pressure_chart(run: &RunSummary, frame: usize, points: Vec<(f64, f64)>) -> Ch
                 points,
                 mark: Mark::Dots(1),
                 color: BLUE,
+            },
+            Series {
+                label: format!("mean of each layer {} m deep", run.spacing),
+                points: layers,
+                mark: Mark::Line,
+                color: GREEN,
             },
             Series {
                 label: format!(
@@ -153,4 +183,19 @@ pub fn plot(args: PlotArgs) -> Result<()> {
         ),
     }
     write(&energy_chart(&run), &out, PLOT_NAMES[2], args.size)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::layer_means;
+
+    #[test]
+    fn layers_average_depth_and_pressure_within_each_spacing() {
+        let points = [(0.001, 10.0), (0.004, 30.0), (0.012, 100.0), (0.0051, 50.0)];
+        let m = layer_means(&points, 0.005);
+        assert_eq!(m.len(), 3);
+        assert!((m[0].0 - 0.0025).abs() < 1e-12 && m[0].1 == 20.0, "{m:?}");
+        assert_eq!(m[1], (0.0051, 50.0));
+        assert_eq!(m[2], (0.012, 100.0));
+    }
 }
