@@ -103,7 +103,7 @@ fn pressure_chart(run: &RunSummary, frame: usize, points: Vec<(f64, f64)>) -> Ch
                 color: BLUE,
             },
             Series {
-                label: format!("mean of each layer {} m deep", run.spacing),
+                label: format!("mean of each layer {:.4} m deep", run.spacing),
                 points: layers,
                 mark: Mark::Line,
                 color: GREEN,
