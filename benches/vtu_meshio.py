@@ -1,11 +1,14 @@
 #!/usr/bin/env python3
-"""Checks that meshio reads every field of `sph run --format vtu` (issue 16).
+"""Checks that meshio (and pyvista, VTK's own reader, where installed) read every field of
+`sph run --format vtu` (issue 16).
 
 Runs a short CPU dam break twice, as VTU and as PLY (the CPU reference is deterministic, so
 the two hold the same particles), then reads every VTU frame with meshio and compares each
 field with the PLY frame, bit for bit: the points, velocity, density, pressure and id, one
 vertex cell per particle, and the field `spacing`; and the times of particles.pvd with the
-frame log of summary.json. Needs `pip install meshio numpy`; not part of CI.
+frame log of summary.json. With pyvista installed, VTK's XML reader (ParaView's) reads the
+same values and its PVD reader the same times. Needs `pip install meshio numpy` (and
+optionally `pyvista`); not part of CI.
 
     cargo build --release -p sph-cli
     python3 benches/vtu_meshio.py [path/to/sph]     # default: target/release/sph
@@ -20,6 +23,11 @@ from pathlib import Path
 
 import meshio
 import numpy as np
+
+try:
+    import pyvista
+except ImportError:
+    pyvista = None
 
 PLY = np.dtype(
     [(n, "<f4") for n in ("x", "y", "z", "vx", "vy", "vz", "density", "pressure")]
@@ -60,6 +68,13 @@ def main():
                 and np.array_equal(m.cells[0].data.ravel(), np.arange(n)),
                 "spacing": np.isclose(m.field_data["spacing"][0], summary["spacing"]),
             }
+            if pyvista is not None:
+                v = pyvista.read(vtu / f"particles_{k:04}.vtu")
+                checks["pyvista: every field"] = all(
+                    np.array_equal(np.asarray(v.point_data[f]), m.point_data[f])
+                    for f in ("velocity", "density", "pressure", "id")
+                ) and np.array_equal(np.asarray(v.points), m.points)
+                checks["pyvista: vertex cells"] = set(v.celltypes.tolist()) == {1}
             for what, good in checks.items():
                 failed += not good
                 print(f"frame {k}: {what}: {'ok' if good else 'DIFFERS'}")
@@ -69,7 +84,13 @@ def main():
         good = times == logged
         failed += not good
         print(f"particles.pvd: times {'equal' if good else 'DIFFER from'} the frame log's")
-        total = 7 * summary["particle_files"] + 1
+        if pyvista is not None:
+            pv_times = list(pyvista.PVDReader(str(vtu / "particles.pvd")).time_values)
+            good = pv_times == logged
+            failed += not good
+            print(f"pyvista PVDReader: times {'equal' if good else 'DIFFER from'} the frame log's")
+        per_frame = 7 if pyvista is None else 9
+        total = per_frame * summary["particle_files"] + 1 + (pyvista is not None)
     print(f"{total - failed} passed, {failed} failed")
     return 1 if failed else 0
 
