@@ -1,0 +1,38 @@
+//! # sph-py
+//!
+//! The Python module `sph` (PyO3, abi3 for CPython ≥ 3.9, built by maturin): scenes
+//! ([`scene`]), simulations on the CPU reference or the GPU ([`simulation`], the device chosen
+//! as `sph run` chooses it: [`device`]), their particles as NumPy arrays ([`particles`]),
+//! frames written through sph-core's writers, and surface meshes ([`mesh`]); errors become
+//! Python exceptions with the Rust messages ([`errors`]). `python/sph/` holds the package
+//! around this native module (`sph._sph`) and its type stubs; `tests/` the pytest suite.
+//!
+//! ```text
+//! pip install ./crates/sph-py
+//! python -c "import sph; s = sph.Simulation(sph.Scene.builtin('dam_break', particles=2000)); s.step(100); print(s.particles().position.mean(axis=0))"
+//! ```
+
+mod device;
+mod errors;
+mod mesh;
+mod particles;
+mod scene;
+mod simulation;
+mod toml_py;
+
+use pyo3::prelude::*;
+
+/// The SPH simulator: scenes, CPU and GPU runs, particle arrays, frames and surface meshes.
+#[pymodule]
+fn _sph(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<scene::PyScene>()?;
+    m.add_class::<simulation::PySimulation>()?;
+    m.add_class::<particles::Particles>()?;
+    m.add_class::<mesh::PyMesh>()?;
+    m.add_class::<mesh::PyMesher>()?;
+    m.add_function(wrap_pyfunction!(scene::builtin_scenes, m)?)?;
+    m.add_function(wrap_pyfunction!(scene::builtin_scene_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(mesh::reconstruct, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,416 @@
+//! `sph.Simulation`: a scene running on the CPU reference solver or on sph-wgpu's compute
+//! passes, stepped from Python with the GIL released (and Ctrl-C honoured between chunks of
+//! steps), read back as [`Particles`], measured, meshed and written out.
+
+use crate::device::{self, BackendKind};
+use crate::errors::{gpu_error, surface_error, value_error};
+use crate::mesh::{surface_params, PyMesh};
+use crate::particles::{Columns, Notes, Order, Particles};
+use crate::scene::PyScene;
+use glam::Vec3;
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use sph_core::diagnostics::Diagnostics;
+use sph_core::params::MAX_TOTAL_STEPS;
+use sph_core::reference::CpuSolver;
+use sph_core::scene::Scene;
+use sph_core::surface::{reconstruct, Mesh};
+use sph_core::{Derived, SimParams};
+use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
+use sph_wgpu::{GpuContext, ParticleBuffer, Pipelines, Simulation};
+use std::path::PathBuf;
+
+/// GPU substeps recorded into one command buffer (as `sph run` records them).
+const GPU_CHUNK: u64 = 256;
+
+/// Particle·steps between two checks for Ctrl-C on the CPU (about a tenth of a second here).
+const CPU_CHUNK_WORK: u64 = 100_000;
+
+/// The CPU model (from /proc/cpuinfo where there is one) and rayon's thread count.
+pub fn cpu_adapter() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_owned())
+        })
+        .filter(|m| !m.is_empty())
+        .unwrap_or_else(|| format!("{} CPU", std::env::consts::ARCH));
+    let threads = rayon::current_num_threads();
+    format!(
+        "{model}, {threads} thread{}",
+        if threads == 1 { "" } else { "s" }
+    )
+}
+
+/// The GPU side: the device, the compiled passes, the scene's state, and the mesher (made at
+/// the first mesh).
+struct Gpu {
+    ctx: GpuContext,
+    pipelines: Pipelines,
+    sim: Simulation,
+    surface: Option<GpuSurface>,
+}
+
+impl Gpu {
+    fn step(&mut self, n: u64) -> PyResult<()> {
+        let mut left = n;
+        while left > 0 {
+            let k = left.min(GPU_CHUNK);
+            let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+            self.sim.step(&mut enc, k as u32);
+            self.ctx.queue.submit([enc.finish()]);
+            left -= k;
+        }
+        self.ctx
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| PyRuntimeError::new_err(format!("waiting for the GPU failed: {e}")))?;
+        Ok(())
+    }
+}
+
+enum Solver {
+    Cpu(Box<CpuSolver>),
+    Gpu(Box<Gpu>),
+}
+
+impl Solver {
+    fn steps(&self) -> u64 {
+        match self {
+            Solver::Cpu(s) => s.steps(),
+            Solver::Gpu(g) => g.sim.steps(),
+        }
+    }
+    fn params(&self) -> &SimParams {
+        match self {
+            Solver::Cpu(s) => s.params(),
+            Solver::Gpu(g) => g.sim.params(),
+        }
+    }
+    fn derived(&self) -> &Derived {
+        match self {
+            Solver::Cpu(s) => s.derived(),
+            Solver::Gpu(g) => g.sim.derived(),
+        }
+    }
+    fn len(&self) -> usize {
+        match self {
+            Solver::Cpu(s) => s.len(),
+            Solver::Gpu(g) => g.sim.len(),
+        }
+    }
+    /// Steps taken between two checks for Ctrl-C.
+    fn chunk(&self) -> u64 {
+        match self {
+            Solver::Cpu(s) => (CPU_CHUNK_WORK / s.len().max(1) as u64).clamp(1, GPU_CHUNK),
+            Solver::Gpu(_) => 4 * GPU_CHUNK,
+        }
+    }
+    fn step(&mut self, n: u64) -> PyResult<()> {
+        match self {
+            Solver::Cpu(s) => {
+                s.run(n);
+                Ok(())
+            }
+            Solver::Gpu(g) => g.step(n),
+        }
+    }
+    fn columns(&self, order: Order) -> PyResult<Columns> {
+        match self {
+            Solver::Cpu(s) => Columns::of_cpu(s, order),
+            Solver::Gpu(g) => {
+                let raw = g
+                    .sim
+                    .read_raw(&g.ctx.device, &g.ctx.queue, ParticleBuffer::State)
+                    .map_err(gpu_error)?;
+                Columns::of_gpu(&raw, g.sim.derived().dt, order)
+            }
+        }
+    }
+    fn diagnostics(&self) -> PyResult<Diagnostics> {
+        match self {
+            Solver::Cpu(s) => Ok(s.diagnostics()),
+            Solver::Gpu(g) => g
+                .sim
+                .diagnostics(&g.ctx.device, &g.ctx.queue)
+                .map_err(gpu_error),
+        }
+    }
+    fn mesh(&mut self, params: &sph_core::surface::SurfaceParams) -> PyResult<Mesh> {
+        match self {
+            Solver::Cpu(s) => {
+                let pos: Vec<Vec3> = s.raw().pos.iter().map(|&p| p.into()).collect();
+                reconstruct(&pos, s.params().spacing, params).map_err(value_error)
+            }
+            Solver::Gpu(g) => {
+                let (device, pipelines) = (&g.ctx.device, &g.pipelines);
+                let surface = g.surface.get_or_insert_with(|| {
+                    GpuSurface::new(device, &SurfacePipelines::new(device, pipelines))
+                });
+                surface
+                    .reconstruct_simulation(device, &g.ctx.queue, &g.sim, params)
+                    .map_err(surface_error)
+            }
+        }
+    }
+}
+
+/// A running simulation.
+#[pyclass(module = "sph", name = "Simulation")]
+pub struct PySimulation {
+    solver: Solver,
+    scene: String,
+    adapter: String,
+}
+
+impl PySimulation {
+    fn notes(&self) -> Notes {
+        Notes {
+            scene: self.scene.clone(),
+            backend: self.backend(),
+            formulation: self.solver.params().formulation.name(),
+            spacing: self.solver.params().spacing,
+        }
+    }
+
+    fn make(scene: &Scene, kind: BackendKind, adapter: Option<&str>) -> PyResult<(Solver, String)> {
+        let Some(ctx) = device::open(kind, adapter)? else {
+            let solver = CpuSolver::new(scene).map_err(value_error)?;
+            return Ok((Solver::Cpu(Box::new(solver)), cpu_adapter()));
+        };
+        let pipelines = Pipelines::new(&ctx.device);
+        let sim = Simulation::new(&ctx.device, &pipelines, scene).map_err(gpu_error)?;
+        let adapter = sph_wgpu::context::describe(&ctx.info);
+        let gpu = Gpu {
+            ctx,
+            pipelines,
+            sim,
+            surface: None,
+        };
+        Ok((Solver::Gpu(Box::new(gpu)), adapter))
+    }
+}
+
+#[pymethods]
+impl PySimulation {
+    /// A simulation of `scene`. `backend`: "cpu" (the reference solver, all cores), "gpu"
+    /// (sph-wgpu's compute passes on the adapter named by `adapter` or `WGPU_ADAPTER_NAME`,
+    /// else the best GPU, else a CPU adapter such as lavapipe), or "auto" (a hardware GPU when
+    /// wgpu finds one, else the CPU reference, as `sph run` chooses).
+    #[new]
+    #[pyo3(signature = (scene, backend = "auto", adapter = None))]
+    fn new(
+        py: Python<'_>,
+        scene: &PyScene,
+        backend: &str,
+        adapter: Option<&str>,
+    ) -> PyResult<Self> {
+        let kind = BackendKind::parse(backend)?;
+        let scene = &scene.scene;
+        let (solver, adapter) = py.detach(|| Self::make(scene, kind, adapter))?;
+        Ok(Self {
+            solver,
+            scene: scene.name.clone(),
+            adapter,
+        })
+    }
+
+    /// Advances `n` time steps (the GIL is released meanwhile; Ctrl-C stops between chunks
+    /// of steps, after whole steps, with `KeyboardInterrupt`).
+    #[pyo3(signature = (n = 1))]
+    fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
+        if n > MAX_TOTAL_STEPS {
+            return Err(value_error(format!(
+                "{n} steps is more than the limit of {MAX_TOTAL_STEPS} steps of one run"
+            )));
+        }
+        let mut left = n;
+        let chunk = self.solver.chunk();
+        while left > 0 {
+            let k = left.min(chunk);
+            let solver = &mut self.solver;
+            py.detach(|| solver.step(k))?;
+            py.check_signals()?;
+            left -= k;
+        }
+        Ok(())
+    }
+
+    /// Steps until the simulated time reaches `time` \[s\] (the first step count whose time
+    /// is at least `time`); returns the steps taken (0 when it is already there).
+    fn advance_to(&mut self, py: Python<'_>, time: f64) -> PyResult<u64> {
+        if !(time.is_finite() && time >= 0.0) {
+            return Err(value_error(format!(
+                "time must be a finite number of seconds ≥ 0, got {time}"
+            )));
+        }
+        let dt = self.solver.derived().dt as f64;
+        let mut target = (time / dt).ceil();
+        if target > MAX_TOTAL_STEPS as f64 {
+            return Err(value_error(format!(
+                "reaching t = {time} s takes {target:e} steps of dt = {dt:e} s, more than the limit of {MAX_TOTAL_STEPS}"
+            )));
+        }
+        // Rounding in time/dt: make target·dt ≥ time hold as `time` computes it.
+        while target * dt < time {
+            target += 1.0;
+        }
+        let n = (target as u64).saturating_sub(self.solver.steps());
+        self.step(py, n)?;
+        Ok(n)
+    }
+
+    /// The particles now, read back once into NumPy arrays (one per field). `order`: "id"
+    /// (row i is particle i) or "storage" (the solver's cell-sorted order, with `id`).
+    #[pyo3(signature = (order = "id"))]
+    fn particles(&self, py: Python<'_>, order: &str) -> PyResult<Particles> {
+        let order = Order::parse(order)?;
+        let solver = &self.solver;
+        let columns = py.detach(|| solver.columns(order))?;
+        Particles::new(py, columns, self.time(), self.steps(), self.notes())
+    }
+
+    /// Positions now \[m\], shape (N, 3), by particle id (`particles().position`).
+    fn positions(&self, py: Python<'_>) -> PyResult<Py<numpy::PyArray2<f32>>> {
+        Ok(self.particles(py, "id")?.position)
+    }
+
+    /// Energies, momentum, speed, density range and the guards now (on the GPU: reduced on
+    /// the GPU, in float32), with `time` and `steps`.
+    fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let solver = &self.solver;
+        let d = py.detach(|| solver.diagnostics())?;
+        let out = PyDict::new(py);
+        out.set_item("time", self.time())?;
+        out.set_item("steps", self.steps())?;
+        out.set_item("particles", d.particles)?;
+        out.set_item("kinetic_energy", d.kinetic_energy)?;
+        out.set_item("potential_energy", d.potential_energy)?;
+        out.set_item("internal_energy", d.internal_energy)?;
+        out.set_item("momentum", d.momentum.to_array())?;
+        out.set_item("momentum_scale", d.momentum_scale)?;
+        out.set_item("angular_momentum", d.angular_momentum.to_array())?;
+        out.set_item("v_max", d.v_max)?;
+        out.set_item("density_min", d.density_min)?;
+        out.set_item("density_mean", d.density_mean)?;
+        out.set_item("density_max", d.density_max)?;
+        out.set_item("outside_box", d.outside_box)?;
+        out.set_item("on_wall", d.on_wall)?;
+        out.set_item("non_finite", d.non_finite)?;
+        Ok(out)
+    }
+
+    /// The fluid's surface now: on the GPU backend meshed on the GPU from the simulation's
+    /// own particle buffer, on the CPU by the reference mesher. `radius` and `cell` are in
+    /// spacings, `iso` the level of the normalised field (see `sph.reconstruct`).
+    #[pyo3(signature = (radius = 2.5, cell = 0.5, iso = 0.5))]
+    fn mesh(&mut self, py: Python<'_>, radius: f32, cell: f32, iso: f32) -> PyResult<PyMesh> {
+        let params = surface_params(radius, cell, iso);
+        let solver = &mut self.solver;
+        let mesh = py.detach(|| solver.mesh(&params))?;
+        let comments = vec![
+            format!("scene {}", self.scene),
+            format!("step {}", self.steps()),
+            format!("time {} s", self.time()),
+            format!("backend {}", self.backend()),
+            format!("spacing {} m", self.solver.params().spacing),
+        ];
+        PyMesh::new(py, mesh, comments)
+    }
+
+    /// Writes the particles now to `path` (PLY, VTK or XYZ by `format` or the extension; see
+    /// `Particles.write`).
+    #[pyo3(signature = (path, format = None))]
+    fn write_frame(&self, py: Python<'_>, path: PathBuf, format: Option<&str>) -> PyResult<()> {
+        self.particles(py, "id")?.write(py, path, format)
+    }
+
+    /// "cpu" or "gpu": what runs the steps.
+    #[getter]
+    fn backend(&self) -> &'static str {
+        match self.solver {
+            Solver::Cpu(_) => "cpu",
+            Solver::Gpu(_) => "gpu",
+        }
+    }
+
+    /// The GPU adapter (name, backend, type, driver), or the CPU and its thread count.
+    #[getter]
+    fn adapter(&self) -> &str {
+        &self.adapter
+    }
+
+    /// The scene's name.
+    #[getter]
+    fn scene(&self) -> &str {
+        &self.scene
+    }
+
+    /// Simulated time \[s\] (steps · dt).
+    #[getter]
+    fn time(&self) -> f64 {
+        self.solver.steps() as f64 * self.solver.derived().dt as f64
+    }
+
+    /// Steps taken.
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.solver.steps()
+    }
+
+    /// The time step \[s\].
+    #[getter]
+    fn dt(&self) -> f32 {
+        self.solver.derived().dt
+    }
+
+    /// Particle mass \[kg\].
+    #[getter]
+    fn mass(&self) -> f32 {
+        self.solver.derived().mass
+    }
+
+    /// Sound speed √k \[m/s\].
+    #[getter]
+    fn sound_speed(&self) -> f32 {
+        self.solver.derived().sound_speed
+    }
+
+    /// Lattice spacing Δx \[m\].
+    #[getter]
+    fn spacing(&self) -> f32 {
+        self.solver.params().spacing
+    }
+
+    /// Smoothing length h \[m\].
+    #[getter]
+    fn h(&self) -> f32 {
+        self.solver.params().h
+    }
+
+    /// Rest density ρ0 \[kg/m³\].
+    #[getter]
+    fn rest_density(&self) -> f32 {
+        self.solver.params().rest_density
+    }
+
+    /// Number of particles.
+    fn __len__(&self) -> usize {
+        self.solver.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Simulation({:?}, backend={:?}, particles={}, steps={}, time={} s)",
+            self.scene,
+            self.backend(),
+            self.solver.len(),
+            self.steps(),
+            self.time()
+        )
+    }
+}
