@@ -1,11 +1,13 @@
 //! # sph-py
 //!
-//! The Python module `sph` (PyO3, abi3 for CPython ≥ 3.9, built by maturin): scenes
-//! ([`scene`]), simulations on the CPU reference or the GPU ([`simulation`], the device chosen
-//! as `sph run` chooses it: [`device`]), their particles as NumPy arrays ([`particles`]),
-//! frames written through sph-core's writers, and surface meshes ([`mesh`]); errors become
-//! Python exceptions with the Rust messages ([`errors`]). `python/sph/` holds the package
-//! around this native module (`sph._sph`) and its type stubs; `tests/` the pytest suite.
+//! The Python module `sph` (PyO3, abi3 for CPython ≥ 3.9, built by maturin), one module per
+//! Python class: `scene.rs` (`sph.Scene`), `simulation.rs` (`sph.Simulation`, on the CPU
+//! reference or the GPU, the device chosen as `sph run` chooses it: `device.rs`),
+//! `particles.rs` (`sph.Particles`: the state as NumPy arrays, written as PLY/VTK/XYZ through
+//! sph-core's writers), `mesh.rs` (`sph.Mesh`, `sph.Mesher`, `sph.reconstruct`); `errors.rs`
+//! turns the Rust errors into Python exceptions with their messages. `python/sph/` holds the
+//! package around this native module (`sph._sph`) and its type stubs; `tests/` the pytest
+//! suite.
 //!
 //! ```text
 //! pip install ./crates/sph-py
