@@ -199,7 +199,9 @@ struct GpuMesher {
     surface: GpuSurface,
 }
 
-/// A surface mesher that keeps its device and buffers between meshes.
+/// A surface mesher that keeps its device and buffers between meshes. `backend`: "gpu"
+/// (sph-wgpu's mesher, the adapter chosen as for a simulation), "cpu" (the reference) or
+/// "auto" (a hardware GPU when there is one, else the CPU).
 #[pyclass(module = "sph", name = "Mesher")]
 pub struct PyMesher {
     gpu: Option<GpuMesher>,
@@ -208,8 +210,7 @@ pub struct PyMesher {
 
 #[pymethods]
 impl PyMesher {
-    /// `backend`: "gpu" (sph-wgpu's mesher on the adapter chosen as for a simulation), "cpu"
-    /// (the reference), or "auto" (a hardware GPU when there is one, else the CPU).
+    /// A mesher on `backend` (see the class's documentation).
     #[new]
     #[pyo3(signature = (backend = "auto", adapter = None))]
     fn new(py: Python<'_>, backend: &str, adapter: Option<&str>) -> PyResult<Self> {

@@ -159,7 +159,13 @@ impl Solver {
     }
 }
 
-/// A running simulation.
+/// A running simulation of a scene.
+///
+/// `backend`: "cpu" (the reference solver, all cores), "gpu" (sph-wgpu's compute passes on
+/// the adapter named by `adapter` or `WGPU_ADAPTER_NAME`, else the best GPU, else a CPU
+/// adapter such as lavapipe), or "auto" (a hardware GPU when wgpu finds one, else the CPU
+/// reference, as `sph run` chooses). A bad scene or backend name raises `ValueError`, a
+/// device that cannot be had `RuntimeError`.
 #[pyclass(module = "sph", name = "Simulation")]
 pub struct PySimulation {
     solver: Solver,
@@ -197,10 +203,7 @@ impl PySimulation {
 
 #[pymethods]
 impl PySimulation {
-    /// A simulation of `scene`. `backend`: "cpu" (the reference solver, all cores), "gpu"
-    /// (sph-wgpu's compute passes on the adapter named by `adapter` or `WGPU_ADAPTER_NAME`,
-    /// else the best GPU, else a CPU adapter such as lavapipe), or "auto" (a hardware GPU when
-    /// wgpu finds one, else the CPU reference, as `sph run` chooses).
+    /// A simulation of `scene` (see the class's documentation).
     #[new]
     #[pyo3(signature = (scene, backend = "auto", adapter = None))]
     fn new(
