@@ -21,8 +21,9 @@ use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
 use sph_wgpu::{GpuContext, ParticleBuffer, Pipelines, Simulation};
 use std::path::PathBuf;
 
-/// GPU substeps recorded into one command buffer (as `sph run` records them).
-const GPU_CHUNK: u64 = 256;
+/// GPU substeps recorded into one command buffer (as `sph run` records them), and the most
+/// steps between two checks for Ctrl-C.
+const CHUNK: u64 = 256;
 
 /// Particle·steps between two checks for Ctrl-C on the CPU (about a tenth of a second here).
 const CPU_CHUNK_WORK: u64 = 100_000;
@@ -59,7 +60,7 @@ impl Gpu {
     fn step(&mut self, n: u64) -> PyResult<()> {
         let mut left = n;
         while left > 0 {
-            let k = left.min(GPU_CHUNK);
+            let k = left.min(CHUNK);
             let mut enc = self.ctx.device.create_command_encoder(&Default::default());
             self.sim.step(&mut enc, k as u32);
             self.ctx.queue.submit([enc.finish()]);
@@ -106,8 +107,8 @@ impl Solver {
     /// Steps taken between two checks for Ctrl-C.
     fn chunk(&self) -> u64 {
         match self {
-            Solver::Cpu(s) => (CPU_CHUNK_WORK / s.len().max(1) as u64).clamp(1, GPU_CHUNK),
-            Solver::Gpu(_) => 4 * GPU_CHUNK,
+            Solver::Cpu(s) => (CPU_CHUNK_WORK / s.len().max(1) as u64).clamp(1, CHUNK),
+            Solver::Gpu(_) => CHUNK,
         }
     }
     fn step(&mut self, n: u64) -> PyResult<()> {
