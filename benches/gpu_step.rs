@@ -15,7 +15,7 @@ use std::time::Duration;
 fn gpu_step(c: &mut Criterion) {
     let gpu =
         create_headless().expect("a wgpu adapter (lavapipe: apt-get install mesa-vulkan-drivers)");
-    let pipelines = Pipelines::new(&gpu.device);
+    let pipelines = Pipelines::new(&gpu.device).expect("a device within the pipelines' limits");
     let mut group = c.benchmark_group(format!("gpu_step/dam_break/{}", gpu.info.name));
     group
         .sampling_mode(SamplingMode::Flat)

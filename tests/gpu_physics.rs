@@ -28,7 +28,7 @@ fn advance(ctx: &GpuContext, sim: &mut Simulation, steps: u32) {
 #[test]
 fn gpu_resting_column_holds_hydrostatic_pressure() {
     let ctx = gpu();
-    let pipelines = Pipelines::new(&ctx.device);
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
     let scene = column::scene(Formulation::Consistent);
     let mut sim = Simulation::new(&ctx.device, &pipelines, &scene).unwrap();
     let g = 9.81f32;
@@ -88,7 +88,7 @@ fn gpu_resting_column_holds_hydrostatic_pressure() {
 #[test]
 fn gpu_dam_break_front_matches_martin_moyce() {
     let ctx = gpu();
-    let pipelines = Pipelines::new(&ctx.device);
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
     // The built-in scene is VALIDATION.md's: a = 0.1 m = 20 Δx, quasi-2D, 4,800 particles.
     let scene = Scene::builtin("dam_break").unwrap();
     let a = 0.1f64;

@@ -27,7 +27,7 @@ pub struct Gpu {
 
 impl Gpu {
     pub fn new(ctx: GpuContext, scene: &Scene) -> Result<Self> {
-        let pipelines = Pipelines::new(&ctx.device);
+        let pipelines = Pipelines::new(&ctx.device)?;
         let mut sim = Simulation::new(&ctx.device, &pipelines, scene)?;
         let timed = sim.enable_timestamps(&ctx.device, &ctx.queue, CHUNK as u32);
         let info = SolverInfo {
@@ -104,9 +104,13 @@ impl Solver for Gpu {
     }
     fn surface(&mut self, _snap: &ParticleSnapshot, params: &SurfaceParams) -> Result<Mesh> {
         let (device, pipelines) = (&self.ctx.device, &self.pipelines);
-        let surface = self.surface.get_or_insert_with(|| {
-            GpuSurface::new(device, &SurfacePipelines::new(device, pipelines))
-        });
+        let surface = match &mut self.surface {
+            Some(s) => s,
+            None => self.surface.insert(GpuSurface::new(
+                device,
+                &SurfacePipelines::new(device, pipelines)?,
+            )),
+        };
         Ok(surface.reconstruct_simulation(device, &self.ctx.queue, &self.sim, params)?)
     }
 }

@@ -44,12 +44,16 @@ impl PngFrames {
         let gpu = context::create_headless().context("--png renders on a GPU adapter")?;
         sph_viewer::Renderer::check_adapter(&gpu.adapter)?;
         let writer = FrameWriter::new(&gpu.device, params, width, height);
-        let surface = (view == PngView::Surface).then(|| {
-            let pipelines = Pipelines::new(&gpu.device);
-            let mesher =
-                GpuSurface::new(&gpu.device, &SurfacePipelines::new(&gpu.device, &pipelines));
-            (mesher, *surface, params.spacing)
-        });
+        let surface = (view == PngView::Surface)
+            .then(|| -> Result<_> {
+                let pipelines = Pipelines::new(&gpu.device)?;
+                let mesher = GpuSurface::new(
+                    &gpu.device,
+                    &SurfacePipelines::new(&gpu.device, &pipelines)?,
+                );
+                Ok((mesher, *surface, params.spacing))
+            })
+            .transpose()?;
         Ok(Self {
             gpu,
             writer,

@@ -30,4 +30,7 @@ pub mod reference;
 pub mod scene;
 pub mod surface;
 
+/// The glam (0.34) this crate's vectors are, so that scenes built in code need no `glam`
+/// dependency of their own.
+pub use glam;
 pub use params::{Derived, Formulation, ParamError, SimParams};

@@ -25,7 +25,7 @@
 //!
 //! fn main() -> Result<(), Box<dyn std::error::Error>> {
 //!     let gpu = context::create_headless()?;
-//!     let pipelines = Pipelines::new(&gpu.device);
+//!     let pipelines = Pipelines::new(&gpu.device)?;
 //!     let scene = Scene::builtin("dam_break")?;
 //!     let mut sim = Simulation::new(&gpu.device, &pipelines, &scene)?;
 //!     let mut enc = gpu.device.create_command_encoder(&Default::default());

@@ -82,7 +82,7 @@ fn screenshot(cli: &Cli, path: &Path) -> Result<()> {
     })?;
     println!("sph-viewer: adapter {}", context::describe(&gpu.info));
     Renderer::check_adapter(&gpu.adapter)?;
-    let pipelines = Pipelines::new(&gpu.device);
+    let pipelines = Pipelines::new(&gpu.device)?;
     let mut sim = Simulation::new(&gpu.device, &pipelines, &scene)
         .with_context(|| format!("scene {}", scene.name))?;
     println!(
@@ -135,7 +135,7 @@ fn surface_picture(
     w: u32,
     h: u32,
 ) -> Result<Image> {
-    let mut mesher = GpuSurface::new(&gpu.device, &SurfacePipelines::new(&gpu.device, pipelines));
+    let mut mesher = GpuSurface::new(&gpu.device, &SurfacePipelines::new(&gpu.device, pipelines)?);
     let params = SurfaceParams::default();
     let image = snapshot_surface(
         &gpu.device,

@@ -45,7 +45,10 @@ fn still_water(
 
 /// The GPU mesher on `ctx`'s device.
 fn gpu_mesher(ctx: &GpuContext, pipelines: &Pipelines) -> GpuSurface {
-    GpuSurface::new(&ctx.device, &SurfacePipelines::new(&ctx.device, pipelines))
+    GpuSurface::new(
+        &ctx.device,
+        &SurfacePipelines::new(&ctx.device, pipelines).unwrap(),
+    )
 }
 
 fn temp_dir(name: &str) -> PathBuf {
@@ -272,7 +275,7 @@ fn overlapping_spheres_cut_each_other_where_their_surfaces_meet() {
 #[test]
 fn exports_count_up_and_are_closed_meshes_of_the_pool() {
     let ctx = gpu();
-    let pipelines = Pipelines::new(&ctx.device);
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
     let sim = still_water(&ctx, &pipelines, 1000, 10, 1);
     let dir = temp_dir("export");
     let mut lines = Vec::new();
@@ -342,7 +345,7 @@ fn frames_from_cpu_particles_match_frames_from_the_gpu_buffer() {
     // back, then uploaded as a CPU solver's snapshot would be. Only velocities differ (v^n
     // read back against v^{n-1/2} in the buffer), so colours agree up to a shade.
     let ctx = gpu();
-    let pipelines = Pipelines::new(&ctx.device);
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
     let sim = still_water(&ctx, &pipelines, 1500, 50, 1);
     let mut frames = sph_viewer::FrameWriter::new(&ctx.device, sim.params(), 240, 160);
     let direct = frames
@@ -410,7 +413,7 @@ fn roughness(img: &Image, rows: (f32, f32), cols: (f32, f32)) -> f64 {
 #[test]
 fn the_surface_view_draws_the_gpu_mesh_where_the_particles_are_smooth_and_closed() {
     let ctx = gpu();
-    let pipelines = Pipelines::new(&ctx.device);
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
     let sim = still_water(&ctx, &pipelines, 1500, 100, 4);
     let (w, h) = (320, 200);
     let particles = sph_viewer::snapshot(&ctx.device, &ctx.queue, &sim, w, h, None, None).unwrap();

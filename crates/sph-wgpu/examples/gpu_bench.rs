@@ -20,7 +20,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let gpu = context::create_headless()?;
     println!("adapter: {}", context::describe(&gpu.info));
-    let pipelines = Pipelines::new(&gpu.device);
+    let pipelines = Pipelines::new(&gpu.device)?;
     for n in sizes {
         let scene = Scene::load(&scene_name)?.with_particles(n);
         let mut sim = Simulation::new(&gpu.device, &pipelines, &scene)?;

@@ -10,7 +10,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(5000);
     let gpu = context::create_headless()?; // WGPU_ADAPTER_NAME / WGPU_BACKEND, else best GPU, else lavapipe
     println!("adapter: {}", context::describe(&gpu.info));
-    let pipelines = Pipelines::new(&gpu.device);
+    let pipelines = Pipelines::new(&gpu.device)?;
     let scene = Scene::load(&name)?.with_particles(n);
     let mut sim = Simulation::new(&gpu.device, &pipelines, &scene)?;
     println!(

@@ -51,8 +51,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let repeats: usize = args.next().map_or(Ok(5), |s| s.parse())?;
     let times: Vec<f64> = list(args.next(), "0");
     let gpu = context::create_headless()?;
-    let pipelines = Pipelines::new(&gpu.device);
-    let mut surface = GpuSurface::new(&gpu.device, &SurfacePipelines::new(&gpu.device, &pipelines));
+    let pipelines = Pipelines::new(&gpu.device)?;
+    let mut surface = GpuSurface::new(
+        &gpu.device,
+        &SurfacePipelines::new(&gpu.device, &pipelines)?,
+    );
     println!("GPU: {}", context::describe(&gpu.info));
     println!(
         "CPU: {} threads",

@@ -48,6 +48,21 @@ pub enum GpuError {
         limit: u64,
         limit_name: &'static str,
     },
+    /// The device's limits are below what a pipeline of this crate needs: found before any
+    /// pipeline is made (`Pipelines::new`, `SurfacePipelines::new`, `Simulation::new`).
+    #[error(
+        "this device's limit `{limit}` is {have}, but {needed_by} needs {needed}; make the device with at least sph_wgpu::required_limits()"
+    )]
+    LimitTooLow {
+        /// The field of `wgpu::Limits`.
+        limit: &'static str,
+        /// The device's value.
+        have: u64,
+        /// What the pipeline needs.
+        needed: u64,
+        /// The entry point that needs it, with what it binds.
+        needed_by: String,
+    },
     /// Mapping a buffer for reading failed.
     #[error("reading back {what} failed: {message}")]
     Readback { what: &'static str, message: String },

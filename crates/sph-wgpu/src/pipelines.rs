@@ -1,27 +1,39 @@
 //! The compute pipelines of every pass, compiled once per device and shared by every
 //! [`crate::Simulation`] made on it, and the helpers that compile and dispatch them.
 
-use crate::passes::{Diagnostics, GpuStage, StagePipelines};
-use crate::shaders;
+use crate::error::GpuError;
+use crate::passes::{Diagnostics, GpuStage, Positions, StagePipelines};
+use crate::{requirements, shaders};
 
 /// Invocations per workgroup of the particle and cell passes (WGSL `WG`).
 pub const WORKGROUP: u32 = 256;
 
-/// The compiled stages (`src/passes/`) and the diagnostics. Bind group layouts are derived
-/// from the shaders (`layout: None`).
+/// The compiled stages (`src/passes/`), the diagnostics and the positions' read-back. Bind
+/// group layouts are derived from the shaders (`layout: None`).
 #[derive(Clone, Debug)]
 pub struct Pipelines {
     pub(crate) stages: StagePipelines,
     pub(crate) diagnostics: <Diagnostics as GpuStage>::Pipelines,
+    pub(crate) positions: <Positions as GpuStage>::Pipelines,
 }
 
 impl Pipelines {
-    /// Compiles every pass for `device`.
-    pub fn new(device: &wgpu::Device) -> Self {
-        Self {
+    /// Compiles every pass for `device`, once its limits were checked against what every
+    /// entry point of the solver's shaders needs ([`crate::solver_limits`]): a device below
+    /// them gets [`GpuError::LimitTooLow`], naming the limit, and nothing is compiled. (The
+    /// crate docs' example runs it.)
+    pub fn new(device: &wgpu::Device) -> Result<Self, GpuError> {
+        Self::check(device)?;
+        Ok(Self {
             stages: StagePipelines::compile(device),
             diagnostics: Diagnostics::compile(device),
-        }
+            positions: Positions::compile(device),
+        })
+    }
+
+    /// Checks `device`'s limits against what the solver's shaders need.
+    pub(crate) fn check(device: &wgpu::Device) -> Result<(), GpuError> {
+        requirements::check(&device.limits(), requirements::solver_needs())
     }
 }
 

@@ -19,7 +19,7 @@ pub use timer::GpuStageTimes;
 use crate::error::GpuError;
 use crate::layout::GpuParams;
 pub use crate::passes::Stage;
-use crate::passes::{Bind, Diagnostics, GpuStage, StageBindings};
+use crate::passes::{Bind, Diagnostics, GpuStage, Positions, StageBindings};
 use crate::pipelines::Pipelines;
 use sph_core::grid::Grid;
 use sph_core::scene::{InitialParticle, Scene};
@@ -38,6 +38,7 @@ pub struct Simulation {
     buffers: Buffers,
     stages: StageBindings,
     diagnostics: Diagnostics,
+    positions: Positions,
     /// Whether the first evaluation (sort, density, forces, v^{−½}) has been recorded.
     primed: AtomicBool,
     steps: u64,
@@ -55,7 +56,9 @@ impl std::fmt::Debug for Simulation {
 }
 
 impl Simulation {
-    /// The GPU state of a scene: its particles, sorted and evaluated at the first step.
+    /// The GPU state of a scene: its particles, sorted and evaluated at the first step. A
+    /// device below the pipelines' limits gets [`GpuError::LimitTooLow`], a scene too large
+    /// for its buffer or dispatch limits [`GpuError::TooLarge`], both naming the limit.
     pub fn new(
         device: &wgpu::Device,
         pipelines: &Pipelines,
@@ -85,6 +88,7 @@ impl Simulation {
         derived: Derived,
         particles: &[InitialParticle],
     ) -> Result<Self, GpuError> {
+        Pipelines::check(device)?;
         let n = params.check_count(particles.len())?;
         let grid = Grid::new(params.box_min, params.box_max, params.h);
         let sizes = Dispatches::check(&device.limits(), &grid, n)?;
@@ -97,6 +101,7 @@ impl Simulation {
         };
         let stages = StageBindings::bind(&scene, &pipelines.stages)?;
         let diagnostics = Diagnostics::bind(&scene, &pipelines.diagnostics)?;
+        let positions = Positions::bind(&scene, &pipelines.positions)?;
         Ok(Self {
             params,
             derived,
@@ -107,6 +112,7 @@ impl Simulation {
             buffers,
             stages,
             diagnostics,
+            positions,
             primed: AtomicBool::new(false),
             steps: 0,
             timer: None,

@@ -99,7 +99,7 @@ fn close(a: f32, b: f32, rel: f32, abs: f32) -> bool {
 #[test]
 fn sort_passes_are_exact() {
     let ctx = gpu();
-    let pipelines = Pipelines::new(&ctx.device);
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
     let p = params(Formulation::Consistent, true, true);
     let n = 9000;
     let state = random_state(&p, n, &mut Rng(7));
@@ -176,7 +176,7 @@ fn sort_passes_are_exact() {
 fn all_particles_in_one_cell_sort_stably() {
     // The worst case of the rank pass: one crowded cell (every particle clamped into it).
     let ctx = gpu();
-    let pipelines = Pipelines::new(&ctx.device);
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
     let p = params(Formulation::Consistent, true, true);
     let mut rng = Rng(3);
     let mut state = random_state(&p, 700, &mut rng);
@@ -207,7 +207,7 @@ fn all_particles_in_one_cell_sort_stably() {
 #[test]
 fn prefix_scan_of_any_length_is_exact() {
     let ctx = gpu();
-    let pipelines = Pipelines::new(&ctx.device);
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
     let mut rng = Rng(11);
     // 1 and 256 are one level; 257 and 65_536 two; 65_537 and 1_000_003 three.
     for (len, levels) in [
@@ -252,7 +252,7 @@ fn prefix_scan_of_any_length_is_exact() {
 #[test]
 fn density_and_forces_match_the_cpu_twins() {
     let ctx = gpu();
-    let pipelines = Pipelines::new(&ctx.device);
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
     let mut rng = Rng(5);
     for (formulation, walls, clamp, no_slip) in [
         (Formulation::Consistent, true, true, true),
@@ -360,7 +360,7 @@ fn density_and_forces_match_the_cpu_twins() {
 #[test]
 fn integrate_matches_the_cpu_twin_and_keeps_particles_inside() {
     let ctx = gpu();
-    let pipelines = Pipelines::new(&ctx.device);
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
     let p = params(Formulation::Consistent, true, true);
     let mut rng = Rng(13);
     let mut state = random_state(&p, 5000, &mut rng);
@@ -551,7 +551,7 @@ fn wgsl_kernels_match_the_cpu_kernels() {
 #[test]
 fn a_cpu_stage_between_gpu_stages_gives_the_all_gpu_result() {
     let ctx = gpu();
-    let pipelines = Pipelines::new(&ctx.device);
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
     let mut rng = Rng(23);
     let sort = [
         Stage::Hash,

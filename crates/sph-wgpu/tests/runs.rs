@@ -40,7 +40,7 @@ fn compare(
 #[test]
 fn gpu_and_cpu_runs_agree_particle_by_particle() {
     let ctx = gpu();
-    let pipelines = Pipelines::new(&ctx.device);
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
     // The quasi-2D dam break in both formulations, and a ball falling into a pool in a cube
     // (walls, edges and corners on every axis, an initial velocity).
     for (name, formulation) in [
@@ -141,7 +141,7 @@ fn gpu_and_cpu_runs_agree_particle_by_particle() {
 #[test]
 fn the_same_input_gives_bitwise_the_same_output() {
     let ctx = gpu();
-    let pipelines = Pipelines::new(&ctx.device);
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
     let scene = Scene::builtin("drop").unwrap().with_particles(3000);
     let runs: Vec<Vec<sph_wgpu::GpuParticle>> = (0..2)
         .map(|_| {
@@ -166,7 +166,7 @@ fn the_same_input_gives_bitwise_the_same_output() {
 #[test]
 fn gpu_diagnostics_match_the_cpu_measures() {
     let ctx = gpu();
-    let pipelines = Pipelines::new(&ctx.device);
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
     // 5000 particles: several workgroups and a partial last one.
     let scene = Scene::builtin("drop").unwrap().with_particles(5000);
     let mut sim = Simulation::new(&ctx.device, &pipelines, &scene).unwrap();
@@ -259,7 +259,7 @@ fn timestamps_give_every_stage_a_time() {
             ctx.info.name
         );
     }
-    let pipelines = Pipelines::new(&ctx.device);
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
     let scene = Scene::builtin("dam_break").unwrap().with_particles(2000);
     let mut sim = Simulation::new(&ctx.device, &pipelines, &scene).unwrap();
     assert!(sim.read_pass_times(&ctx.device).unwrap().is_none());
@@ -345,7 +345,7 @@ fn sizes_past_the_limits_are_refused_or_split() {
     let ctx = gpu();
     let scene = Scene::builtin("dam_break").unwrap().with_particles(30_000);
     let (device, _) = small_device(&ctx, |l| l.max_storage_buffer_binding_size = 1 << 20);
-    let e = Simulation::new(&device, &Pipelines::new(&device), &scene).unwrap_err();
+    let e = Simulation::new(&device, &Pipelines::new(&device).unwrap(), &scene).unwrap_err();
     assert!(
         matches!(
             e,
@@ -362,13 +362,13 @@ fn sizes_past_the_limits_are_refused_or_split() {
     // so the cell passes and the scan are split over y. Results must not change.
     let scene = Scene::builtin("dam_break").unwrap().with_particles(2000);
     let (device, queue) = small_device(&ctx, |l| l.max_compute_workgroups_per_dimension = 16);
-    let pipelines = Pipelines::new(&device);
+    let pipelines = Pipelines::new(&device).unwrap();
     let mut split = Simulation::new(&device, &pipelines, &scene).unwrap();
     assert!(split.num_cells() > 16 * 256, "{} cells", split.num_cells());
     let mut enc = device.create_command_encoder(&Default::default());
     split.step(&mut enc, 20);
     queue.submit([enc.finish()]);
-    let pipelines = Pipelines::new(&ctx.device);
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
     let mut whole = Simulation::new(&ctx.device, &pipelines, &scene).unwrap();
     steps(&ctx, &mut whole, 20);
     assert_eq!(
@@ -381,7 +381,7 @@ fn sizes_past_the_limits_are_refused_or_split() {
     );
     // Past 16² groups nothing can split: 70 000 particles need 274.
     let big = Scene::builtin("dam_break").unwrap().with_particles(70_000);
-    let e = Simulation::new(&device, &Pipelines::new(&device), &big).unwrap_err();
+    let e = Simulation::new(&device, &Pipelines::new(&device).unwrap(), &big).unwrap_err();
     assert!(
         e.to_string()
             .contains("max_compute_workgroups_per_dimension"),

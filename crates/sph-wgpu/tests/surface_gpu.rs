@@ -14,8 +14,11 @@ use std::collections::HashMap;
 use wgpu::util::DeviceExt;
 
 fn surface(ctx: &GpuContext) -> GpuSurface {
-    let pipelines = Pipelines::new(&ctx.device);
-    GpuSurface::new(&ctx.device, &SurfacePipelines::new(&ctx.device, &pipelines))
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
+    GpuSurface::new(
+        &ctx.device,
+        &SurfacePipelines::new(&ctx.device, &pipelines).unwrap(),
+    )
 }
 
 /// How far apart two meshes of the same particles are.
@@ -290,8 +293,11 @@ fn saddle_rich_random_clouds_stay_closed_and_manifold_on_the_gpu() {
 #[test]
 fn simulation_buffer_meshes_like_its_read_back_particles() {
     let ctx = gpu();
-    let pipelines = Pipelines::new(&ctx.device);
-    let mut surf = GpuSurface::new(&ctx.device, &SurfacePipelines::new(&ctx.device, &pipelines));
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
+    let mut surf = GpuSurface::new(
+        &ctx.device,
+        &SurfacePipelines::new(&ctx.device, &pipelines).unwrap(),
+    );
     let scene = Scene::builtin("dam_break").unwrap().with_particles(6000);
     let mut sim = Simulation::new(&ctx.device, &pipelines, &scene).unwrap();
     let mut enc = ctx.device.create_command_encoder(&Default::default());
@@ -452,8 +458,11 @@ fn windows_past_the_binding_limit_give_the_same_mesh_bit_for_bit() {
     let limit = 2048 * slots.div_ceil(3);
     assert!(limit < mesh_bytes);
     let (device, queue) = device_with_binding_limit(&ctx, limit.next_multiple_of(256));
-    let pipelines = Pipelines::new(&device);
-    let mut small = GpuSurface::new(&device, &SurfacePipelines::new(&device, &pipelines));
+    let pipelines = Pipelines::new(&device).unwrap();
+    let mut small = GpuSurface::new(
+        &device,
+        &SurfacePipelines::new(&device, &pipelines).unwrap(),
+    );
     let m = small
         .reconstruct(&device, &queue, &pos, dx, &params)
         .unwrap();
@@ -471,8 +480,11 @@ fn sizes_past_the_device_limits_are_refused_with_the_limit_named() {
     // Bindings of 128 KiB: 64 bricks' points, fewer than one brick and its neighbours (a
     // layer of 120 bricks on either side).
     let (device, queue) = device_with_binding_limit(&ctx, 128 << 10);
-    let pipelines = Pipelines::new(&device);
-    let mut surf = GpuSurface::new(&device, &SurfacePipelines::new(&device, &pipelines));
+    let pipelines = Pipelines::new(&device).unwrap();
+    let mut surf = GpuSurface::new(
+        &device,
+        &SurfacePipelines::new(&device, &pipelines).unwrap(),
+    );
     let mut rng = Rng(3);
     let pos = block_and_drops(&mut rng, 0.01, 16);
     let e = surf
@@ -552,8 +564,11 @@ fn thin_sheets_past_the_limit_emit_in_mesh_windows_bit_for_bit() {
     );
     // The same on a device of that limit.
     let (device, queue) = device_with_binding_limit(&ctx, limit);
-    let pipelines = Pipelines::new(&device);
-    let mut small = GpuSurface::new(&device, &SurfacePipelines::new(&device, &pipelines));
+    let pipelines = Pipelines::new(&device).unwrap();
+    let mut small = GpuSurface::new(
+        &device,
+        &SurfacePipelines::new(&device, &pipelines).unwrap(),
+    );
     let m = small
         .reconstruct(&device, &queue, &pos, dx, &params)
         .unwrap();

@@ -61,8 +61,11 @@ fn mesh_and_stages(
     dx: f32,
     params: &SurfaceParams,
 ) -> (Mesh, StageBuffers) {
-    let pipelines = Pipelines::new(&ctx.device);
-    let mut surf = GpuSurface::new(&ctx.device, &SurfacePipelines::new(&ctx.device, &pipelines));
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
+    let mut surf = GpuSurface::new(
+        &ctx.device,
+        &SurfacePipelines::new(&ctx.device, &pipelines).unwrap(),
+    );
     // Packed positions, 12 bytes apart (the simulation's buffer is tested elsewhere).
     let buffer = ctx
         .device

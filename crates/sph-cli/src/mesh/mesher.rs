@@ -15,10 +15,13 @@ pub struct GpuMesher {
 }
 
 impl GpuMesher {
-    pub fn new(ctx: GpuContext) -> Self {
-        let pipelines = Pipelines::new(&ctx.device);
-        let surface = GpuSurface::new(&ctx.device, &SurfacePipelines::new(&ctx.device, &pipelines));
-        Self { ctx, surface }
+    pub fn new(ctx: GpuContext) -> Result<Self> {
+        let pipelines = Pipelines::new(&ctx.device)?;
+        let surface = GpuSurface::new(
+            &ctx.device,
+            &SurfacePipelines::new(&ctx.device, &pipelines)?,
+        );
+        Ok(Self { ctx, surface })
     }
 
     pub fn adapter(&self) -> String {
@@ -42,9 +45,9 @@ impl Mesher {
     pub fn new(backend: BackendKind) -> Result<Self> {
         Ok(match backend {
             BackendKind::Cpu => Self::Cpu,
-            BackendKind::Gpu => Self::Gpu(Box::new(GpuMesher::new(sph_wgpu::create_headless()?))),
+            BackendKind::Gpu => Self::Gpu(Box::new(GpuMesher::new(sph_wgpu::create_headless()?)?)),
             BackendKind::Auto => match crate::backend::auto_context("meshing") {
-                Some(ctx) => Self::Gpu(Box::new(GpuMesher::new(ctx))),
+                Some(ctx) => Self::Gpu(Box::new(GpuMesher::new(ctx)?)),
                 None => Self::Cpu,
             },
         })

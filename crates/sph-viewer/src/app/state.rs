@@ -103,8 +103,14 @@ fn mesher<'a>(
     slot: &'a mut Option<GpuSurface>,
     device: &wgpu::Device,
     pipelines: &Pipelines,
-) -> &'a mut GpuSurface {
-    slot.get_or_insert_with(|| GpuSurface::new(device, &SurfacePipelines::new(device, pipelines)))
+) -> Result<&'a mut GpuSurface, sph_wgpu::GpuError> {
+    if slot.is_none() {
+        *slot = Some(GpuSurface::new(
+            device,
+            &SurfacePipelines::new(device, pipelines)?,
+        ));
+    }
+    Ok(slot.as_mut().expect("made above"))
 }
 
 fn new_simulation(gpu: &Gpu, pipelines: &Pipelines, scene: &Scene) -> Result<Simulation> {
@@ -160,7 +166,7 @@ impl State {
         let gpu = Gpu::for_surface(instance, &surface)?;
         let config = gpu.configure(&surface, window.inner_size())?;
         let t = Instant::now();
-        let pipelines = Pipelines::new(&gpu.device);
+        let pipelines = Pipelines::new(&gpu.device)?;
         let renderer = Renderer::new(&gpu.device, config.format);
         console(&format!(
             "compute and render pipelines built ({:.0} ms)",
@@ -276,7 +282,7 @@ impl State {
 
     /// The surface of the current step, meshed on the GPU and bound for drawing.
     fn mesh_on_gpu(&mut self) -> Result<Option<SurfaceBinding>> {
-        let mesher = mesher(&mut self.mesher, &self.gpu.device, &self.pipelines);
+        let mesher = mesher(&mut self.mesher, &self.gpu.device, &self.pipelines)?;
         let mesh = mesher.reconstruct_simulation_on_gpu(
             &self.gpu.device,
             &self.gpu.queue,
@@ -449,7 +455,10 @@ impl State {
 
     /// `o`: the current step's surface mesh into the next free file of `dir`.
     fn export(&mut self, dir: &Path) {
-        let mesher = mesher(&mut self.mesher, &self.gpu.device, &self.pipelines);
+        let mesher = match mesher(&mut self.mesher, &self.gpu.device, &self.pipelines) {
+            Ok(m) => m,
+            Err(e) => return eprintln!("sph-viewer: export failed: {e}"),
+        };
         let (device, queue) = (&self.gpu.device, &self.gpu.queue);
         // The export re-meshes into the buffers the shown surface was drawn from.
         self.surface_binding = None;

@@ -10,12 +10,14 @@ mod diagnostics;
 mod forces;
 mod hash;
 mod integrate;
+mod positions;
 mod ranges;
 mod reorder;
 mod scan;
 mod scatter;
 
 pub(crate) use diagnostics::Diagnostics;
+pub(crate) use positions::Positions;
 
 use crate::error::GpuError;
 use crate::pipelines::{compute_pipeline, dispatch, shader_module};

@@ -1,7 +1,8 @@
 //! Deterministic counting-sort scatter (`shaders/scatter.wgsl`; CPU twin
 //! `sph_core::reference::scatter`): `fill_buckets` drops each particle into its cell's range at
 //! its arrival slot, `rank` places it by its rank among the cell's particles by index, so the
-//! order is the stable counting sort whatever order the atomics of the hash ran in.
+//! order is the stable counting sort whatever order the atomics of the hash ran in. Each cell's
+//! end comes from the next cell's start, so each entry point binds four storage buffers.
 
 use super::{entry_pipeline, Bind, GpuStage, SinglePass};
 use crate::error::GpuError;
@@ -42,7 +43,6 @@ impl GpuStage for Scatter {
             (0, &b.params),
             (1, &b.hashes),
             (3, &b.cell_start),
-            (4, &b.counts),
             (5, &b.bucket),
             (6, &b.order),
         ];

@@ -19,6 +19,8 @@ pub(crate) struct Buffers {
     pub counts: wgpu::Buffer,
     pub cell_start: wgpu::Buffer,
     pub cell_end: wgpu::Buffer,
+    /// The positions by id, packed (three f32 a particle), that `read_positions` copies.
+    pub positions: wgpu::Buffer,
 }
 
 impl Buffers {
@@ -69,6 +71,7 @@ impl Buffers {
             counts: words("sph.cell_counts", num_cells),
             cell_start: words("sph.cell_start", num_cells),
             cell_end: words("sph.cell_end", num_cells),
+            positions: words("sph.positions_by_id", 3 * n),
         }
     }
 }

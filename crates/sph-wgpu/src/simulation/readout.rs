@@ -1,13 +1,15 @@
-//! Reading a scene's state back: particles (by id or raw), the index buffers, the diagnostics.
+//! Reading a scene's state back: particles (by id or raw), positions alone, the index buffers,
+//! the diagnostics; the blocking calls poll the device and take their async twin's result.
 
 use super::Simulation;
 use crate::error::GpuError;
 use crate::layout::{GpuDiagnostics, GpuParticle};
 use crate::passes::GpuStage;
-use crate::readback::read_buffer;
+use crate::readback::{poll, read_buffer, PendingRead};
 use glam::{DVec3, Vec3};
 use sph_core::diagnostics::Diagnostics;
 use sph_core::reference::ParticleSnapshot;
+use std::future::Future;
 use std::sync::atomic::Ordering;
 
 /// The per-particle and per-cell `u32` buffers, for tests and tools.
@@ -149,35 +151,91 @@ impl Simulation {
 
     /// The particles ordered by id at the current time: positions x^n, velocities
     /// v^n = v^{n−½} + ½ a^n Δt, densities, pressures, neighbour counts; the same as
-    /// `CpuSolver::snapshot`.
+    /// `CpuSolver::snapshot`. Copies back the state buffer and the neighbour counts (52
+    /// bytes a particle); [`Simulation::read_positions`] copies 12.
     pub fn read_particles(
         &self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
     ) -> Result<ParticleSnapshot, GpuError> {
-        let raw = self.read_raw(device, queue, ParticleBuffer::State)?;
-        let nb = self.read_index(device, queue, IndexBuffer::Neighbours)?;
-        let n = raw.len();
+        let read = self.read_particles_async(device, queue);
+        poll(device, "particles")?;
+        pollster::block_on(read)
+    }
+
+    /// [`Simulation::read_particles`] without blocking: the copy is submitted now, and the
+    /// future resolves once wgpu's map callback has run. On native backends that happens in
+    /// `device.poll`, so poll the device while awaiting (e.g. `device.poll(wgpu::PollType::Poll)`
+    /// in a frame loop); in a browser the runtime does. The future borrows nothing.
+    pub fn read_particles_async(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> impl Future<Output = Result<ParticleSnapshot, GpuError>> + wgpu::WasmNotSend + 'static
+    {
+        let mut enc = self.encoder(device, "sph.read_particles");
+        self.prime(&mut enc);
+        let n = self.sizes.len as usize;
+        let state = (n * PARTICLE_BYTES) as u64;
+        let parts = [
+            (&self.buffers.particles, 0, state),
+            (&self.buffers.neighbours, 0, 4 * n as u64),
+        ];
+        let read = PendingRead::submit(device, queue, enc, &parts, "particles");
         let half = 0.5 * self.derived.dt;
-        let mut s = ParticleSnapshot::zeroed(n);
-        for (q, &k) in raw.iter().zip(&nb) {
-            let i = q.id as usize;
-            if i >= n {
-                return Err(GpuError::Readback {
-                    what: "particles",
-                    message: format!(
-                        "particle id {i} is not below the count {n}: the state is corrupt"
-                    ),
-                });
-            }
-            let v = glam::Vec3A::from(q.vel) + glam::Vec3A::from(q.acc) * half;
-            s.pos[i] = Vec3::from(q.pos);
-            s.vel[i] = v.into();
-            s.density[i] = q.density;
-            s.pressure[i] = q.pressure;
-            s.neighbours[i] = k;
+        async move {
+            read.read(|bytes| {
+                let (raw, neighbours) = bytes.split_at(state as usize);
+                snapshot(raw, neighbours, half)
+            })
+            .await?
         }
-        Ok(s)
+    }
+
+    /// The positions x^n ordered by id, as in [`Simulation::read_particles`], from a small
+    /// compute pass that packs them by id on the GPU: 12 bytes a particle cross to the CPU
+    /// (`read_particles` copies 52). Ids the state cannot hold are left out there (see
+    /// `shaders/positions.wgsl`); [`Simulation::read_particles`] refuses them.
+    pub fn read_positions(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> Result<Vec<Vec3>, GpuError> {
+        let read = self.read_positions_async(device, queue);
+        poll(device, "positions")?;
+        pollster::block_on(read)
+    }
+
+    /// [`Simulation::read_positions`] without blocking (see
+    /// [`Simulation::read_particles_async`] for who must poll the device).
+    pub fn read_positions_async(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> impl Future<Output = Result<Vec<Vec3>, GpuError>> + wgpu::WasmNotSend + 'static {
+        let mut enc = self.encoder(device, "sph.read_positions");
+        self.prime(&mut enc);
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("sph.positions"),
+                timestamp_writes: None,
+            });
+            self.positions.record(&self.pipelines.positions, &mut pass);
+        }
+        let bytes = 12 * self.sizes.len as u64;
+        let parts = [(&self.buffers.positions, 0, bytes)];
+        let read = PendingRead::submit(device, queue, enc, &parts, "positions");
+        read.read(bytemuck::pod_collect_to_vec::<u8, Vec3>)
+    }
+
+    /// Bytes that [`Simulation::read_positions`] and [`Simulation::read_particles`] copy back.
+    pub fn readback_bytes(&self) -> (u64, u64) {
+        let n = self.sizes.len as u64;
+        (12 * n, (PARTICLE_BYTES as u64 + 4) * n)
+    }
+
+    fn encoder(&self, device: &wgpu::Device, label: &str) -> wgpu::CommandEncoder {
+        device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) })
     }
 
     /// Records the diagnostics reduction into `encoder`; its result (80 bytes) is then read by
@@ -209,12 +267,24 @@ impl Simulation {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
     ) -> Result<GpuDiagnostics, GpuError> {
-        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("sph.diagnostics"),
-        });
+        let read = self.gpu_diagnostics_async(device, queue);
+        poll(device, "diagnostics")?;
+        pollster::block_on(read)
+    }
+
+    /// [`Simulation::gpu_diagnostics`] without blocking (see
+    /// [`Simulation::read_particles_async`] for who must poll the device).
+    pub fn gpu_diagnostics_async(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> impl Future<Output = Result<GpuDiagnostics, GpuError>> + wgpu::WasmNotSend + 'static {
+        let mut enc = self.encoder(device, "sph.diagnostics");
         self.record_diagnostics(&mut enc);
-        queue.submit([enc.finish()]);
-        self.read_recorded_diagnostics(device, queue)
+        let record = std::mem::size_of::<GpuDiagnostics>() as u64;
+        let parts = [(&self.diagnostics.total, 0, record)];
+        let read = PendingRead::submit(device, queue, enc, &parts, "diagnostics");
+        read.read(bytemuck::pod_read_unaligned::<GpuDiagnostics>)
     }
 
     /// [`Simulation::gpu_diagnostics`] as sph-core's [`Diagnostics`] (sums taken in f32 on
@@ -224,9 +294,52 @@ impl Simulation {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
     ) -> Result<Diagnostics, GpuError> {
-        let g = self.gpu_diagnostics(device, queue)?;
-        Ok(to_diagnostics(&g, self.sizes.len as usize))
+        let read = self.diagnostics_async(device, queue);
+        poll(device, "diagnostics")?;
+        pollster::block_on(read)
     }
+
+    /// [`Simulation::diagnostics`] without blocking (see
+    /// [`Simulation::read_particles_async`] for who must poll the device).
+    pub fn diagnostics_async(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> impl Future<Output = Result<Diagnostics, GpuError>> + wgpu::WasmNotSend + 'static {
+        let read = self.gpu_diagnostics_async(device, queue);
+        let n = self.sizes.len as usize;
+        async move { Ok(to_diagnostics(&read.await?, n)) }
+    }
+}
+
+/// Bytes of one [`GpuParticle`].
+const PARTICLE_BYTES: usize = std::mem::size_of::<GpuParticle>();
+
+/// The snapshot by id of the state buffer's bytes and the neighbour counts' (both in storage
+/// order), with v^n = v^{n−½} + ½ a^n Δt.
+fn snapshot(raw: &[u8], neighbours: &[u8], half_dt: f32) -> Result<ParticleSnapshot, GpuError> {
+    let n = raw.len() / PARTICLE_BYTES;
+    let mut s = ParticleSnapshot::zeroed(n);
+    let particles = raw.chunks_exact(PARTICLE_BYTES);
+    for (q, k) in particles.zip(neighbours.chunks_exact(4)) {
+        let q: GpuParticle = bytemuck::pod_read_unaligned(q);
+        let i = q.id as usize;
+        if i >= n {
+            return Err(GpuError::Readback {
+                what: "particles",
+                message: format!(
+                    "particle id {i} is not below the count {n}: the state is corrupt"
+                ),
+            });
+        }
+        let v = glam::Vec3A::from(q.vel) + glam::Vec3A::from(q.acc) * half_dt;
+        s.pos[i] = Vec3::from(q.pos);
+        s.vel[i] = v.into();
+        s.density[i] = q.density;
+        s.pressure[i] = q.pressure;
+        s.neighbours[i] = bytemuck::pod_read_unaligned(k);
+    }
+    Ok(s)
 }
 
 /// sph-core's measures from the GPU reduction.

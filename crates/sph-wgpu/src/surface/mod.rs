@@ -32,16 +32,19 @@
 //! Pipelines ([`SurfacePipelines`], compiled once per device) are kept apart from the
 //! per-size buffers of a [`GpuSurface`], which grow when a frame needs more and are reused.
 //!
-//! ```no_run
+//! Runs on lavapipe too:
+//!
+//! ```
 //! use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
 //! use sph_wgpu::{context, sph_core::scene::Scene, sph_core::surface::SurfaceParams};
 //! use sph_wgpu::{Pipelines, Simulation};
 //!
 //! fn main() -> Result<(), Box<dyn std::error::Error>> {
 //!     let gpu = context::create_headless()?;
-//!     let pipelines = Pipelines::new(&gpu.device);
-//!     let sim = Simulation::new(&gpu.device, &pipelines, &Scene::builtin("dam_break")?)?;
-//!     let mut surface = GpuSurface::new(&gpu.device, &SurfacePipelines::new(&gpu.device, &pipelines));
+//!     let pipelines = Pipelines::new(&gpu.device)?;
+//!     let scene = Scene::builtin("dam_break")?.with_particles(2000);
+//!     let sim = Simulation::new(&gpu.device, &pipelines, &scene)?;
+//!     let mut surface = GpuSurface::new(&gpu.device, &SurfacePipelines::new(&gpu.device, &pipelines)?);
 //!     let mesh = surface.reconstruct_simulation(&gpu.device, &gpu.queue, &sim, &SurfaceParams::default())?;
 //!     assert!(mesh.is_closed_manifold());
 //!     Ok(())
@@ -116,16 +119,20 @@ pub struct SurfacePipelines {
 }
 
 impl SurfacePipelines {
-    /// Compiles the surface passes for `device`; `pipelines` gives the prefix scan.
-    pub fn new(device: &wgpu::Device, pipelines: &Pipelines) -> Self {
-        Self {
+    /// Compiles the surface passes for `device`; `pipelines` gives the prefix scan. A device
+    /// below what the mesher's shaders need ([`crate::required_limits`]: 8 storage buffers in
+    /// a stage, one more than the downlevel limit of 4) gets [`GpuError::LimitTooLow`],
+    /// naming the limit, before anything is compiled.
+    pub fn new(device: &wgpu::Device, pipelines: &Pipelines) -> Result<Self, GpuError> {
+        crate::requirements::check(&device.limits(), crate::requirements::surface_needs())?;
+        Ok(Self {
             scan: pipelines.clone(),
             bounds: BoundsPipelines::new(device),
             bricks: BrickPipelines::new(device),
             field: FieldPipelines::new(device),
             cells: CellPipelines::new(device),
             emit: EmitPipelines::new(device),
-        }
+        })
     }
 }
 
