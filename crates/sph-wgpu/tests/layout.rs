@@ -16,9 +16,9 @@ fn module(name: &str) -> naga::Module {
 
 #[test]
 fn every_shader_validates_and_imports_the_shared_file_once() {
-    // hash, scan, scatter, reorder, ranges, density, forces, integrate, diagnostics, and the
-    // kernel probe of the GPU kernel test.
-    assert_eq!(shaders::SOLVER.len(), 10);
+    // hash, scan, scatter, reorder, ranges, density, forces, integrate, diagnostics, the
+    // positions' read-back, and the kernel probe of the GPU kernel test.
+    assert_eq!(shaders::SOLVER.len(), 11);
     for (name, src) in shaders::SOLVER {
         module(name);
         assert!(!src.contains("#import"), "{name}: unresolved import");

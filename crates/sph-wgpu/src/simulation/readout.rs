@@ -175,12 +175,8 @@ impl Simulation {
     {
         let mut enc = self.encoder(device, "sph.read_particles");
         self.prime(&mut enc);
-        let n = self.sizes.len as usize;
-        let state = (n * PARTICLE_BYTES) as u64;
-        let parts = [
-            (&self.buffers.particles, 0, state),
-            (&self.buffers.neighbours, 0, 4 * n as u64),
-        ];
+        let parts = self.particle_parts();
+        let state = parts[0].2;
         let read = PendingRead::submit(device, queue, enc, &parts, "particles");
         let half = 0.5 * self.derived.dt;
         async move {
@@ -222,16 +218,29 @@ impl Simulation {
             });
             self.positions.record(&self.pipelines.positions, &mut pass);
         }
-        let bytes = 12 * self.sizes.len as u64;
-        let parts = [(&self.buffers.positions, 0, bytes)];
-        let read = PendingRead::submit(device, queue, enc, &parts, "positions");
+        let read = PendingRead::submit(device, queue, enc, &self.position_parts(), "positions");
         read.read(bytemuck::pod_collect_to_vec::<u8, Vec3>)
     }
 
-    /// Bytes that [`Simulation::read_positions`] and [`Simulation::read_particles`] copy back.
+    /// Bytes that [`Simulation::read_positions`] and [`Simulation::read_particles`] copy back
+    /// (the sums of the copies they submit).
     pub fn readback_bytes(&self) -> (u64, u64) {
+        let sum = |parts: &[(&wgpu::Buffer, u64, u64)]| parts.iter().map(|p| p.2).sum();
+        (sum(&self.position_parts()), sum(&self.particle_parts()))
+    }
+
+    /// The copies of `read_particles`: the state buffer, then the neighbour counts.
+    fn particle_parts(&self) -> [(&wgpu::Buffer, u64, u64); 2] {
         let n = self.sizes.len as u64;
-        (12 * n, (PARTICLE_BYTES as u64 + 4) * n)
+        [
+            (&self.buffers.particles, 0, n * PARTICLE_BYTES as u64),
+            (&self.buffers.neighbours, 0, 4 * n),
+        ]
+    }
+
+    /// The copy of `read_positions`: the packed positions the positions pass wrote.
+    fn position_parts(&self) -> [(&wgpu::Buffer, u64, u64); 1] {
+        [(&self.buffers.positions, 0, 12 * self.sizes.len as u64)]
     }
 
     fn encoder(&self, device: &wgpu::Device, label: &str) -> wgpu::CommandEncoder {
