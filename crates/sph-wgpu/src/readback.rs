@@ -1,8 +1,8 @@
 //! Copying buffers back to the CPU. A read is two halves: the copy into a staging buffer,
-//! submitted at once together with the mapping request ([`PendingRead::submit`]), and a future
-//! that resolves when wgpu's map callback has run ([`PendingRead::read`]). An app with an
+//! submitted at once together with the mapping request (`PendingRead::submit`), and a future
+//! that resolves when wgpu's map callback has run (`PendingRead::read`). An app with an
 //! executor awaits the future; the blocking calls poll the device until the callback has run
-//! and then take the result through `pollster` ([`PendingRead::wait`]).
+//! and then take the result through `pollster` (`PendingRead::wait`).
 //!
 //! On native backends the callback runs inside `device.poll`, so something must poll the
 //! device while a future is awaited (an app's frame loop calling

@@ -262,6 +262,17 @@ fn exactly_webgpu_default_limits_run_the_simulation_and_the_mesher_as_the_cpu_do
         .reconstruct(&device, &queue, &positions, scene.params.spacing, &params)
         .unwrap();
     assert!(mesh_here == mesh_big, "the default limits changed the mesh");
+    // And on a device of exactly required_limits(), the smallest the crate asks for.
+    let (device, queue) = device_with(&ctx, sph_wgpu::required_limits());
+    let pipelines = Pipelines::new(&device).unwrap();
+    let mut surface = GpuSurface::new(
+        &device,
+        &SurfacePipelines::new(&device, &pipelines).unwrap(),
+    );
+    let mesh_least = surface
+        .reconstruct(&device, &queue, &positions, scene.params.spacing, &params)
+        .unwrap();
+    assert!(mesh_least == mesh_big, "required_limits() changed the mesh");
 }
 
 /// The GPU mesh against the CPU's: closed, the same size up to vertices whose field lies
