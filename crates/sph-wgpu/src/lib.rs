@@ -18,7 +18,7 @@
 //! not split Δt, they batch steps, and the simulated time advances by `substeps`·Δt
 //! ([`Simulation::time`]). Untimed steps share one compute pass and nothing comes back to the
 //! CPU between them, so more substeps per encoder mean fewer submissions and read-backs; a
-//! viewer records one frame's worth (`sph run` records the steps between two output frames).
+//! viewer records one frame's worth (`sph run` records at most 256 a submission).
 //! Keep one submission to well under a second of GPU work: desktop drivers reset a GPU that
 //! runs one command buffer for seconds.
 //!
