@@ -3,7 +3,7 @@
 //! from Python) and `sph.reconstruct` (the CPU reference, no object to keep).
 
 use crate::device::{self, BackendKind};
-use crate::errors::{surface_error, value_error, write_error};
+use crate::errors::{gpu_error, surface_error, value_error, write_error};
 use glam::Vec3;
 use numpy::ndarray::Array2;
 use numpy::{
@@ -222,9 +222,10 @@ impl PyMesher {
                     adapter: crate::simulation::cpu_adapter(),
                 });
             };
-            let pipelines = Pipelines::new(&ctx.device);
-            let surface =
-                GpuSurface::new(&ctx.device, &SurfacePipelines::new(&ctx.device, &pipelines));
+            let pipelines = Pipelines::new(&ctx.device).map_err(gpu_error)?;
+            let surface_pipelines =
+                SurfacePipelines::new(&ctx.device, &pipelines).map_err(gpu_error)?;
+            let surface = GpuSurface::new(&ctx.device, &surface_pipelines);
             Ok(Self {
                 adapter: sph_wgpu::context::describe(&ctx.info),
                 gpu: Some(GpuMesher { ctx, surface }),

@@ -149,9 +149,12 @@ impl Solver {
             }
             Solver::Gpu(g) => {
                 let (device, pipelines) = (&g.ctx.device, &g.pipelines);
-                let surface = g.surface.get_or_insert_with(|| {
-                    GpuSurface::new(device, &SurfacePipelines::new(device, pipelines))
-                });
+                if g.surface.is_none() {
+                    let surface_pipelines =
+                        SurfacePipelines::new(device, pipelines).map_err(gpu_error)?;
+                    g.surface = Some(GpuSurface::new(device, &surface_pipelines));
+                }
+                let surface = g.surface.as_mut().expect("made above");
                 surface
                     .reconstruct_simulation(device, &g.ctx.queue, &g.sim, params)
                     .map_err(surface_error)
@@ -189,7 +192,7 @@ impl PySimulation {
             let solver = CpuSolver::new(scene).map_err(value_error)?;
             return Ok((Solver::Cpu(Box::new(solver)), cpu_adapter()));
         };
-        let pipelines = Pipelines::new(&ctx.device);
+        let pipelines = Pipelines::new(&ctx.device).map_err(gpu_error)?;
         let sim = Simulation::new(&ctx.device, &pipelines, scene).map_err(gpu_error)?;
         let adapter = sph_wgpu::context::describe(&ctx.info);
         let gpu = Gpu {

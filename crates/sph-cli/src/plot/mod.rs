@@ -14,7 +14,7 @@ use clap::Args;
 use plotters::chart::SeriesLabelPosition;
 use plotters::style::RGBColor;
 use sources::RunSummary;
-use sph_suite::validation::MARTIN_MOYCE_FRONT;
+use sph_core::experiments::MARTIN_MOYCE_FRONT;
 use std::path::{Path, PathBuf};
 
 /// The files `sph plot` writes, in its run folder by default (a later `sph run` into the
