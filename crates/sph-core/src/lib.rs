@@ -5,7 +5,7 @@
 //! and their wall integrals), [`grid`] (the original's cell hash, counting sort and 27-cell
 //! ranges), [`scene`] (fluid blocks and spheres, TOML scene files, the built-in scenes),
 //! [`mod@reference`] (the CPU reference solver, the oracle of the GPU tests and the fallback where no
-//! GPU exists), [`diagnostics`] (energy, momentum, density, the guards), [`measures`] (the surge front and
+//! GPU exists), [`diagnostics`] (energy, momentum, density, the guards), [`experiments`] (the dam-break data of Martin & Moyce and Koshizuka & Oka), [`measures`] (the surge front and
 //! the fluid's height, as the frame log and the dam-break tests measure them), [`surface`] (the
 //! metaball field and marching cubes: the surface mesh's reference) and [`io`] (particle and
 //! mesh files, written atomically).
@@ -23,6 +23,7 @@
 #![warn(missing_docs)]
 
 pub mod diagnostics;
+pub mod experiments;
 pub mod grid;
 pub mod io;
 pub mod kernels;
