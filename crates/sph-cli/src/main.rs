@@ -3,6 +3,7 @@
 mod adapters;
 mod backend;
 mod bench;
+mod folder_lock;
 mod frames;
 mod gpu;
 mod interrupt;

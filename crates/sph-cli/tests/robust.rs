@@ -321,9 +321,24 @@ fn a_second_run_into_a_busy_folder_is_refused_naming_the_first() {
     let o = second();
     let e = text(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{e}");
+    // `sph mesh` into the same folder is refused the same way, before it reads a particle,
+    // and writes nothing there.
+    let frame = dir.join("particles_0001.ply");
+    let mesh = dir.join("mesh_by_hand.obj");
+    let m = sph(&["mesh", frame.to_str().unwrap(), mesh.to_str().unwrap()]);
+    let me = text(&m.stderr);
+    assert_eq!(m.status.code(), Some(1), "{me}");
+    assert!(
+        me.contains(&format!(
+            "output folder {d} is in use by another sph run or sph mesh (pid {}",
+            first.id()
+        )),
+        "{me}"
+    );
+    assert!(!mesh.exists());
     assert!(
         e.contains(&format!(
-            "output folder {d} is in use by another sph run (pid {}",
+            "output folder {d} is in use by another sph run or sph mesh (pid {}",
             first.id()
         )),
         "{e}"

@@ -61,6 +61,8 @@ pub struct MeshArgs {
     pub particles: PathBuf,
     /// Mesh to write: `.obj` (v, vn, f a//a) or `.ply` (binary); written atomically. For a
     /// sequence it holds a `{}` too (`mesh_{}.obj`), which gets each frame's number as written.
+    /// Its folder is locked while meshing, as `sph run` locks its own: a folder that a run or
+    /// another `sph mesh` is writing into is refused, naming that process's pid.
     pub output: PathBuf,
     #[command(flatten)]
     pub surface: SurfaceArgs,
@@ -247,14 +249,19 @@ fn mesh_one(args: &MeshArgs, params: &SurfaceParams) -> Result<()> {
     }
     check_not_own(&args.particles, &args.output)?;
     check_folder(&args.output)?;
+    // Held until the mesh is written (its Drop removes the lock file).
+    let _lock = crate::folder_lock::lock(files::folder_of(&args.output))?.0;
     crate::sweep::stale_temporaries(files::folder_of(&args.output))?;
     mesh_file(&args.particles, &args.output, args, params, &mut None, true)?;
     Ok(())
 }
 
 /// The (particle file, mesh file) pairs of a sequence, every name checked before the first
-/// mesh, so that a clash costs no work and no file.
-fn sequence_jobs(args: &MeshArgs) -> Result<Vec<(PathBuf, PathBuf)>> {
+/// mesh, so that a clash costs no work and no file, and the locks on their folders (one
+/// `sph run` or `sph mesh` writes into a folder at a time).
+fn sequence_jobs(
+    args: &MeshArgs,
+) -> Result<(Vec<(PathBuf, PathBuf)>, Vec<crate::folder_lock::FolderLock>)> {
     if !args.output.to_string_lossy().contains(FRAME) {
         bail!(
             "{} is a sequence: the output needs a `{FRAME}` too, for each frame's number (mesh_{FRAME}.obj)",
@@ -273,15 +280,17 @@ fn sequence_jobs(args: &MeshArgs) -> Result<Vec<(PathBuf, PathBuf)>> {
     let mut folders: Vec<&Path> = jobs.iter().map(|(_, o)| files::folder_of(o)).collect();
     folders.sort();
     folders.dedup();
+    let mut locks = Vec::with_capacity(folders.len());
     for dir in folders {
+        locks.push(crate::folder_lock::lock(dir)?.0);
         crate::sweep::stale_temporaries(dir)?;
     }
-    Ok(jobs)
+    Ok((jobs, locks))
 }
 
 /// `sph mesh 'particles_{}.ply' 'mesh_{}.obj'`: each file of a sequence, one mesher for all.
 fn mesh_sequence(args: &MeshArgs, params: &SurfaceParams) -> Result<()> {
-    let jobs = sequence_jobs(args)?;
+    let (jobs, _locks) = sequence_jobs(args)?;
     crate::say!(
         "sph mesh: {} frames matching {}, radius {} Δx, cell {} Δx, iso {}",
         jobs.len(),

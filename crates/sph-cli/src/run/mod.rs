@@ -5,7 +5,6 @@
 //! ([`summary`]) and report. Ctrl-C is handled in [`crate::interrupt`], the folder in [`output`].
 
 mod frame_loop;
-mod lock;
 mod output;
 mod summary;
 
@@ -56,7 +55,7 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 60.0)]
     pub fps: f64,
     /// Output folder [default: output/SCENE, SCENE the scene's name]. A run locks it: a second
-    /// run into the same folder is refused, naming the first one's pid. Once the run has
+    /// run (or `sph mesh`) into the same folder is refused, naming the first one's pid. Once the run has
     /// started (every check passed), it removes the files an earlier run left there under
     /// the names `sph run` writes (particles_NNNN.ply/.vtk/.vtu/.xyz, particles.pvd,
     /// mesh_NNNN.obj/.ply, frame_NNNN.png, summary.json, and the plot_*.png of `sph plot`), so the folder holds this run's files only; any other

@@ -2,7 +2,7 @@
 //! ([`prepare`]), and the removal of an earlier run's files once the run starts
 //! ([`remove_earlier`]), so that the folder holds the files of one run only.
 
-use super::lock::FolderLock;
+use crate::folder_lock::FolderLock;
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
@@ -36,7 +36,7 @@ pub fn prepare(dir: &Path) -> Result<FolderLock> {
             probe.display()
         )
     })?;
-    let (lock, gone) = super::lock::lock(dir)?;
+    let (lock, gone) = crate::folder_lock::lock(dir)?;
     if let Some(pid) = gone {
         crate::say!(
             "  took over the lock of an earlier run (pid {pid}) that ended without releasing it"

@@ -1,4 +1,4 @@
-//! The lock on `sph run`'s output folder: one run at a time writes into a folder.
+//! The lock on an output folder: one `sph run` or `sph mesh` at a time writes into a folder.
 //!
 //! The lock is an advisory lock (`flock` on Unix, `LockFileEx` on Windows, through
 //! `File::try_lock`) on `.sph-run.lock` in the folder, which holds the holder's pid for the
@@ -78,7 +78,7 @@ pub fn lock(dir: &Path) -> Result<(FolderLock, Option<u32>)> {
             Err(TryLockError::WouldBlock) => {
                 let pid = holder_pid(&path).map_or_else(|| "unknown".into(), |p| p.to_string());
                 bail!(
-                    "output folder {} is in use by another sph run (pid {pid}, lock file {}): wait for it to end or choose another --out",
+                    "output folder {} is in use by another sph run or sph mesh (pid {pid}, lock file {}): wait for it to end or choose another output folder",
                     dir.display(),
                     path.display()
                 );
