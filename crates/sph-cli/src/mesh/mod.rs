@@ -256,12 +256,13 @@ fn mesh_one(args: &MeshArgs, params: &SurfaceParams) -> Result<()> {
     Ok(())
 }
 
+/// One frame of a sequence: its particle file and its mesh file.
+type Job = (PathBuf, PathBuf);
+
 /// The (particle file, mesh file) pairs of a sequence, every name checked before the first
 /// mesh, so that a clash costs no work and no file, and the locks on their folders (one
 /// `sph run` or `sph mesh` writes into a folder at a time).
-fn sequence_jobs(
-    args: &MeshArgs,
-) -> Result<(Vec<(PathBuf, PathBuf)>, Vec<crate::folder_lock::FolderLock>)> {
+fn sequence_jobs(args: &MeshArgs) -> Result<(Vec<Job>, Vec<crate::folder_lock::FolderLock>)> {
     if !args.output.to_string_lossy().contains(FRAME) {
         bail!(
             "{} is a sequence: the output needs a `{FRAME}` too, for each frame's number (mesh_{FRAME}.obj)",
