@@ -204,3 +204,43 @@ fn what_a_scene_name_makes_sph_writes_sph_reads_back() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn a_scene_asking_for_dfsph_is_refused_not_run_with_the_other_solver() {
+    let dir = scratch("solver");
+    let text = "name = \"pool\"\n[params]\nbox_max = [0.1, 0.1, 0.05]\nsolver = \"dfsph\"\n\
+                [params.dfsph]\ndensity_tolerance = 1e-3\n"
+        .to_owned()
+        + BLOCK;
+    let scene = scene_file(&dir, &text);
+    for backend in ["cpu", "gpu"] {
+        let out = dir.join(format!("out_{backend}"));
+        let o = sph(&[
+            "run",
+            &scene,
+            "--backend",
+            backend,
+            "--frames",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let e = refused(&o);
+        assert!(e.contains("`solver` = dfsph but"), "{backend}: {e}");
+        assert!(!out.join("summary.json").exists(), "{backend}");
+    }
+    // A bad DFSPH setting is refused by name with its range, whichever solver is chosen.
+    let bad = scene_file(
+        &dir,
+        &("name = \"pool\"\n[params]\nbox_max = [0.1, 0.1, 0.05]\n[params.dfsph]\ncfl = 2.0\n"
+            .to_owned()
+            + BLOCK),
+    );
+    let (o, out) = run_in(&dir, &[&bad, "--frames", "1"]);
+    let e = refused(&o);
+    assert!(
+        e.contains("parameter `dfsph.cfl` = 2 is outside (0, 1]"),
+        "{e}"
+    );
+    assert!(!out.exists());
+}

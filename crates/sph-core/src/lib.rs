@@ -36,4 +36,4 @@ pub mod surface;
 /// The glam (0.34) this crate's vectors are, so that scenes built in code need no `glam`
 /// dependency of their own.
 pub use glam;
-pub use params::{Derived, Formulation, ParamError, SimParams};
+pub use params::{Derived, DfsphParams, Formulation, ParamError, SimParams, Solver};

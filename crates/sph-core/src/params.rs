@@ -6,6 +6,9 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+mod dfsph;
+pub use dfsph::{DfsphParams, Solver, MAX_SOLVER_ITERATIONS};
+
 /// Which SPH equations the solver integrates.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -113,6 +116,10 @@ pub struct SimParams {
     pub no_slip: bool,
     /// Largest particle count accepted \[particles\]. Default 2²⁶ (67 108 864).
     pub max_particles: u32,
+    /// The pressure solver. Default [`Solver::Wcsph`].
+    pub solver: Solver,
+    /// The DFSPH solver's settings (used with [`Solver::Dfsph`]).
+    pub dfsph: DfsphParams,
 }
 
 impl Default for SimParams {
@@ -134,6 +141,8 @@ impl Default for SimParams {
             wall_correction: true,
             no_slip: true,
             max_particles: 1 << 26,
+            solver: Solver::Wcsph,
+            dfsph: DfsphParams::default(),
         }
     }
 }
@@ -372,6 +381,16 @@ pub enum ParamError {
         /// The most steps allowed in one run.
         max: u64,
     },
+    /// The parameters ask for a solver that this one is not.
+    #[error("`solver` = {asked} but {runner} runs the {runs} solver only (DFSPH runs as sph_core::reference::DfsphSolver; sph run, the GPU and the Python module do not have it yet)")]
+    SolverMismatch {
+        /// The solver the parameters name.
+        asked: &'static str,
+        /// The solver that was to run them.
+        runner: &'static str,
+        /// What it runs.
+        runs: &'static str,
+    },
     /// A particle placed outside the box.
     #[error("particle {index} at {pos:?} is outside the box {min:?}..{max:?}")]
     ParticleOutsideBox {
@@ -585,6 +604,7 @@ impl SimParams {
         }
         // |g| itself must be finite: the limits divide by it.
         finite("gravity", self.gravity.length())?;
+        self.dfsph.check()?;
         Ok(())
     }
 
@@ -677,6 +697,20 @@ impl SimParams {
             }
         }
         Ok(derived)
+    }
+
+    /// Refuses parameters whose [`SimParams::solver`] is not `runs`, the solver of `runner`:
+    /// a scene's choice of solver is never silently ignored.
+    pub fn check_solver(&self, runs: Solver, runner: &'static str) -> Result<(), ParamError> {
+        if self.solver == runs {
+            Ok(())
+        } else {
+            Err(ParamError::SolverMismatch {
+                asked: self.solver.name(),
+                runner,
+                runs: runs.name(),
+            })
+        }
     }
 
     /// Checks a particle count against u32 and `max_particles`.

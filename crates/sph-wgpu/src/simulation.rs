@@ -23,7 +23,7 @@ use crate::passes::{Bind, Diagnostics, GpuStage, Positions, StageBindings};
 use crate::pipelines::Pipelines;
 use sph_core::grid::Grid;
 use sph_core::scene::{InitialParticle, Scene};
-use sph_core::{Derived, SimParams};
+use sph_core::{Derived, SimParams, Solver};
 use std::sync::atomic::{AtomicBool, Ordering};
 use timer::Timer;
 
@@ -64,6 +64,9 @@ impl Simulation {
         pipelines: &Pipelines,
         scene: &Scene,
     ) -> Result<Self, GpuError> {
+        scene
+            .params
+            .check_solver(Solver::Wcsph, "the GPU simulation")?;
         let particles = scene.particles()?;
         let derived = scene.derive(&particles)?;
         Self::with_derived(device, pipelines, scene.params, derived, &particles)
@@ -76,6 +79,7 @@ impl Simulation {
         params: SimParams,
         particles: &[InitialParticle],
     ) -> Result<Self, GpuError> {
+        params.check_solver(Solver::Wcsph, "the GPU simulation")?;
         let derived = params.derive_for(particles)?;
         Self::with_derived(device, pipelines, params, derived, particles)
     }

@@ -3,7 +3,7 @@
 use super::{density, forces, hash, integrate, ranges, reorder, scan, scatter, Constants};
 use crate::diagnostics::Diagnostics;
 use crate::grid::{CellIndex, Grid};
-use crate::params::{Derived, SimParams};
+use crate::params::{Derived, SimParams, Solver};
 use crate::scene::{InitialParticle, Scene, SceneError};
 use glam::{Vec3, Vec3A};
 use std::time::{Duration, Instant};
@@ -120,6 +120,13 @@ pub struct CpuSolver {
 impl CpuSolver {
     /// A solver for a scene.
     pub fn new(scene: &Scene) -> Result<Self, SceneError> {
+        scene
+            .params
+            .check_solver(Solver::Wcsph, "CpuSolver")
+            .map_err(|source| SceneError::Params {
+                scene: scene.name.clone(),
+                source,
+            })?;
         let particles = scene.particles()?;
         let derived = scene.derive(&particles)?;
         Ok(Self::with_derived(scene.params, derived, &particles))
@@ -130,6 +137,7 @@ impl CpuSolver {
         params: SimParams,
         particles: &[InitialParticle],
     ) -> Result<Self, crate::ParamError> {
+        params.check_solver(Solver::Wcsph, "CpuSolver")?;
         let derived = params.derive_for(particles)?;
         Ok(Self::with_derived(params, derived, particles))
     }

@@ -1,0 +1,574 @@
+//! The CPU DFSPH solver (Bender & Koschier, "Divergence-free smoothed particle
+//! hydrodynamics", SCA 2015, and "Divergence-free SPH for incompressible and viscous fluids",
+//! TVCG 2017): the stage twins of [`super`] in step order over its own arrays. One step:
+//!
+//! 1. the divergence solve ([`Solve::Divergence`]) at the start-of-step positions, densities
+//!    and factors: [`dfsph_rate()`] and [`dfsph_kick()`] alternate (a projected Jacobi
+//!    iteration on the pressure values σ ≥ 0) until the mean compression
+//!    rate times Δt is within `divergence_tolerance` of ρ0 (warm started from half the last
+//!    step's total, as SPlisHSPlasH does);
+//! 2. the non-pressure accelerations a = g + viscosity ([`forces()`] with zero pressures);
+//! 3. the CFL time step Δt = λ h / max|v + a Δt_prev|, capped by `dt_max` and the viscous
+//!    and force limits of the weakly compressible solver, which explicit viscosity and gravity
+//!    still need; a step below `dt_min` stops the run ([`DfsphError::Diverged`]);
+//! 4. v* = v + Δt a, then the constant-density solve ([`Solve::Density`]) on v* until the mean
+//!    predicted compression is within `density_tolerance` of ρ0, at least `min_iterations`
+//!    (warm started from the last step's total);
+//! 5. x += Δt v* with the walls ([`integrate_one`] with no acceleration);
+//! 6. hash, sort, reorder ([`hash()`], [`scan()`], [`scatter()`], [`ranges()`], [`reorder()`]), then
+//!    the densities ([`density()`]) and factors ([`dfsph_factor()`]) at the new positions.
+//!
+//! The walls are the mirrors of the weakly compressible solver ([`super::walls`]): a ghost
+//! carries the density, σ and (free-slip) velocity of the particle it mirrors in the pressure
+//! solves, and the no-slip velocity in the viscosity, as before.
+
+use super::dfsph_rate::Solve;
+use super::{
+    density, dfsph_factor, dfsph_kick, dfsph_rate, forces, hash, integrate_one, ranges, reorder,
+    scan, scatter, Constants, ParticleSnapshot, MIN_CHUNK,
+};
+use crate::diagnostics::Diagnostics;
+use crate::grid::{CellIndex, Grid};
+use crate::params::{Derived, DfsphParams, SimParams, Solver};
+use crate::scene::{InitialParticle, Scene, SceneError};
+use glam::Vec3A;
+use rayon::prelude::*;
+use std::time::{Duration, Instant};
+use thiserror::Error;
+
+/// What one DFSPH step did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DfsphStep {
+    /// The step's Δt \[s\].
+    pub dt: f32,
+    /// Iterations of the divergence solve (0 when it is off).
+    pub divergence_iterations: u32,
+    /// The mean compression rate reached, times Δt, over ρ0.
+    pub divergence_error: f32,
+    /// Iterations of the constant-density solve.
+    pub density_iterations: u32,
+    /// The mean predicted compression (ρ* − ρ0)⁺/ρ0 reached.
+    pub density_error: f32,
+}
+
+/// A DFSPH step that cannot be taken.
+#[derive(Clone, Copy, Debug, Error, PartialEq)]
+pub enum DfsphError {
+    /// The CFL step fell below `dt_min`: the fluid moves faster than any sound step allows.
+    #[error("DFSPH diverged at step {step} (t = {time:.4} s): the fastest particle moves at {v_max:.3e} m/s, so the CFL step {dt:.3e} s is below dfsph.dt_min = {dt_min:.1e} s")]
+    Diverged {
+        /// The step that could not be taken.
+        step: u64,
+        /// Simulated time \[s\].
+        time: f64,
+        /// The fastest speed \[m/s\].
+        v_max: f32,
+        /// The step the CFL condition gives \[s\].
+        dt: f32,
+        /// The floor \[s\].
+        dt_min: f32,
+    },
+}
+
+/// Running totals of the steps taken, for the summaries.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DfsphTotals {
+    /// Steps taken.
+    pub steps: u64,
+    /// Smallest Δt \[s\] (infinite before the first step).
+    pub dt_min: f32,
+    /// Largest Δt \[s\].
+    pub dt_max: f32,
+    /// Iterations of the divergence solve, summed.
+    pub divergence_iterations: u64,
+    /// Iterations of the constant-density solve, summed.
+    pub density_iterations: u64,
+    /// Steps whose density solve stopped at `max_iterations` unconverged.
+    pub density_unconverged: u64,
+    /// Steps whose divergence solve stopped at `max_iterations` unconverged.
+    pub divergence_unconverged: u64,
+    /// The largest density error any step ended with.
+    pub density_error_max: f32,
+}
+
+/// Wall-clock time per pass since the solver was made.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DfsphPassTimes {
+    /// Hash, sort and reorder.
+    pub sort: Duration,
+    /// Densities and factors.
+    pub density_factor: Duration,
+    /// The divergence solve.
+    pub divergence: Duration,
+    /// Non-pressure accelerations.
+    pub forces: Duration,
+    /// The constant-density solve.
+    pub density_solve: Duration,
+    /// Drift and walls.
+    pub integrate: Duration,
+}
+
+/// The CPU DFSPH solver. Particles are stored in cell-sorted order; `id` maps a storage slot
+/// to the particle's index in the scene.
+pub struct DfsphSolver {
+    params: SimParams,
+    dfsph: DfsphParams,
+    derived: Derived,
+    constants: Constants,
+    grid: Grid,
+    index: CellIndex,
+    hashes: Vec<u32>,
+    counts: Vec<u32>,
+    pos: Vec<Vec3A>,
+    vel: Vec<Vec3A>,
+    vel_scratch: Vec<Vec3A>,
+    acc: Vec<Vec3A>,
+    density: Vec<f32>,
+    zeros: Vec<f32>,
+    neighbours: Vec<u32>,
+    full_neighbours: Vec<u32>,
+    factor: Vec<f32>,
+    /// One iteration's change of the pressure values (what the kick applies).
+    delta: Vec<f32>,
+    share: Vec<f32>,
+    /// The density solve's σ summed over the last step's iterations (warm start, pressure).
+    kappa: Vec<f32>,
+    /// The divergence solve's σ summed over the last step's iterations (warm start).
+    kappa_v: Vec<f32>,
+    /// The warm start applied this solve.
+    applied: Vec<f32>,
+    /// The whole σ of the last step (warm starts and iterations of both solves): its pressure.
+    pressure_sigma: Vec<f32>,
+    id: Vec<u32>,
+    scratch_v3: Vec<Vec3A>,
+    scratch_f32: Vec<f32>,
+    scratch_u32: Vec<u32>,
+    min_neighbours: u32,
+    dt: f32,
+    dt_cap: f32,
+    time: f64,
+    last: DfsphStep,
+    totals: DfsphTotals,
+    times: DfsphPassTimes,
+}
+
+/// Lattice neighbours within h of a particle inside the fluid at rest (self excluded).
+fn lattice_neighbours(h: f32, spacing: f32) -> u32 {
+    let r = (h / spacing) as f64;
+    let k = r.ceil() as i64;
+    let mut n = 0;
+    for x in -k..=k {
+        for y in -k..=k {
+            for z in -k..=k {
+                let d2 = (x * x + y * y + z * z) as f64;
+                if d2 > 0.0 && d2 < r * r {
+                    n += 1;
+                }
+            }
+        }
+    }
+    n
+}
+
+impl DfsphSolver {
+    /// A solver for a scene with `params.solver` = `dfsph` (its `params.dfsph` settings).
+    pub fn new(scene: &Scene) -> Result<Self, SceneError> {
+        scene
+            .params
+            .check_solver(Solver::Dfsph, "DfsphSolver")
+            .map_err(|source| SceneError::Params {
+                scene: scene.name.clone(),
+                source,
+            })?;
+        let particles = scene.particles()?;
+        let derived = scene.derive(&particles)?;
+        Ok(Self::with_derived(scene.params, derived, &particles))
+    }
+
+    /// A solver for given particles.
+    pub fn from_particles(
+        params: SimParams,
+        particles: &[InitialParticle],
+    ) -> Result<Self, crate::ParamError> {
+        params.check_solver(Solver::Dfsph, "DfsphSolver")?;
+        let derived = params.derive_for(particles)?;
+        Ok(Self::with_derived(params, derived, particles))
+    }
+
+    fn with_derived(params: SimParams, derived: Derived, particles: &[InitialParticle]) -> Self {
+        let n = particles.len();
+        let dfsph = params.dfsph;
+        let dt_cap = dfsph
+            .dt_max
+            .min(derived.limits.viscous)
+            .min(derived.limits.force);
+        let mut s = Self {
+            params,
+            dfsph,
+            derived,
+            constants: Constants::new(&params, derived.mass),
+            grid: Grid::new(params.box_min, params.box_max, params.h),
+            index: CellIndex::default(),
+            hashes: Vec::with_capacity(n),
+            counts: Vec::new(),
+            pos: particles.iter().map(|q| q.pos.into()).collect(),
+            vel: particles.iter().map(|q| q.vel.into()).collect(),
+            vel_scratch: vec![Vec3A::ZERO; n],
+            acc: vec![Vec3A::ZERO; n],
+            density: vec![0.0; n],
+            zeros: vec![0.0; n],
+            neighbours: vec![0; n],
+            full_neighbours: vec![0; n],
+            factor: vec![0.0; n],
+            delta: vec![0.0; n],
+            share: vec![0.0; n],
+            kappa: vec![0.0; n],
+            kappa_v: vec![0.0; n],
+            applied: vec![0.0; n],
+            pressure_sigma: vec![0.0; n],
+            id: (0..n as u32).collect(),
+            scratch_v3: Vec::with_capacity(n),
+            scratch_f32: Vec::with_capacity(n),
+            scratch_u32: Vec::with_capacity(n),
+            // SPlisHSPlasH's 20 of the 26 lattice neighbours at h = 2 Δx.
+            min_neighbours: (0.75 * lattice_neighbours(params.h, params.spacing) as f32) as u32,
+            dt: dt_cap,
+            dt_cap,
+            time: 0.0,
+            last: DfsphStep::default(),
+            totals: DfsphTotals {
+                dt_min: f32::INFINITY,
+                ..Default::default()
+            },
+            times: DfsphPassTimes::default(),
+        };
+        s.sort_and_evaluate();
+        // The first step's CFL step from the initial speeds (and gravity over dt_cap).
+        let g = s.constants.gravity;
+        let v_max = s.max_speed(|v| v + g * dt_cap);
+        s.dt = dfsph.cfl_dt(params.h, v_max, dt_cap);
+        s
+    }
+
+    fn max_speed(&self, f: impl Fn(Vec3A) -> Vec3A + Sync) -> f32 {
+        self.vel
+            .par_iter()
+            .map(|&v| f(v).length())
+            .reduce(|| 0.0, f32::max)
+    }
+
+    /// Hash, sort, reorder (the per-particle arrays that outlive a step go along), then the
+    /// densities and factors.
+    fn sort_and_evaluate(&mut self) {
+        let t = Instant::now();
+        hash(&self.grid, &self.pos, &mut self.hashes);
+        hash::count(&self.hashes, self.grid.num_cells(), &mut self.counts);
+        let index = &mut self.index;
+        scan(&self.counts, &mut index.cell_start);
+        scatter(&self.hashes, &index.cell_start, &mut index.order);
+        ranges(&index.cell_start, &self.counts, &mut index.cell_end);
+        let order = &self.index.order;
+        for arr in [&mut self.pos, &mut self.vel] {
+            reorder(order, arr, &mut self.scratch_v3);
+            std::mem::swap(arr, &mut self.scratch_v3);
+        }
+        for arr in [&mut self.kappa, &mut self.kappa_v, &mut self.pressure_sigma] {
+            reorder(order, arr, &mut self.scratch_f32);
+            std::mem::swap(arr, &mut self.scratch_f32);
+        }
+        reorder(order, &self.id, &mut self.scratch_u32);
+        std::mem::swap(&mut self.id, &mut self.scratch_u32);
+        let t = lap(t, &mut self.times.sort);
+        density(
+            &self.constants,
+            &self.grid,
+            &self.index,
+            &self.pos,
+            &mut self.density,
+            &mut self.delta, // the equation of state's pressure: not used, overwritten
+            &mut self.neighbours,
+        );
+        dfsph_factor(
+            &self.constants,
+            &self.grid,
+            &self.index,
+            &self.pos,
+            &mut self.factor,
+            &mut self.full_neighbours,
+        );
+        lap(t, &mut self.times.density_factor);
+    }
+
+    /// Mean of the error shares, summed in storage order (deterministic).
+    fn mean_share(&self) -> f32 {
+        (self.share.iter().map(|&e| e as f64).sum::<f64>() / self.share.len() as f64) as f32
+    }
+
+    /// One pressure iteration's velocity update from `self.delta`.
+    fn kick(&mut self, dt: f32) {
+        dfsph_kick(
+            &self.constants,
+            &self.grid,
+            &self.index,
+            dt,
+            &self.pos,
+            &self.delta,
+            &self.vel,
+            &mut self.vel_scratch,
+        );
+        std::mem::swap(&mut self.vel, &mut self.vel_scratch);
+    }
+
+    /// Computes δ and the mean error at the current velocities.
+    fn rate(&mut self, dt: f32, solve: Solve) -> f32 {
+        dfsph_rate(
+            &self.constants,
+            &self.grid,
+            &self.index,
+            solve,
+            dt,
+            self.min_neighbours,
+            &self.pos,
+            &self.vel,
+            &self.density,
+            &self.factor,
+            &self.full_neighbours,
+            &mut self.delta,
+            &mut self.share,
+        );
+        self.mean_share()
+    }
+
+    /// A warm start, then iterations until the tolerance (at least `min` of them).
+    /// Returns (iterations, error reached, converged).
+    ///
+    /// The warm start applies a fraction (`divergence_warm_start`, `density_warm_start`) of the
+    /// last step's iterations' total to the particles that are compressed now (as
+    /// SPlisHSPlasH does); the new total is of this step's iterations only, so that a warm
+    /// start never feeds itself.
+    fn solve(&mut self, dt: f32, solve: Solve) -> (u32, f32, bool) {
+        let (warm, tolerance, min) = match solve {
+            Solve::Divergence => (
+                self.dfsph.divergence_warm_start,
+                self.dfsph.divergence_tolerance,
+                1,
+            ),
+            Solve::Density => (
+                self.dfsph.density_warm_start,
+                self.dfsph.density_tolerance,
+                self.dfsph.min_iterations,
+            ),
+        };
+        self.rate(dt, solve);
+        let sums = match solve {
+            Solve::Divergence => &mut self.kappa_v,
+            Solve::Density => &mut self.kappa,
+        };
+        let mut any = false;
+        for ((d, k), applied) in self
+            .delta
+            .iter_mut()
+            .zip(sums.iter_mut())
+            .zip(self.applied.iter_mut())
+        {
+            *d = if *d > 0.0 { *k * warm } else { 0.0 };
+            *applied = *d;
+            *k = 0.0;
+            any |= *d != 0.0;
+        }
+        if any {
+            self.kick(dt);
+        }
+        let mut error = self.rate(dt, solve);
+        let mut iterations = 0;
+        while (iterations < min || error > tolerance) && iterations < self.dfsph.max_iterations {
+            self.kick(dt);
+            let sums = match solve {
+                Solve::Divergence => &mut self.kappa_v,
+                Solve::Density => &mut self.kappa,
+            };
+            sums.par_iter_mut()
+                .zip(self.delta.par_iter())
+                .with_min_len(MIN_CHUNK)
+                .for_each(|(k, d)| *k += d);
+            iterations += 1;
+            error = self.rate(dt, solve);
+        }
+        // The step's pressure value: warm start and iterations of both solves (the divergence
+        // solve runs first and starts the sum).
+        let first = solve == Solve::Divergence || !self.dfsph.divergence;
+        let sums = match solve {
+            Solve::Divergence => &self.kappa_v,
+            Solve::Density => &self.kappa,
+        };
+        self.pressure_sigma
+            .par_iter_mut()
+            .zip(sums.par_iter().zip(self.applied.par_iter()))
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(p, (k, a))| *p = if first { k + a } else { *p + k + a });
+        (iterations, error, error <= tolerance)
+    }
+
+    /// Advances one step of the CFL-adaptive Δt.
+    pub fn step(&mut self) -> Result<DfsphStep, DfsphError> {
+        let mut report = DfsphStep::default();
+        let t = Instant::now();
+        if self.dfsph.divergence {
+            let (it, err, ok) = self.solve(self.dt, Solve::Divergence);
+            report.divergence_iterations = it;
+            report.divergence_error = err;
+            self.totals.divergence_unconverged += u64::from(!ok);
+        }
+        let t = lap(t, &mut self.times.divergence);
+        forces(
+            &self.constants,
+            &self.grid,
+            &self.index,
+            &self.pos,
+            &self.vel,
+            &self.density,
+            &self.zeros,
+            &mut self.acc,
+        );
+        let t = lap(t, &mut self.times.forces);
+        let dt_prev = self.dt;
+        let v_max = self
+            .vel
+            .par_iter()
+            .zip(self.acc.par_iter())
+            .map(|(&v, &a)| (v + a * dt_prev).length())
+            .reduce(|| 0.0, f32::max);
+        let dt = self.dfsph.cfl_dt(self.params.h, v_max, self.dt_cap);
+        if dt.is_nan() || dt < self.dfsph.dt_min {
+            return Err(DfsphError::Diverged {
+                step: self.totals.steps,
+                time: self.time,
+                v_max,
+                dt,
+                dt_min: self.dfsph.dt_min,
+            });
+        }
+        self.dt = dt;
+        report.dt = dt;
+        self.vel
+            .par_iter_mut()
+            .zip(self.acc.par_iter())
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(v, &a)| *v += a * dt);
+        let (it, err, ok) = self.solve(dt, Solve::Density);
+        report.density_iterations = it;
+        report.density_error = err;
+        self.totals.density_unconverged += u64::from(!ok);
+        let t = lap(t, &mut self.times.density_solve);
+        let c = self.constants;
+        self.pos
+            .par_iter_mut()
+            .zip(self.vel.par_iter_mut())
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(x, v)| (*x, *v) = integrate_one(&c, dt, *x, *v, Vec3A::ZERO));
+        lap(t, &mut self.times.integrate);
+        self.sort_and_evaluate();
+        self.time += dt as f64;
+        let tot = &mut self.totals;
+        tot.steps += 1;
+        tot.dt_min = tot.dt_min.min(dt);
+        tot.dt_max = tot.dt_max.max(dt);
+        tot.divergence_iterations += report.divergence_iterations as u64;
+        tot.density_iterations += report.density_iterations as u64;
+        tot.density_error_max = tot.density_error_max.max(report.density_error);
+        self.last = report;
+        Ok(report)
+    }
+
+    /// Steps until the simulated time reaches `t` \[s\] (the last step ends at or past it).
+    pub fn run_until(&mut self, t: f64) -> Result<(), DfsphError> {
+        while self.time < t {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &SimParams {
+        &self.params
+    }
+    /// The derived values (mass, the weakly compressible Δt and limits, …).
+    pub fn derived(&self) -> &Derived {
+        &self.derived
+    }
+    /// The neighbour grid.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+    /// Always false: a solver holds at least one particle.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+    /// Simulated time \[s\].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// The Δt of the last step (before the first: of the first) \[s\].
+    pub fn dt(&self) -> f32 {
+        self.dt
+    }
+    /// The largest Δt any step may take \[s\]: `dt_max` capped by the viscous and force limits.
+    pub fn dt_cap(&self) -> f32 {
+        self.dt_cap
+    }
+    /// What the last step did.
+    pub fn last_step(&self) -> DfsphStep {
+        self.last
+    }
+    /// Totals over the steps taken.
+    pub fn totals(&self) -> &DfsphTotals {
+        &self.totals
+    }
+    /// Time spent per pass.
+    pub fn pass_times(&self) -> &DfsphPassTimes {
+        &self.times
+    }
+    /// The divergence solve's surface threshold: a particle with fewer neighbours (ghosts
+    /// included) is not held back by it.
+    pub fn min_neighbours(&self) -> u32 {
+        self.min_neighbours
+    }
+
+    /// The particles, ordered by id. Pressure is p_i = κ_i ρ_i with κ_i/ρ_i = Σδ_i/Δt², the
+    /// pressure whose gradient the two solves applied over the last step.
+    pub fn snapshot(&self) -> ParticleSnapshot {
+        let n = self.len();
+        let mut s = ParticleSnapshot::zeroed(n);
+        let inv_dt2 = 1.0 / (self.dt * self.dt);
+        for (k, &id) in self.id.iter().enumerate() {
+            let i = id as usize;
+            s.pos[i] = self.pos[k].into();
+            s.vel[i] = self.vel[k].into();
+            s.density[i] = self.density[k];
+            s.pressure[i] = self.pressure_sigma[k] * inv_dt2 * self.density[k] * self.density[k];
+            s.neighbours[i] = self.neighbours[k];
+        }
+        s
+    }
+
+    /// Energy, momentum, density range and the guards at the current time.
+    pub fn diagnostics(&self) -> Diagnostics {
+        Diagnostics::compute(
+            &self.params,
+            self.derived.mass,
+            &self.pos,
+            &self.vel,
+            &self.density,
+        )
+    }
+}
+
+fn lap(since: Instant, total: &mut Duration) -> Instant {
+    let now = Instant::now();
+    *total += now - since;
+    now
+}
