@@ -423,7 +423,12 @@ mod tests {
     /// FNV-1a over the scene as Debug prints it (floats in their shortest exact form) and
     /// its particles' bits: equal fingerprints mean the same scene, bit for bit.
     fn fingerprint(s: &Scene) -> u64 {
-        let mut bytes = format!("{s:?}").into_bytes();
+        // The solver settings came after the pin (issue 14): a built-in keeps their defaults
+        // (checked below), and they are left out of the text hashed here.
+        let text = format!("{s:?}");
+        let cut = text.find(", solver: ").expect("SimParams has a solver");
+        let end = cut + text[cut..].find('}').expect("DfsphParams closes") + 1;
+        let mut bytes = [&text[..cut], &text[end..]].concat().into_bytes();
         for q in s.particles().unwrap() {
             for v in q.pos.to_array().into_iter().chain(q.vel.to_array()) {
                 bytes.extend_from_slice(&v.to_bits().to_le_bytes());
@@ -449,6 +454,8 @@ mod tests {
         for (name, fingerprint_then) in pinned {
             let s = Scene::builtin(name).unwrap();
             assert_eq!(s.name, name);
+            assert_eq!(s.params.solver, crate::Solver::Wcsph, "{name}");
+            assert_eq!(s.params.dfsph, crate::DfsphParams::default(), "{name}");
             assert_eq!(fingerprint(&s), fingerprint_then, "{name}");
         }
         assert!(matches!(
