@@ -44,9 +44,13 @@ impl ContextOptions {
 
 /// A device and what it was made from.
 pub struct GpuContext {
+    /// The wgpu instance the adapter came from.
     pub instance: wgpu::Instance,
+    /// The chosen adapter.
     pub adapter: Adapter,
+    /// The device made on it.
     pub device: wgpu::Device,
+    /// Its queue.
     pub queue: wgpu::Queue,
     /// The adapter's name, backend, type and driver.
     pub info: AdapterInfo,

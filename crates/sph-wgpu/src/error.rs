@@ -29,7 +29,9 @@ pub enum GpuError {
     /// The adapter refused to give a device.
     #[error("adapter {adapter} refused a device: {source}")]
     RequestDevice {
+        /// The adapter, described.
         adapter: String,
+        /// wgpu's reason.
         source: wgpu::RequestDeviceError,
     },
     /// The scene cannot be built.
@@ -43,9 +45,13 @@ pub enum GpuError {
         "{what} needs {needed} but this device allows {limit} (limit `{limit_name}`); use fewer particles or a coarser grid"
     )]
     TooLarge {
+        /// The buffer or dispatch.
         what: String,
+        /// What it needs (bytes or workgroups).
         needed: u64,
+        /// What the device allows.
         limit: u64,
+        /// The field of `wgpu::Limits`.
         limit_name: &'static str,
     },
     /// The device's limits are below what a pipeline of this crate needs: found before any
@@ -65,5 +71,10 @@ pub enum GpuError {
     },
     /// Mapping a buffer for reading failed.
     #[error("reading back {what} failed: {message}")]
-    Readback { what: &'static str, message: String },
+    Readback {
+        /// What was read.
+        what: &'static str,
+        /// wgpu's message.
+        message: String,
+    },
 }

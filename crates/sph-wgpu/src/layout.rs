@@ -18,30 +18,53 @@ pub const FORMULATION_CLASSIC: u32 = 1;
 /// ([`GpuParams::to_bytes`]), so the struct needs no hand padding.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ShaderType)]
 pub struct GpuParams {
+    /// Lower corner of the box \[m\].
     pub box_min: Vec3,
+    /// Support radius h \[m\].
     pub h: f32,
+    /// Upper corner of the box \[m\].
     pub box_max: Vec3,
+    /// h² \[m²\].
     pub h2: f32,
+    /// Gravity \[m/s²\].
     pub gravity: Vec3,
+    /// Particle mass \[kg\].
     pub mass: f32,
+    /// Lower corner of the neighbour grid \[m\].
     pub grid_origin: Vec3,
+    /// Edge of a grid cell \[m\] (h).
     pub cell: f32,
+    /// Cells per axis.
     pub grid_dims: UVec3,
+    /// Cells in all.
     pub num_cells: u32,
+    /// Particles.
     pub num_particles: u32,
     /// [`FORMULATION_CONSISTENT`] or [`FORMULATION_CLASSIC`].
     pub formulation: u32,
+    /// 1 when negative pressures are clamped to 0.
     pub clamp_pressure: u32,
+    /// 1 when the mirror walls enter density and forces.
     pub wall_correction: u32,
+    /// Rest density ρ0 \[kg/m³\].
     pub rest_density: f32,
+    /// Equation-of-state stiffness k \[m²/s²\].
     pub stiffness: f32,
+    /// Coefficient of restitution at the walls.
     pub restitution: f32,
+    /// Time step \[s\].
     pub dt: f32,
+    /// The density kernel's coefficient (see `sph_core::kernels::Kernels`).
     pub density_coef: f32,
+    /// The pressure gradient kernel's coefficient, with the gradient correction.
     pub gradient_coef: f32,
+    /// m μ 45/(π h⁶), the viscosity term's coefficient.
     pub viscosity_coef: f32,
+    /// Δt/2 \[s\] (the leapfrog's half kick).
     pub half_dt: f32,
+    /// Particle spacing Δx \[m\].
     pub spacing: f32,
+    /// 1 for no-slip walls, 0 for free-slip.
     pub no_slip: u32,
     /// k/κ: the elastic energy's stiffness, κ the gradient correction (diagnostics only).
     pub energy_stiffness: f32,
@@ -131,18 +154,31 @@ impl GpuParticle {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuDiagnostics {
+    /// Kinetic energy \[J\].
     pub kinetic: f32,
+    /// Potential energy in gravity \[J\].
     pub potential: f32,
+    /// Elastic energy of the compression \[J\].
     pub internal: f32,
+    /// Σ m |v| \[kg·m/s\], the scale momentum errors are measured against.
     pub momentum_scale: f32,
+    /// Linear momentum Σ m v \[kg·m/s\].
     pub momentum: [f32; 3],
+    /// Fastest speed \[m/s\].
     pub v_max: f32,
+    /// Angular momentum Σ m x × v about the origin \[kg·m²/s\].
     pub angular: [f32; 3],
+    /// Smallest density \[kg/m³\].
     pub density_min: f32,
+    /// Largest density \[kg/m³\].
     pub density_max: f32,
+    /// Sum of the densities \[kg/m³\] (its mean over `finite`).
     pub density_sum: f32,
+    /// Particles outside the box.
     pub outside_box: u32,
+    /// Particles within 0.1 Δx of a wall.
     pub on_wall: u32,
+    /// Particles with a NaN or infinite value.
     pub non_finite: u32,
     /// Particles whose cell, before the clamp to the border cells, lies outside the grid.
     pub out_of_grid: u32,
@@ -156,7 +192,9 @@ pub struct GpuDiagnostics {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuLen {
+    /// Items the pass covers.
     pub len: u32,
+    /// Padding to the uniform's 16 bytes.
     pub _pad: [u32; 3],
 }
 

@@ -91,6 +91,8 @@
 //! A renderer binds [`Simulation::particle_buffer`] directly (it has `VERTEX | STORAGE`
 //! usage; [`GpuParticle`] gives the layout), with no copy through the CPU.
 
+#![warn(missing_docs)]
+
 pub mod context;
 pub mod error;
 pub mod layout;

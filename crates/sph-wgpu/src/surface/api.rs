@@ -16,10 +16,15 @@ use std::time::Instant;
 /// The buffers may be longer than the mesh; they have `STORAGE` usage.
 #[derive(Clone, Copy, Debug)]
 pub struct GpuMesh<'a> {
+    /// Vertex positions, three f32 each \[m\].
     pub positions: &'a wgpu::Buffer,
+    /// Vertex normals, three f32 each.
     pub normals: &'a wgpu::Buffer,
+    /// Triangles, three u32 vertex numbers each.
     pub indices: &'a wgpu::Buffer,
+    /// Vertices of the mesh.
     pub vertices: u32,
+    /// Triangles of the mesh.
     pub triangles: u32,
 }
 

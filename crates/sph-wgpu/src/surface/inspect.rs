@@ -16,15 +16,20 @@ pub struct StageBuffers {
     pub bounds: Option<BoundsWords>,
     /// Stage 2: the brick of each slot, and the slot of each brick (`ActiveBricks`).
     pub active: Vec<u32>,
+    /// The slot of each brick (or `NONE`).
     pub brick_map: Vec<u32>,
     /// Stage 3: the fixed-point field per point of the active bricks (`brick_field`).
     pub field: Vec<u32>,
     /// Stage 4: each point's case and crossed edges, and the counts per group of points
     /// with the extra last entry (`cells::classify`), and their exclusive scans.
     pub point_info: Vec<u32>,
+    /// Vertices per group of points.
     pub group_vertices: Vec<u32>,
+    /// Triangles per group of points.
     pub group_triangles: Vec<u32>,
+    /// The exclusive scan of `group_vertices`.
     pub group_vertex_base: Vec<u32>,
+    /// The exclusive scan of `group_triangles`.
     pub group_triangle_base: Vec<u32>,
     /// Stage 5: each point's first vertex; written only for points with a crossed edge, and
     /// only when there was a mesh to emit (elsewhere it holds what an earlier frame left).

@@ -97,10 +97,18 @@ pub enum GpuSurfaceError {
     #[error(
         "{count} particles have non-finite positions (the first is particle {first} of the buffer)"
     )]
-    NonFiniteParticles { count: u32, first: u32 },
+    NonFiniteParticles {
+        /// Particles with a non-finite position.
+        count: u32,
+        /// The first of them.
+        first: u32,
+    },
     /// The summed field passed what the fixed-point sums can hold.
     #[error("the metaball field passes {limit} (its fixed-point range, {FIELD_HEADROOM} times the fluid's plateau): the particles lie far closer than the spacing given; pass their real spacing")]
-    FieldOverflow { limit: f32 },
+    FieldOverflow {
+        /// The largest field value the fixed-point sums hold.
+        limit: f32,
+    },
     /// The particle buffer's layout cannot be read.
     #[error("particle buffer: {0}")]
     BadBuffer(String),
@@ -143,8 +151,11 @@ pub struct SurfaceStats {
     pub grid: SampleGrid,
     /// Bricks of the grid, and those near particles (the only ones that did work).
     pub bricks: u32,
+    /// Bricks near particles.
     pub active_bricks: u32,
+    /// Vertices of the mesh.
     pub vertices: u32,
+    /// Triangles of the mesh.
     pub triangles: u32,
     /// Windows the field and cell passes ran in (1 unless the per-point arrays pass the
     /// binding size limit, see [`Window`]).

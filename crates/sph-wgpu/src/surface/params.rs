@@ -11,36 +11,53 @@ use sph_core::surface::tables::{CORNERS, EDGE_KEYS, TRIANGLES};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuSurfaceParams {
+    /// Lower corner of the sampling grid \[m\].
     pub origin: [f32; 3],
+    /// Edge of a sampling cell \[m\].
     pub cell: f32,
+    /// Grid points per axis.
     pub dims: [u32; 3],
+    /// Particles.
     pub num_particles: u32,
+    /// Bricks per axis.
     pub bricks: [u32; 3],
     /// Words between two particles' positions.
     pub stride: u32,
+    /// Particle radius of the metaball field \[m\].
     pub radius: f32,
+    /// 1 / `cell`.
     pub inv_cell: f32,
+    /// 1 / `radius`.
     pub inv_radius: f32,
     /// iso · plateau, in raw field units.
     pub iso: f32,
+    /// Field to fixed-point scale.
     pub to_fixed: f32,
+    /// 1 / `to_fixed`.
     pub from_fixed: f32,
+    /// Active bricks.
     pub num_active: u32,
+    /// Bricks in all.
     pub num_bricks: u32,
     /// Invocations of the splat per particle: the z-planes its reach can span.
     pub splat_planes: u32,
     /// The window's own slots (see [`Window`]).
     pub own_first: u32,
+    /// How many.
     pub own_slots: u32,
     /// The slots its per-point bindings start at and hold.
     pub bound_first: u32,
+    /// How many.
     pub bound_slots: u32,
     /// The brick z-layers of its own slots.
     pub own_bz_lo: u32,
+    /// The last.
     pub own_bz_hi: u32,
     /// The first vertex and the first triangle of the mesh's bindings (see [`MeshWindow`]).
     pub vertex_offset: u32,
+    /// The first triangle.
     pub triangle_offset: u32,
+    /// Padding to a multiple of 16 bytes.
     pub _pad: [u32; 3],
 }
 

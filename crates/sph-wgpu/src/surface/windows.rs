@@ -31,9 +31,13 @@ use glam::UVec3;
 /// 1 + bx + bx·by) are a run of slots too.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Window {
+    /// The first slot this window writes.
     pub own_first: u32,
+    /// Slots it writes.
     pub own_slots: u32,
+    /// The first slot its per-point bindings start at (own slots and their halo).
     pub bound_first: u32,
+    /// Slots its per-point bindings hold.
     pub bound_slots: u32,
     /// Brick z-layers of the own slots (first and last).
     pub own_bz: [u32; 2],
@@ -121,11 +125,17 @@ pub fn plan_windows(active: &[u32], bricks: UVec3, max_slots: u32) -> Option<Vec
 pub struct MeshWindow {
     /// The [`Window`] it lies in (its per-point bindings are that window's).
     pub window: usize,
+    /// The first slot whose vertices and triangles it emits.
     pub own_first: u32,
+    /// Slots it emits.
     pub own_slots: u32,
+    /// The first vertex of its vertex bindings.
     pub vertex_offset: u32,
+    /// Vertices its bindings hold.
     pub vertices: u32,
+    /// The first triangle of its index binding.
     pub triangle_offset: u32,
+    /// Triangles its binding holds.
     pub triangles: u32,
 }
 
