@@ -359,25 +359,36 @@ impl DfsphSolver {
                 self.dfsph.min_iterations,
             ),
         };
-        self.rate(dt, solve);
         let sums = match solve {
             Solve::Divergence => &mut self.kappa_v,
             Solve::Density => &mut self.kappa,
         };
-        let mut any = false;
-        for ((d, k), applied) in self
-            .delta
-            .iter_mut()
-            .zip(sums.iter_mut())
-            .zip(self.applied.iter_mut())
-        {
-            *d = if *d > 0.0 { *k * warm } else { 0.0 };
-            *applied = *d;
-            *k = 0.0;
-            any |= *d != 0.0;
-        }
-        if any {
-            self.kick(dt);
+        if warm == 0.0 {
+            // No warm start: the last totals are only cleared (and no rate pass is spent on
+            // finding the particles compressed now).
+            sums.fill(0.0);
+            self.applied.fill(0.0);
+        } else {
+            self.rate(dt, solve);
+            let sums = match solve {
+                Solve::Divergence => &mut self.kappa_v,
+                Solve::Density => &mut self.kappa,
+            };
+            let mut any = false;
+            for ((d, k), applied) in self
+                .delta
+                .iter_mut()
+                .zip(sums.iter_mut())
+                .zip(self.applied.iter_mut())
+            {
+                *d = if *d > 0.0 { *k * warm } else { 0.0 };
+                *applied = *d;
+                *k = 0.0;
+                any |= *d != 0.0;
+            }
+            if any {
+                self.kick(dt);
+            }
         }
         let mut error = self.rate(dt, solve);
         let mut iterations = 0;
