@@ -16,16 +16,18 @@
 //!    (warm started from the last step's total);
 //! 5. x += Δt v* with the walls ([`integrate_one`] with no acceleration);
 //! 6. hash, sort, reorder ([`hash()`], [`scan()`], [`scatter()`], [`ranges()`], [`reorder()`]), then
-//!    the densities ([`density()`]) and factors ([`dfsph_factor()`]) at the new positions.
+//!    the densities ([`density()`]), the neighbour pairs with their m ∇W ([`dfsph_pairs()`],
+//!    read by every iteration after) and the factors ([`dfsph_factor()`]) at the new positions.
 //!
 //! The walls are the mirrors of the weakly compressible solver ([`super::walls`]): a ghost
 //! carries the density, σ and (free-slip) velocity of the particle it mirrors in the pressure
 //! solves, and the no-slip velocity in the viscosity, as before.
 
+use super::dfsph_pairs::Pairs;
 use super::dfsph_rate::Solve;
 use super::{
-    density, dfsph_factor, dfsph_kick, dfsph_rate, forces, hash, integrate_one, ranges, reorder,
-    scan, scatter, Constants, ParticleSnapshot, MIN_CHUNK,
+    density, dfsph_factor, dfsph_kick, dfsph_pairs, dfsph_rate, forces, hash, integrate_one,
+    ranges, reorder, scan, scatter, Constants, ParticleSnapshot, MIN_CHUNK,
 };
 use crate::diagnostics::Diagnostics;
 use crate::grid::{CellIndex, Grid};
@@ -128,6 +130,8 @@ pub struct DfsphSolver {
     neighbours: Vec<u32>,
     full_neighbours: Vec<u32>,
     factor: Vec<f32>,
+    /// The step's neighbour pairs with their m ∇W.
+    pairs: Pairs,
     /// One iteration's change of the pressure values (what the kick applies).
     delta: Vec<f32>,
     share: Vec<f32>,
@@ -220,6 +224,7 @@ impl DfsphSolver {
             neighbours: vec![0; n],
             full_neighbours: vec![0; n],
             factor: vec![0.0; n],
+            pairs: Pairs::default(),
             delta: vec![0.0; n],
             share: vec![0.0; n],
             kappa: vec![0.0; n],
@@ -288,11 +293,16 @@ impl DfsphSolver {
             &mut self.delta, // the equation of state's pressure: not used, overwritten
             &mut self.neighbours,
         );
-        dfsph_factor(
+        dfsph_pairs(
             &self.constants,
             &self.grid,
             &self.index,
             &self.pos,
+            &mut self.pairs,
+        );
+        dfsph_factor(
+            &self.constants,
+            &self.pairs,
             &mut self.factor,
             &mut self.full_neighbours,
         );
@@ -307,11 +317,8 @@ impl DfsphSolver {
     /// One pressure iteration's velocity update from `self.delta`.
     fn kick(&mut self, dt: f32) {
         dfsph_kick(
-            &self.constants,
-            &self.grid,
-            &self.index,
+            &self.pairs,
             dt,
-            &self.pos,
             &self.delta,
             &self.vel,
             &mut self.vel_scratch,
@@ -323,12 +330,10 @@ impl DfsphSolver {
     fn rate(&mut self, dt: f32, solve: Solve) -> f32 {
         dfsph_rate(
             &self.constants,
-            &self.grid,
-            &self.index,
+            &self.pairs,
             solve,
             dt,
             self.min_neighbours,
-            &self.pos,
             &self.vel,
             &self.density,
             &self.factor,

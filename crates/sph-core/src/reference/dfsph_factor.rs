@@ -1,12 +1,12 @@
 //! Twin of the DFSPH `dfsph_factor` stage: the per-particle factor of the pressure solves,
 //! 1 / (|Σ_j m ∇W_ij|² + Σ_j |m ∇W_ij|²) (Bender & Koschier 2017, eq. 9 without its ρ_i,
-//! which cancels against the 1/ρ_i of the pressure acceleration), over the real neighbours and,
-//! with the wall correction, the mirror ghosts ([`super::walls`]), with the full neighbour
-//! count (ghosts included) that the divergence solver's surface test reads.
+//! which cancels against the 1/ρ_i of the pressure acceleration), over the step's pairs
+//! ([`super::dfsph_pairs()`]: the real neighbours and, with the wall correction, the mirror
+//! ghosts), with the full neighbour count (ghosts included) that the divergence solver's
+//! surface test reads.
 
-use super::walls::for_each_mirror;
+use super::dfsph_pairs::Pairs;
 use super::{Constants, MIN_CHUNK};
-use crate::grid::{for_each_candidate, CellIndex, Grid};
 use glam::Vec3A;
 use rayon::prelude::*;
 
@@ -17,28 +17,9 @@ fn tiny(c: &Constants) -> f32 {
     1e-6 * g * g
 }
 
-/// Adds one neighbour at r = x_i − x_j to the gradient sum and the sum of squares.
-#[inline]
-fn add(c: &Constants, r: Vec3A, r2: f32, grad: &mut Vec3A, squares: &mut f32) {
-    let len = r2.sqrt();
-    if len > 0.0 {
-        // m ∇W_ij = −m g(|r|) r.
-        let g = -(c.mass * c.kernels.gradient_factor(len)) * r;
-        *grad += g;
-        *squares += g.length_squared();
-    }
-}
-
-/// The factor of every particle and its neighbour count with the ghosts (self excluded).
-/// `pos` must be in the order of `index`.
-pub fn dfsph_factor(
-    c: &Constants,
-    grid: &Grid,
-    index: &CellIndex,
-    pos: &[Vec3A],
-    factor: &mut [f32],
-    full_neighbours: &mut [u32],
-) {
+/// The factor of every particle and its neighbour count with the ghosts (self excluded),
+/// from the step's [`Pairs`].
+pub fn dfsph_factor(c: &Constants, pairs: &Pairs, factor: &mut [f32], full_neighbours: &mut [u32]) {
     let tiny = tiny(c);
     factor
         .par_iter_mut()
@@ -46,29 +27,12 @@ pub fn dfsph_factor(
         .enumerate()
         .with_min_len(MIN_CHUNK)
         .for_each(|(i, (f, n))| {
-            let xi = pos[i];
             let mut grad = Vec3A::ZERO;
             let mut squares = 0.0f32;
-            let mut count = 0u32;
-            for_each_candidate(grid, index, grid.cell_of(xi.into()), |j| {
-                let r = xi - pos[j];
-                let r2 = r.length_squared();
-                if r2 < c.kernels.h2 && j != i {
-                    add(c, r, r2, &mut grad, &mut squares);
-                    count += 1;
-                }
-            });
-            if c.wall_correction {
-                for_each_mirror(c, xi, |m| {
-                    for_each_candidate(grid, index, grid.cell_of(m.position(xi).into()), |j| {
-                        let r = xi - m.position(pos[j]);
-                        let r2 = r.length_squared();
-                        if r2 < c.kernels.h2 {
-                            add(c, r, r2, &mut grad, &mut squares);
-                            count += 1;
-                        }
-                    });
-                });
+            let own = pairs.of(i);
+            for p in own {
+                grad += p.grad;
+                squares += p.grad.length_squared();
             }
             let denominator = grad.length_squared() + squares;
             *f = if denominator > tiny {
@@ -76,6 +40,6 @@ pub fn dfsph_factor(
             } else {
                 0.0
             };
-            *n = count;
+            *n = own.len() as u32;
         });
 }

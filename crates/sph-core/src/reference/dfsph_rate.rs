@@ -1,6 +1,7 @@
 //! Twin of the DFSPH `dfsph_rate` stage: the density rate Dρ_i/Dt = Σ_j m (v_i − v_j)·∇W_ij
-//! at the current velocities (mirror ghosts included, with the free-slip image of the
-//! velocity: a wall stops the flow through it, whatever its friction), turned into each
+//! at the current velocities over the step's pairs ([`super::dfsph_pairs()`]: mirror ghosts
+//! included, with the free-slip image of the velocity: a wall stops the flow through it,
+//! whatever its friction), turned into each
 //! particle's error e_i ≥ 0, its pressure value δ_i for this iteration, and its share of the
 //! mean error.
 //!
@@ -14,9 +15,8 @@
 //! which removes e_i to first order (Bender & Koschier 2017, eqs. 9 and 12). Only
 //! compressions are corrected (no tension at the free surface), as in SPlisHSPlasH.
 
-use super::walls::for_each_mirror;
+use super::dfsph_pairs::Pairs;
 use super::{Constants, MIN_CHUNK};
-use crate::grid::{for_each_candidate, CellIndex, Grid};
 use glam::Vec3A;
 use rayon::prelude::*;
 
@@ -31,36 +31,13 @@ pub enum Solve {
 
 /// The density rate of particle `i` \[kg/(m³ s)\].
 #[inline]
-pub fn density_rate(
-    c: &Constants,
-    grid: &Grid,
-    index: &CellIndex,
-    pos: &[Vec3A],
-    vel: &[Vec3A],
-    i: usize,
-) -> f32 {
-    let (xi, vi) = (pos[i], vel[i]);
-    let mut sum = 0.0f32;
-    let mut pair = |r: Vec3A, vj: Vec3A| {
-        let r2 = r.length_squared();
-        if r2 < c.kernels.h2 && r2 > 0.0 {
-            // (v_i − v_j)·∇W_ij with ∇W_ij = −g r.
-            sum -= c.kernels.gradient_factor(r2.sqrt()) * (vi - vj).dot(r);
-        }
-    };
-    for_each_candidate(grid, index, grid.cell_of(xi.into()), |j| {
-        if j != i {
-            pair(xi - pos[j], vel[j]);
-        }
-    });
-    if c.wall_correction {
-        for_each_mirror(c, xi, |m| {
-            for_each_candidate(grid, index, grid.cell_of(m.position(xi).into()), |j| {
-                pair(xi - m.position(pos[j]), m.velocity(vel[j], false));
-            });
-        });
-    }
-    c.mass * sum
+pub fn density_rate(pairs: &Pairs, vel: &[Vec3A], i: usize) -> f32 {
+    let vi = vel[i];
+    pairs
+        .of(i)
+        .iter()
+        .map(|p| (vi - p.image(vel[p.j as usize])).dot(p.grad))
+        .sum()
 }
 
 /// One iteration's pressure value δ and error share of every particle (written to `delta`
@@ -71,12 +48,10 @@ pub fn density_rate(
 #[allow(clippy::too_many_arguments)]
 pub fn dfsph_rate(
     c: &Constants,
-    grid: &Grid,
-    index: &CellIndex,
+    pairs: &Pairs,
     solve: Solve,
     dt: f32,
     min_neighbours: u32,
-    pos: &[Vec3A],
     vel: &[Vec3A],
     density: &[f32],
     factor: &[f32],
@@ -90,7 +65,7 @@ pub fn dfsph_rate(
         .enumerate()
         .with_min_len(MIN_CHUNK)
         .for_each(|(i, (s, out))| {
-            let rate = density_rate(c, grid, index, pos, vel, i);
+            let rate = density_rate(pairs, vel, i);
             let (value, error) = match solve {
                 Solve::Divergence if full_neighbours[i] < min_neighbours => (0.0, 0.0),
                 Solve::Divergence => {

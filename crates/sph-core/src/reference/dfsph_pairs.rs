@@ -1,0 +1,115 @@
+//! The neighbour pairs of a DFSPH step, found once after the sort and read by every
+//! iteration of both pressure solves ([`super::dfsph_rate()`], [`super::dfsph_kick()`]) and by
+//! [`super::dfsph_factor()`]: for each particle, its real neighbours closer than h and the
+//! mirror ghosts of the walls ([`super::walls`]) that are, each with the pair's m ∇W_ij. An
+//! iteration is then a sweep over stored pairs instead of a 27-cell search with a kernel
+//! evaluation per pair, which is what made the solves cost 10× a weakly compressible step.
+//! Pairs are stored in the order of that search, so every sum keeps its order.
+
+use super::walls::for_each_mirror;
+use super::{Constants, MIN_CHUNK};
+use crate::grid::{for_each_candidate, CellIndex, Grid};
+use glam::Vec3A;
+use rayon::prelude::*;
+
+/// One neighbour of a particle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pair {
+    /// m ∇W_ij \[kg/m⁴\] (∇ with respect to x_i; x_j the ghost's position for a ghost).
+    pub grad: Vec3A,
+    /// The neighbour's storage slot (the mirrored particle's, for a ghost).
+    pub j: u32,
+    /// 0 for a real neighbour; for a ghost, bit a set when axis a is mirrored.
+    pub mirror: u32,
+}
+
+impl Pair {
+    /// The velocity the pair sees of particle j: its own, or for a ghost the free-slip image
+    /// (the mirrored components reversed).
+    #[inline]
+    pub fn image(&self, v: Vec3A) -> Vec3A {
+        if self.mirror == 0 {
+            v
+        } else {
+            let flip = |a: u32| {
+                if self.mirror & (1 << a) != 0 {
+                    -1.0
+                } else {
+                    1.0
+                }
+            };
+            v * Vec3A::new(flip(0), flip(1), flip(2))
+        }
+    }
+}
+
+/// Every particle's pairs: those of particle i are `pairs[start[i]..start[i + 1]]`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Pairs {
+    /// First pair of each particle, and the total at the end.
+    pub start: Vec<u32>,
+    /// The pairs, particle by particle.
+    pub pairs: Vec<Pair>,
+}
+
+impl Pairs {
+    /// The pairs of particle `i`.
+    #[inline]
+    pub fn of(&self, i: usize) -> &[Pair] {
+        &self.pairs[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+}
+
+/// The pairs of one particle, in search order.
+fn pairs_of(c: &Constants, grid: &Grid, index: &CellIndex, pos: &[Vec3A], i: usize) -> Vec<Pair> {
+    let xi = pos[i];
+    let mut out = Vec::with_capacity(48);
+    let mut add = |r: Vec3A, j: usize, mirror: u32| {
+        let r2 = r.length_squared();
+        if r2 < c.kernels.h2 && r2 > 0.0 {
+            // m ∇W_ij = −m g(|r|) r.
+            let grad = -(c.mass * c.kernels.gradient_factor(r2.sqrt())) * r;
+            out.push(Pair {
+                grad,
+                j: j as u32,
+                mirror,
+            });
+        }
+    };
+    for_each_candidate(grid, index, grid.cell_of(xi.into()), |j| {
+        if j != i {
+            add(xi - pos[j], j, 0);
+        }
+    });
+    if c.wall_correction {
+        for_each_mirror(c, xi, |m| {
+            let mirror = (0..3).fold(0, |b, a| b | (u32::from(m.sign[a] < 0.0) << a));
+            for_each_candidate(grid, index, grid.cell_of(m.position(xi).into()), |j| {
+                add(xi - m.position(pos[j]), j, mirror);
+            });
+        });
+    }
+    out
+}
+
+/// Finds every particle's pairs into `pairs`. `pos` must be in the order of `index`.
+pub fn dfsph_pairs(
+    c: &Constants,
+    grid: &Grid,
+    index: &CellIndex,
+    pos: &[Vec3A],
+    pairs: &mut Pairs,
+) {
+    let per: Vec<Vec<Pair>> = (0..pos.len())
+        .into_par_iter()
+        .with_min_len(MIN_CHUNK)
+        .map(|i| pairs_of(c, grid, index, pos, i))
+        .collect();
+    pairs.start.clear();
+    pairs.pairs.clear();
+    pairs.start.push(0);
+    for p in &per {
+        pairs.pairs.extend_from_slice(p);
+        pairs.start.push(pairs.pairs.len() as u32);
+    }
+}
