@@ -7,7 +7,8 @@
 //!    iteration on the pressure values σ ≥ 0) until the mean compression
 //!    rate times Δt is within `divergence_tolerance` of ρ0 (warm started from half the last
 //!    step's total, as SPlisHSPlasH does);
-//! 2. the non-pressure accelerations a = g + viscosity ([`forces()`] with zero pressures);
+//! 2. the non-pressure accelerations a = g + viscosity ([`dfsph_forces`], the `forces`
+//!    stage's viscosity and gravity over the stored pairs);
 //! 3. the CFL time step Δt = λ h / max|v + a Δt_prev|, capped by `dt_max` and the viscous
 //!    and force limits of the weakly compressible solver, which explicit viscosity and gravity
 //!    still need; a step below `dt_min` stops the run ([`DfsphError::Diverged`]);
@@ -16,18 +17,20 @@
 //!    (warm started from the last step's total);
 //! 5. x += Δt v* with the walls ([`integrate_one`] with no acceleration);
 //! 6. hash, sort, reorder ([`hash()`], [`scan()`], [`scatter()`], [`ranges()`], [`reorder()`]), then
-//!    the densities ([`density()`]), the neighbour pairs with their m ∇W ([`dfsph_pairs()`],
-//!    read by every iteration after) and the factors ([`dfsph_factor()`]) at the new positions.
+//!    in one search the densities and the neighbour pairs with their m ∇W
+//!    ([`dfsph_pairs()`], read by every pass after it), then the factors
+//!    ([`dfsph_factor()`]) at the new positions.
 //!
 //! The walls are the mirrors of the weakly compressible solver ([`super::walls`]): a ghost
 //! carries the density, σ and (free-slip) velocity of the particle it mirrors in the pressure
 //! solves, and the no-slip velocity in the viscosity, as before.
 
+use super::dfsph_pairs::dfsph_forces;
 use super::dfsph_pairs::Pairs;
 use super::dfsph_rate::Solve;
 use super::{
-    density, dfsph_factor, dfsph_kick, dfsph_pairs, dfsph_rate, forces, hash, integrate_one,
-    ranges, reorder, scan, scatter, Constants, ParticleSnapshot, MIN_CHUNK,
+    dfsph_factor, dfsph_kick, dfsph_pairs, dfsph_rate, hash, integrate_one, ranges, reorder, scan,
+    scatter, Constants, ParticleSnapshot, MIN_CHUNK,
 };
 use crate::diagnostics::Diagnostics;
 use crate::grid::{CellIndex, Grid};
@@ -126,7 +129,6 @@ pub struct DfsphSolver {
     vel_scratch: Vec<Vec3A>,
     acc: Vec<Vec3A>,
     density: Vec<f32>,
-    zeros: Vec<f32>,
     neighbours: Vec<u32>,
     full_neighbours: Vec<u32>,
     factor: Vec<f32>,
@@ -220,7 +222,6 @@ impl DfsphSolver {
             vel_scratch: vec![Vec3A::ZERO; n],
             acc: vec![Vec3A::ZERO; n],
             density: vec![0.0; n],
-            zeros: vec![0.0; n],
             neighbours: vec![0; n],
             full_neighbours: vec![0; n],
             factor: vec![0.0; n],
@@ -284,21 +285,14 @@ impl DfsphSolver {
         reorder(order, &self.id, &mut self.scratch_u32);
         std::mem::swap(&mut self.id, &mut self.scratch_u32);
         let t = lap(t, &mut self.times.sort);
-        density(
-            &self.constants,
-            &self.grid,
-            &self.index,
-            &self.pos,
-            &mut self.density,
-            &mut self.delta, // the equation of state's pressure: not used, overwritten
-            &mut self.neighbours,
-        );
         dfsph_pairs(
             &self.constants,
             &self.grid,
             &self.index,
             &self.pos,
             &mut self.pairs,
+            &mut self.density,
+            &mut self.neighbours,
         );
         dfsph_factor(
             &self.constants,
@@ -436,14 +430,11 @@ impl DfsphSolver {
             self.totals.divergence_unconverged += u64::from(!ok);
         }
         let t = lap(t, &mut self.times.divergence);
-        forces(
+        dfsph_forces(
             &self.constants,
-            &self.grid,
-            &self.index,
-            &self.pos,
+            &self.pairs,
             &self.vel,
             &self.density,
-            &self.zeros,
             &mut self.acc,
         );
         let t = lap(t, &mut self.times.forces);

@@ -14,8 +14,8 @@
 //!
 //! [`constants`] holds the per-run values they share, [`walls`] the mirrors of the box.
 //!
-//! The divergence-free solver [`DfsphSolver`] ([`mod@dfsph`]) shares the sort, density and
-//! force twins and adds its own: [`dfsph_pairs`](mod@dfsph_pairs), [`dfsph_factor`](mod@dfsph_factor),
+//! The divergence-free solver [`DfsphSolver`] ([`mod@dfsph`]) shares the sort twins and adds
+//! its own: [`dfsph_pairs`](mod@dfsph_pairs), [`dfsph_factor`](mod@dfsph_factor),
 //! [`dfsph_rate`](mod@dfsph_rate) and [`dfsph_kick`](mod@dfsph_kick).
 
 pub mod constants;
@@ -40,7 +40,7 @@ pub use density::density;
 pub use dfsph::{DfsphError, DfsphPassTimes, DfsphSolver, DfsphStep, DfsphTotals};
 pub use dfsph_factor::dfsph_factor;
 pub use dfsph_kick::dfsph_kick;
-pub use dfsph_pairs::{dfsph_pairs, Pair, Pairs};
+pub use dfsph_pairs::{dfsph_forces, dfsph_pairs, Pair, Pairs};
 pub use dfsph_rate::{dfsph_rate, Solve};
 pub use forces::forces;
 pub use hash::hash;
