@@ -3,13 +3,54 @@
 //! every step and a mean step far longer than the weakly compressible one's, and a column of
 //! water at rest holding hydrostatic pressure with still water.
 
-use sph_core::reference::{CpuSolver, DfsphSolver};
-use sph_core::scene::Scene;
+use sph_core::io::{read_particles_file, write_particles_file, ParticleFields};
+use sph_core::reference::{CpuSolver, DfsphSolver, ParticleSnapshot};
+use sph_core::scene::{InitialParticle, Scene};
 use sph_core::{Formulation, Solver};
 use sph_suite::validation::column::{self, Hydrostatics, HEIGHT};
 use sph_suite::validation::{
     column_height, compare_front, surge_front, MARTIN_MOYCE_FRONT, MARTIN_MOYCE_HEIGHT,
 };
+
+/// The densities of a frame written to a PLY file and read back, recomputed by the weakly
+/// compressible solver's `density` stage (code the DFSPH solver does not run): (largest
+/// compression ρ/ρ0 − 1, largest difference from the densities DFSPH itself reported, over ρ0).
+fn recomputed_from_frame(scene: &Scene, snap: &ParticleSnapshot, k: usize) -> (f32, f32) {
+    let dir = std::env::temp_dir().join(format!("sph-dfsph-frame-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("particles_{k:04}.ply"));
+    let fields =
+        ParticleFields::new(&snap.pos, &snap.vel, &snap.density, &snap.pressure, None).unwrap();
+    write_particles_file(&path, &fields, &[]).unwrap();
+    let back = read_particles_file(&path).unwrap();
+    std::fs::remove_file(&path).unwrap();
+    let particles: Vec<InitialParticle> = back
+        .pos
+        .iter()
+        .map(|&pos| InitialParticle {
+            pos,
+            vel: glam::Vec3::ZERO,
+        })
+        .collect();
+    let mut params = scene.params;
+    params.solver = Solver::Wcsph;
+    let again = CpuSolver::from_particles(params, &particles)
+        .unwrap()
+        .snapshot();
+    let rho0 = params.rest_density;
+    let compression = again
+        .density
+        .iter()
+        .map(|&r| r / rho0 - 1.0)
+        .fold(f32::MIN, f32::max);
+    let agreement = again
+        .density
+        .iter()
+        .zip(&snap.density)
+        .map(|(a, b)| (a - b).abs() / rho0)
+        .fold(0.0, f32::max);
+    (compression, agreement)
+}
 
 fn dam_break() -> Scene {
     let mut scene = Scene::builtin("dam_break").unwrap();
@@ -31,6 +72,7 @@ fn dfsph_dam_break_front_matches_martin_moyce_with_the_density_held() {
     let (mut front, mut height) = (vec![], vec![]);
     let mut next_sample = 0.0f64;
     let mut worst = 0.0f32;
+    let mut worst_frame = 0.0f32;
     let mut steps = 0u64;
     while s.time() * t_scale <= 3.35 {
         if s.time() >= next_sample {
@@ -42,6 +84,17 @@ fn dfsph_dam_break_front_matches_martin_moyce_with_the_density_held() {
                 + 0.5 * p.spacing;
             height.push((t / 2f64.sqrt(), y as f64 / (2.0 * a)));
             s.diagnostics().check_guards(&p, 0.2).unwrap();
+            let (compression, agreement) = recomputed_from_frame(&scene, &snap, front.len());
+            // Frame 0 is the scene's jittered lattice (up to 2.8% compressed), not the solver's.
+            assert!(
+                (s.time() == 0.0 || compression < 0.01) && agreement < 1e-4,
+                "t = {:.3} s: densities recomputed from the frame are {compression:.4} above \
+                 ρ0 at most and differ from the solver's by {agreement:.2e}",
+                s.time()
+            );
+            if s.time() > 0.0 {
+                worst_frame = worst_frame.max(compression);
+            }
             next_sample += 0.05 / t_scale;
         }
         let r = s.step().unwrap();
@@ -59,7 +112,8 @@ fn dfsph_dam_break_front_matches_martin_moyce_with_the_density_held() {
     println!(
         "{steps} steps to t = {:.3} s: mean dt {mean_dt:.3e} s ({:.1}× the weakly compressible \
          {wcsph_dt:.3e} s), dt {:.2e}..{:.2e}; iterations per step: density {:.2}, divergence \
-         {:.2}; worst density error {worst:.2e}; unconverged {} / {}",
+         {:.2}; worst density error {worst:.2e}; largest compression recomputed from the \
+         frames {worst_frame:.4}; unconverged {} / {}",
         s.time(),
         mean_dt / wcsph_dt,
         t.dt_min,
