@@ -215,3 +215,64 @@ fn each_solver_refuses_the_other_solvers_scene() {
     );
     assert!(DfsphSolver::new(&dfsph).is_ok() && CpuSolver::new(&wcsph).is_ok());
 }
+
+/// Kinetic and potential energy (from the floor) of a DFSPH run: an incompressible fluid
+/// holds no elastic energy.
+fn mechanical_energy(s: &DfsphSolver) -> f64 {
+    let d = s.diagnostics();
+    d.kinetic_energy + d.potential_energy
+}
+
+#[test]
+fn dfsph_frictionless_slosh_never_gains_energy_and_its_loss_is_pinned() {
+    let dx = 0.005;
+    let g = glam::Vec3::new(0.0, -9.81, 0.0);
+    let scene = Scene {
+        name: "slosh".into(),
+        description: String::new(),
+        params: sph_core::SimParams {
+            spacing: dx,
+            h: 2.0 * dx,
+            viscosity: 0.0,
+            restitution: 1.0,
+            gravity: g,
+            box_max: glam::Vec3::new(0.2, 0.15, 6.0 * dx),
+            solver: Solver::Dfsph,
+            ..sph_core::SimParams::default()
+        },
+        blocks: vec![sph_core::scene::Block {
+            min: glam::Vec3::ZERO,
+            max: glam::Vec3::new(0.1, 0.08, 6.0 * dx),
+            velocity: glam::Vec3::ZERO,
+        }],
+        spheres: vec![],
+        jitter: sph_core::scene::DEFAULT_JITTER,
+        seed: 11,
+    };
+    let mut s = DfsphSolver::new(&scene).unwrap();
+    let e0 = mechanical_energy(&s);
+    let (mut lowest, mut highest, mut ke_peak) = (e0, e0, 0.0f64);
+    while s.time() < 1.0 {
+        s.step().unwrap();
+        let e = mechanical_energy(&s);
+        lowest = lowest.min(e);
+        highest = highest.max(e);
+        ke_peak = ke_peak.max(s.diagnostics().kinetic_energy);
+    }
+    let (gain, loss) = ((highest - e0) / e0, (e0 - lowest) / e0);
+    println!(
+        "DFSPH frictionless slosh over {:.2} s ({} steps): energy between {:+.3}% and {:+.3}% of \
+         E0 = {e0:.4e} J, kinetic peak {ke_peak:.3e} J",
+        s.time(),
+        s.totals().steps,
+        -100.0 * loss,
+        100.0 * gain
+    );
+    assert!(ke_peak > 0.01 * e0, "the block should slosh");
+    // No heating: the projection never adds energy (measured +0.21% at most, f32 noise).
+    assert!(gain <= 0.01, "energy grew by {:.2}%", 100.0 * gain);
+    // Issue 14 asks that a frictionless slosh lose energy only to viscosity; this one loses
+    // 42% in 1 s (the weakly compressible solver: under 2%). The bound pins today's loss so
+    // that a change to it shows, until the loss is found and removed.
+    assert!(loss <= 0.45, "energy fell by {:.1}%", 100.0 * loss);
+}
