@@ -272,7 +272,9 @@ fn dfsph_frictionless_slosh_never_gains_energy_and_its_loss_is_pinned() {
     // No heating: the projection never adds energy (measured +0.21% at most, f32 noise).
     assert!(gain <= 0.01, "energy grew by {:.2}%", 100.0 * gain);
     // Issue 14 asks that a frictionless slosh lose energy only to viscosity; this one loses
-    // 42% in 1 s (the weakly compressible solver: under 2%). The bound pins today's loss so
-    // that a change to it shows, until the loss is found and removed.
+    // 42% in 1 s (the weakly compressible solver: under 2%, holding the impact as elastic
+    // energy). Its block slams into the far wall, an inelastic impact for an incompressible
+    // fluid, so part of the loss may be physical; a standing wave without impact is the fair
+    // test, still to come. The bound pins today's loss so that a change to it shows.
     assert!(loss <= 0.45, "energy fell by {:.1}%", 100.0 * loss);
 }
