@@ -29,7 +29,7 @@ fn grid_neighbours(pos: &[Vec3A], lo: Vec3, hi: Vec3, h: f32) -> Vec<Vec<u32>> {
     let grid = Grid::new(lo, hi, h);
     let hashes: Vec<u32> = pos.iter().map(|p| grid.hash_of((*p).into())).collect();
     let mut index = CellIndex::default();
-    reference::sort(&hashes, grid.num_cells(), &mut index);
+    reference::sort(&hashes, grid.num_cells(), &mut index, &mut Vec::new());
     let sorted: Vec<Vec3A> = index.order.iter().map(|&i| pos[i as usize]).collect();
     // Ranges and order agree with the hashes.
     for (k, &i) in index.order.iter().enumerate() {

@@ -157,25 +157,6 @@ pub fn auto_context(what: &str) -> Option<sph_wgpu::GpuContext> {
     }
 }
 
-/// The CPU model (from /proc/cpuinfo where there is one) and rayon's thread count.
-pub fn cpu_adapter() -> String {
-    let model = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split_once(':'))
-                .map(|(_, v)| v.trim().to_owned())
-        })
-        .filter(|m| !m.is_empty())
-        .unwrap_or_else(|| format!("{} CPU", std::env::consts::ARCH));
-    let threads = rayon::current_num_threads();
-    format!(
-        "{model}, {threads} thread{}",
-        if threads == 1 { "" } else { "s" }
-    )
-}
-
 struct Cpu {
     solver: CpuSolver,
     info: SolverInfo,
@@ -185,7 +166,7 @@ impl Cpu {
     fn new(solver: CpuSolver) -> Self {
         let info = SolverInfo {
             backend: BackendKind::Cpu.name(),
-            adapter: cpu_adapter(),
+            adapter: sph_core::reference::describe_cpu(),
             particles: solver.len(),
             params: *solver.params(),
             derived: *solver.derived(),

@@ -219,7 +219,7 @@ impl PyMesher {
             let Some(ctx) = device::open(kind, adapter)? else {
                 return Ok(Self {
                     gpu: None,
-                    adapter: crate::simulation::cpu_adapter(),
+                    adapter: sph_core::reference::describe_cpu(),
                 });
             };
             let pipelines = Pipelines::new(&ctx.device).map_err(gpu_error)?;

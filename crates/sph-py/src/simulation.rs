@@ -28,25 +28,6 @@ const CHUNK: u64 = 256;
 /// Particle·steps between two checks for Ctrl-C on the CPU (about a tenth of a second here).
 const CPU_CHUNK_WORK: u64 = 100_000;
 
-/// The CPU model (from /proc/cpuinfo where there is one) and rayon's thread count.
-pub fn cpu_adapter() -> String {
-    let model = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split_once(':'))
-                .map(|(_, v)| v.trim().to_owned())
-        })
-        .filter(|m| !m.is_empty())
-        .unwrap_or_else(|| format!("{} CPU", std::env::consts::ARCH));
-    let threads = rayon::current_num_threads();
-    format!(
-        "{model}, {threads} thread{}",
-        if threads == 1 { "" } else { "s" }
-    )
-}
-
 /// The GPU side: the device, the compiled passes, the scene's state, and the mesher (made at
 /// the first mesh).
 struct Gpu {
@@ -190,7 +171,10 @@ impl PySimulation {
     fn make(scene: &Scene, kind: BackendKind, adapter: Option<&str>) -> PyResult<(Solver, String)> {
         let Some(ctx) = device::open(kind, adapter)? else {
             let solver = CpuSolver::new(scene).map_err(value_error)?;
-            return Ok((Solver::Cpu(Box::new(solver)), cpu_adapter()));
+            return Ok((
+                Solver::Cpu(Box::new(solver)),
+                sph_core::reference::describe_cpu(),
+            ));
         };
         let pipelines = Pipelines::new(&ctx.device).map_err(gpu_error)?;
         let sim = Simulation::new(&ctx.device, &pipelines, scene).map_err(gpu_error)?;

@@ -55,7 +55,7 @@ impl Mesher {
 
     pub fn adapter(&self) -> String {
         match self {
-            Self::Cpu => crate::backend::cpu_adapter(),
+            Self::Cpu => sph_core::reference::describe_cpu(),
             Self::Gpu(g) => g.adapter(),
         }
     }

@@ -16,7 +16,7 @@
 //!    predicted compression is within `density_tolerance` of ρ0, at least `min_iterations`
 //!    (warm started from the last step's total);
 //! 5. x += Δt v* with the walls ([`integrate_one`] with no acceleration);
-//! 6. hash, sort, reorder ([`hash()`], [`scan()`], [`scatter()`], [`ranges()`], [`reorder()`]), then
+//! 6. hash, sort, reorder ([`hash()`], [`sort()`]: count, scan, scatter, ranges; [`reorder()`]), then
 //!    in one search the densities and the neighbour pairs with their m ∇W
 //!    ([`dfsph_pairs()`], read by every pass after it), then the factors
 //!    ([`dfsph_factor()`]) at the new positions.
@@ -29,8 +29,8 @@ use super::dfsph_pairs::dfsph_forces;
 use super::dfsph_pairs::Pairs;
 use super::dfsph_rate::Solve;
 use super::{
-    dfsph_factor, dfsph_kick, dfsph_pairs, dfsph_rate, hash, integrate_one, ranges, reorder, scan,
-    scatter, Constants, ParticleSnapshot, MIN_CHUNK,
+    dfsph_factor, dfsph_kick, dfsph_pairs, dfsph_rate, hash, integrate_one, reorder, sort,
+    Constants, ParticleSnapshot, MIN_CHUNK,
 };
 use crate::diagnostics::Diagnostics;
 use crate::grid::{CellIndex, Grid};
@@ -268,11 +268,12 @@ impl DfsphSolver {
     fn sort_and_evaluate(&mut self) {
         let t = Instant::now();
         hash(&self.grid, &self.pos, &mut self.hashes);
-        hash::count(&self.hashes, self.grid.num_cells(), &mut self.counts);
-        let index = &mut self.index;
-        scan(&self.counts, &mut index.cell_start);
-        scatter(&self.hashes, &index.cell_start, &mut index.order);
-        ranges(&index.cell_start, &self.counts, &mut index.cell_end);
+        sort(
+            &self.hashes,
+            self.grid.num_cells(),
+            &mut self.index,
+            &mut self.counts,
+        );
         let order = &self.index.order;
         for arr in [&mut self.pos, &mut self.vel] {
             reorder(order, arr, &mut self.scratch_v3);

@@ -55,13 +55,38 @@ pub use solver::{CpuPassTimes, CpuSolver, ParticleSnapshot, RawState};
 pub(crate) const MIN_CHUNK: usize = 256;
 
 /// The sort of the solver's step from cell hashes, as the GPU runs it: per-cell counts, scan,
-/// scatter, ranges. `index.order` is the stable counting sort (ties keep index order).
-pub fn sort(hashes: &[u32], num_cells: usize, index: &mut crate::grid::CellIndex) {
-    let mut counts = Vec::new();
-    hash::count(hashes, num_cells, &mut counts);
-    scan(&counts, &mut index.cell_start);
+/// scatter, ranges. `index.order` is the stable counting sort (ties keep index order);
+/// `counts` is the per-cell histogram's storage, kept by the caller across steps.
+pub fn sort(
+    hashes: &[u32],
+    num_cells: usize,
+    index: &mut crate::grid::CellIndex,
+    counts: &mut Vec<u32>,
+) {
+    hash::count(hashes, num_cells, counts);
+    scan(counts, &mut index.cell_start);
     scatter(hashes, &index.cell_start, &mut index.order);
-    ranges(&index.cell_start, &counts, &mut index.cell_end);
+    ranges(&index.cell_start, counts, &mut index.cell_end);
+}
+
+/// The CPU the reference solver runs on: its model (from /proc/cpuinfo where there is one)
+/// and rayon's thread count, as `sph` and the Python module name the CPU "adapter".
+pub fn describe_cpu() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_owned())
+        })
+        .filter(|m| !m.is_empty())
+        .unwrap_or_else(|| format!("{} CPU", std::env::consts::ARCH));
+    let threads = rayon::current_num_threads();
+    format!(
+        "{model}, {threads} thread{}",
+        if threads == 1 { "" } else { "s" }
+    )
 }
 
 #[cfg(test)]
@@ -73,7 +98,7 @@ mod tests {
     fn counting_sort_is_stable_and_ranges_are_exact() {
         let hashes = [5u32, 1, 5, 0, 3, 1, 5, 7];
         let mut idx = CellIndex::default();
-        sort(&hashes, 8, &mut idx);
+        sort(&hashes, 8, &mut idx, &mut Vec::new());
         assert_eq!(idx.order, vec![3, 1, 5, 4, 0, 2, 6, 7]);
         assert_eq!(idx.cell_start, vec![0, 1, 3, 3, 4, 4, 7, 7]);
         assert_eq!(idx.cell_end, vec![1, 3, 3, 4, 4, 7, 7, 8]);
