@@ -39,6 +39,8 @@ struct Params {
     no_slip: u32,
     // k/kappa, the stiffness of the elastic energy (diagnostics only).
     energy_stiffness: f32,
+    // Column buckets of the grid (sph_core::grid::Grid::columns): dims.x·dims.y when dense.
+    grid_columns: u32,
 }
 
 // Matches `sph_wgpu::GpuParticle`; position first so a renderer can read it as a vertex attribute.
@@ -92,9 +94,25 @@ fn cell_of(p: Params, x: vec3<f32>) -> vec3<u32> {
     return vec3<u32>(cl);
 }
 
-// The original program's hash: z + y dimZ + x dimY dimZ.
+// Grid::hash: the bucket z + dimZ column(x, y), on a dense grid the original program's
+// z + y dimZ + x dimY dimZ.
 fn cell_hash(p: Params, c: vec3<u32>) -> u32 {
-    return c.z + c.y * p.grid_dims.z + c.x * p.grid_dims.y * p.grid_dims.z;
+    return c.z + p.grid_dims.z * grid_column(p, c.x, c.y);
+}
+
+// Grid::is_hashed: columns share buckets.
+fn grid_is_hashed(p: Params) -> bool {
+    return p.grid_columns != p.grid_dims.x * p.grid_dims.y;
+}
+
+// Grid::column: the bucket of column (x, y), y + x·dimY when dense, else its multiplicative
+// hash (2^32/φ) modulo the column buckets.
+fn grid_column(p: Params, x: u32, y: u32) -> u32 {
+    let original = y + x * p.grid_dims.y;
+    if grid_is_hashed(p) {
+        return (original * 0x9E3779B1u) % p.grid_columns;
+    }
+    return original;
 }
 
 // Constants::pressure: the equation of state.

@@ -5,11 +5,33 @@
 //!
 //! Because z varies fastest in the hash, the three cells (x, y, z−1..z+1) are one contiguous
 //! range of the sorted order: the 27-cell visit is 9 range scans.
+//!
+//! A box much larger than its fluid (a puddle in a room) would need far more cells than
+//! particles, so [`Grid::for_particles`] hashes its (x, y) columns into fewer column buckets
+//! ([`Grid::columns`]): bucket `z + dimZ·column(x, y)` with a multiplicative hash of the
+//! original column index. z-ranges stay contiguous, so the visit is still 9 range scans; a
+//! bucket may hold the particles of several far-apart columns, which the solvers' `r < h` test
+//! drops, and two of the 9 columns around a cell that share a bucket are visited once.
+//! A box that needs at most [`DENSE_CELLS_PER_PARTICLE`] cells a particle keeps the original
+//! hash exactly (one bucket per column).
 
 use glam::{UVec3, Vec3, Vec3A};
 use serde::Serialize;
 
-/// Cell geometry: `dims` cells of edge `cell` from `origin`.
+/// Most cells a particle for which [`Grid::for_particles`] keeps one bucket per cell (the
+/// original hash); a sparser box hashes its columns into about this many buckets a particle.
+/// Each bucket costs the solvers 12 bytes (count, start, end).
+pub const DENSE_CELLS_PER_PARTICLE: usize = 2;
+
+/// Fewest buckets of a hashed grid (768 KiB of ranges): a box of fewer cells stays dense, so
+/// small scenes keep the original hash, and tiny scenes in huge boxes still spread out.
+pub const MIN_HASHED_BUCKETS: usize = 1 << 16;
+
+/// Knuth's multiplicative hash constant (2³² / φ), which spreads neighbouring column indices.
+const COLUMN_HASH: u32 = 0x9E37_79B1;
+
+/// Cell geometry: `dims` cells of edge `cell` from `origin`, their (x, y) columns in
+/// `columns` buckets.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Grid {
     /// Lower corner of cell (0, 0, 0) \[m\].
@@ -18,10 +40,13 @@ pub struct Grid {
     pub cell: f32,
     /// Number of cells per axis (each ≥ 1).
     pub dims: UVec3,
+    /// Column buckets: `dims.x·dims.y` (dense: the original hash) or fewer (hashed).
+    pub columns: u32,
 }
 
 impl Grid {
-    /// Cells of size `h` covering the box `[min, max]`.
+    /// Cells of size `h` covering the box `[min, max]`, one bucket per cell (the original
+    /// program's grid).
     pub fn new(min: Vec3, max: Vec3, h: f32) -> Self {
         let extent = (max - min).max(Vec3::splat(h));
         let dims = (extent / h).ceil().as_uvec3().max(UVec3::ONE);
@@ -29,12 +54,59 @@ impl Grid {
             origin: min,
             cell: h,
             dims,
+            columns: dims.x.saturating_mul(dims.y),
         }
     }
 
-    /// Total number of cells.
+    /// The grid of `n` particles in the box: dense while the box needs at most
+    /// [`DENSE_CELLS_PER_PARTICLE`] cells a particle, else its columns hashed into about that
+    /// many buckets a particle, so that memory follows the particles, not the box.
+    pub fn for_particles(min: Vec3, max: Vec3, h: f32, n: usize) -> Self {
+        let dense = Self::new(min, max, h);
+        let budget = (DENSE_CELLS_PER_PARTICLE * n).max(MIN_HASHED_BUCKETS);
+        if dense.dense_cells() <= budget as u64 {
+            return dense;
+        }
+        let columns = budget.div_ceil(dense.dims.z as usize).max(1) as u32;
+        dense.with_columns(columns)
+    }
+
+    /// This grid with its columns hashed into `columns` buckets (at least 1; as many as the
+    /// grid has columns or more gives the dense grid).
+    pub fn with_columns(self, columns: u32) -> Self {
+        let all = self.dims.x.saturating_mul(self.dims.y);
+        Self {
+            columns: columns.clamp(1, all),
+            ..self
+        }
+    }
+
+    /// Whether columns share buckets (fewer buckets than columns).
+    #[inline]
+    pub fn is_hashed(&self) -> bool {
+        self.columns != self.dims.x.saturating_mul(self.dims.y)
+    }
+
+    /// Cells of the box, `dims.x·dims.y·dims.z`, whatever the buckets.
+    pub fn dense_cells(&self) -> u64 {
+        self.dims.as_u64vec3().element_product()
+    }
+
+    /// Buckets: the length of the per-cell arrays (the number of cells when dense).
     pub fn num_cells(&self) -> usize {
-        self.dims.x as usize * self.dims.y as usize * self.dims.z as usize
+        self.columns as usize * self.dims.z as usize
+    }
+
+    /// The bucket of column (x, y): the original `y + x·dimY` when dense, else its
+    /// multiplicative hash modulo [`Grid::columns`].
+    #[inline]
+    pub fn column(&self, x: u32, y: u32) -> u32 {
+        let original = y.wrapping_add(x.wrapping_mul(self.dims.y));
+        if self.is_hashed() {
+            original.wrapping_mul(COLUMN_HASH) % self.columns
+        } else {
+            original
+        }
     }
 
     /// Cell of a position; positions outside the grid fall into its border cells.
@@ -46,10 +118,11 @@ impl Grid {
         c.max(Vec3::ZERO).min(max).as_uvec3()
     }
 
-    /// The original program's hash: z + y·dimZ + x·dimY·dimZ.
+    /// The bucket of cell `c`: z + dimZ·column(x, y), which is the original program's
+    /// z + y·dimZ + x·dimY·dimZ on a dense grid.
     #[inline]
     pub fn hash(&self, c: UVec3) -> u32 {
-        c.z + c.y * self.dims.z + c.x * self.dims.y * self.dims.z
+        c.z + self.dims.z * self.column(c.x, c.y)
     }
 
     /// Hash of the cell holding `p`.
@@ -72,15 +145,28 @@ pub struct CellIndex {
 }
 
 /// Calls `f(k)` for every sorted position k in the 27 cells around `cell`, as 9 contiguous
-/// ranges (z fastest). Visits each candidate once, the particle itself included.
+/// ranges (z fastest). Visits each candidate once, the particle itself included; on a hashed
+/// grid the candidates also include particles of far columns that share a bucket (beyond h),
+/// and a bucket that two of the 9 columns share is visited at its first.
 #[inline]
 pub fn for_each_candidate(grid: &Grid, index: &CellIndex, cell: UVec3, mut f: impl FnMut(usize)) {
     let lo = cell.saturating_sub(UVec3::ONE);
     let hi = (cell + UVec3::ONE).min(grid.dims - UVec3::ONE);
+    let hashed = grid.is_hashed();
+    let mut seen = [0u32; 9];
+    let mut rows = 0;
     for x in lo.x..=hi.x {
         for y in lo.y..=hi.y {
-            let first = grid.hash(UVec3::new(x, y, lo.z)) as usize;
-            let last = grid.hash(UVec3::new(x, y, hi.z)) as usize;
+            let column = grid.column(x, y);
+            if hashed {
+                if seen[..rows].contains(&column) {
+                    continue;
+                }
+                seen[rows] = column;
+                rows += 1;
+            }
+            let base = grid.dims.z * column;
+            let (first, last) = ((base + lo.z) as usize, (base + hi.z) as usize);
             let (s, e) = (index.cell_start[first], index.cell_end[last]);
             for k in s..e {
                 f(k as usize);
@@ -104,14 +190,88 @@ mod tests {
 
     #[test]
     fn hash_is_the_originals() {
-        let g = Grid {
-            origin: Vec3::ZERO,
-            cell: 1.0,
-            dims: UVec3::new(4, 5, 6),
-        };
+        let g = Grid::new(Vec3::ZERO, Vec3::new(4.0, 5.0, 6.0), 1.0);
+        assert!(!g.is_hashed());
         assert_eq!(g.hash(UVec3::new(1, 2, 3)), 3 + 2 * 6 + 6 * 5);
         assert_eq!(g.hash(UVec3::new(3, 4, 5)) as usize, g.num_cells() - 1);
         assert_eq!(g.cell_of(Vec3::new(-5.0, 2.5, 99.0)), UVec3::new(0, 2, 5));
         assert_eq!(g.cell_of(Vec3::NAN), UVec3::ZERO);
+    }
+
+    /// Candidates of every particle of a cloud, against brute force: each neighbour within h
+    /// exactly once, on the dense grid and on hashed ones down to a single column bucket.
+    #[test]
+    fn hashed_grids_find_every_neighbour_once() {
+        let (min, max, h) = (Vec3::new(-0.3, 0.0, 0.1), Vec3::new(2.1, 1.3, 0.9), 0.1);
+        // An irregular cloud (an LCG; clustered so that cells hold several particles).
+        let mut state = 0x2545_f491_u32;
+        let mut next = || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 8) as f32 / (1u32 << 24) as f32
+        };
+        let pos: Vec<Vec3A> = (0..900)
+            .map(|i| {
+                let centre = Vec3::new(0.2 + 0.5 * (i % 4) as f32, 0.4, 0.5);
+                let p = centre + Vec3::new(next(), next(), next()) * 0.35 - 0.17;
+                Vec3A::from(p.clamp(min, max))
+            })
+            .collect();
+        let dense = Grid::new(min, max, h);
+        let all = dense.columns;
+        for grid in [
+            dense,
+            dense.with_columns(all / 3),
+            dense.with_columns(7),
+            dense.with_columns(1),
+        ] {
+            let hashes: Vec<u32> = pos.iter().map(|&p| grid.hash_of(p.into())).collect();
+            assert!(hashes.iter().all(|&b| (b as usize) < grid.num_cells()));
+            let mut index = CellIndex::default();
+            crate::reference::sort(&hashes, grid.num_cells(), &mut index, &mut Vec::new());
+            for i in (0..pos.len()).step_by(7) {
+                let mut found = Vec::new();
+                for_each_candidate(&grid, &index, grid.cell_of(pos[i].into()), |k| {
+                    let j = index.order[k];
+                    if j as usize != i && (pos[i] - pos[j as usize]).length_squared() < h * h {
+                        found.push(j);
+                    }
+                });
+                let mut sorted = found.clone();
+                sorted.sort_unstable();
+                sorted.dedup();
+                assert_eq!(
+                    sorted.len(),
+                    found.len(),
+                    "a neighbour visited twice ({} columns)",
+                    grid.columns
+                );
+                assert_eq!(
+                    sorted,
+                    brute_force_neighbours(&pos, i, h),
+                    "particle {i}, {} columns",
+                    grid.columns
+                );
+            }
+        }
+    }
+
+    /// A puddle in a room gets buckets in proportion to its particles; a fitted box keeps the
+    /// original hash.
+    #[test]
+    fn sparse_boxes_hash_their_columns_and_fitted_ones_do_not() {
+        let fitted = Grid::for_particles(Vec3::ZERO, Vec3::new(0.5, 0.5, 0.5), 0.01, 1_000_000);
+        assert!(!fitted.is_hashed());
+        assert_eq!(fitted.num_cells(), 125_000);
+        let room = Grid::for_particles(Vec3::ZERO, Vec3::new(10.0, 10.0, 2.0), 0.01, 1_000_000);
+        assert!(room.is_hashed());
+        assert_eq!(room.dense_cells(), 200_000_000);
+        let per_particle = room.num_cells() as f64 / 1e6;
+        assert!(
+            (2.0..2.001).contains(&per_particle),
+            "{per_particle} buckets a particle"
+        );
+        // The z-rows of a column stay contiguous: consecutive z, consecutive buckets.
+        let c = UVec3::new(640, 377, 12);
+        assert_eq!(room.hash(c + UVec3::Z), room.hash(c) + 1);
     }
 }

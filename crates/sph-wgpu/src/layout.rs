@@ -36,7 +36,7 @@ pub struct GpuParams {
     pub cell: f32,
     /// Cells per axis.
     pub grid_dims: UVec3,
-    /// Cells in all.
+    /// Buckets in all: the length of the per-cell arrays (`Grid::num_cells`).
     pub num_cells: u32,
     /// Particles.
     pub num_particles: u32,
@@ -68,6 +68,8 @@ pub struct GpuParams {
     pub no_slip: u32,
     /// k/κ: the elastic energy's stiffness, κ the gradient correction (diagnostics only).
     pub energy_stiffness: f32,
+    /// Column buckets of the grid (`Grid::columns`): `grid_dims.x·grid_dims.y` when dense.
+    pub grid_columns: u32,
 }
 
 impl GpuParams {
@@ -105,6 +107,7 @@ impl GpuParams {
             no_slip: c.no_slip as u32,
             energy_stiffness: (params.stiffness as f64 / params.gradient_correction() as f64)
                 as f32,
+            grid_columns: grid.columns,
         }
     }
 

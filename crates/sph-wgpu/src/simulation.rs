@@ -101,7 +101,7 @@ impl Simulation {
     ) -> Result<Self, GpuError> {
         Pipelines::check(device)?;
         let n = params.check_count(particles.len())?;
-        let grid = Grid::new(params.box_min, params.box_max, params.h);
+        let grid = Grid::for_particles(params.box_min, params.box_max, params.h, n as usize);
         let sizes = Dispatches::check(&device.limits(), &grid, n)?;
         let gpu_params = GpuParams::new(&params, &derived, &grid, n);
         let buffers = Buffers::new(device, &gpu_params, particles, sizes.num_cells);

@@ -248,7 +248,7 @@ impl DfsphSolver {
             dfsph,
             derived,
             constants: Constants::new(&params, derived.mass),
-            grid: Grid::new(params.box_min, params.box_max, params.h),
+            grid: Grid::for_particles(params.box_min, params.box_max, params.h, n),
             index: CellIndex::default(),
             hashes: Vec::with_capacity(n),
             counts: Vec::new(),

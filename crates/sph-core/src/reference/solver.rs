@@ -146,12 +146,10 @@ impl CpuSolver {
         let geometry = scene.geometry()?;
         let particles = scene.particles_in(&geometry)?;
         let derived = scene.derive(&particles)?;
-        let boundary =
-            Self::boundary_for(&scene.params, &derived, &geometry).map_err(|source| {
-                SceneError::Params {
-                    scene: scene.name.clone(),
-                    source,
-                }
+        let boundary = Self::boundary_for(&scene.params, &derived, &geometry, particles.len())
+            .map_err(|source| SceneError::Params {
+                scene: scene.name.clone(),
+                source,
             })?;
         Ok(Self::with_derived(
             scene.params,
@@ -171,21 +169,23 @@ impl CpuSolver {
     ) -> Result<Self, crate::ParamError> {
         params.check_solver(Solver::Wcsph, "CpuSolver")?;
         let derived = params.derive_for(particles)?;
-        let boundary = Self::boundary_for(&params, &derived, geometry)?;
+        let boundary = Self::boundary_for(&params, &derived, geometry, particles.len())?;
         Ok(Self::with_derived(params, derived, particles, boundary))
     }
 
-    /// The boundary particles of the obstacles, at most `max_particles` of them.
+    /// The boundary particles of the obstacles, at most `max_particles` of them, sorted over
+    /// the grid of `n` fluid particles.
     fn boundary_for(
         params: &SimParams,
         derived: &Derived,
         geometry: &SceneGeometry,
+        n: usize,
     ) -> Result<Option<Boundary>, crate::ParamError> {
         if geometry.no_obstacles() {
             return Ok(None);
         }
         let c = Constants::new(params, derived.mass);
-        let grid = Grid::new(params.box_min, params.box_max, params.h);
+        let grid = Grid::for_particles(params.box_min, params.box_max, params.h, n);
         let limit = params.max_particles as usize;
         Boundary::new(&c, &grid, geometry, params.spacing, limit)
             .map(Some)
@@ -216,7 +216,7 @@ impl CpuSolver {
             params,
             derived,
             constants: Constants::new(&params, derived.mass),
-            grid: Grid::new(params.box_min, params.box_max, params.h),
+            grid: Grid::for_particles(params.box_min, params.box_max, params.h, n),
             index: CellIndex::default(),
             hashes: Vec::with_capacity(n),
             counts: Vec::new(),

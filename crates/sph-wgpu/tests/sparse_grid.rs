@@ -1,0 +1,113 @@
+//! A puddle in a room: a box far larger than its fluid hashes its grid's columns
+//! (`sph_core::grid::Grid::for_particles`), so memory follows the particles. The GPU keeps the
+//! CPU reference's results on the hashed grid, the physics matches the fitted box, and the
+//! buffers stay the fitted box's size.
+
+mod common;
+
+use common::{gpu, run};
+use glam::Vec3;
+use sph_core::reference::{CpuSolver, ParticleSnapshot};
+use sph_core::scene::Scene;
+use sph_wgpu::{ParticleBuffer, Pipelines, Simulation};
+
+/// Largest position difference by particle id [m].
+fn max_dx(a: &ParticleSnapshot, b: &ParticleSnapshot) -> f32 {
+    a.pos
+        .iter()
+        .zip(&b.pos)
+        .map(|(p, q)| (*p - *q).abs().max_element())
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn a_puddle_in_a_room_hashes_its_grid_and_keeps_the_fitted_box_results() {
+    let ctx = gpu();
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
+    let fitted = Scene::builtin("dam_break").unwrap().with_particles(2000);
+    // The room reaches far beyond the tank in +x and +y, where the fluid does not get within
+    // the steps run, so the walls the fluid feels are the fitted box's. The same particles and
+    // the fitted box's Δt (the automatic one follows the box's height).
+    let particles = fitted.particles().unwrap();
+    let mut cpu_fitted = CpuSolver::from_particles(fitted.params, &particles).unwrap();
+    let mut room = fitted.clone();
+    let extent = room.params.box_max - room.params.box_min;
+    room.params.box_max = room.params.box_min + extent * Vec3::new(24.0, 16.0, 1.0);
+    room.params.dt = Some(cpu_fitted.derived().dt);
+    let mut cpu_room = CpuSolver::from_particles(room.params, &particles).unwrap();
+    let mut sim_room =
+        Simulation::from_particles(&ctx.device, &pipelines, room.params, &particles).unwrap();
+    let sim_fitted =
+        Simulation::from_particles(&ctx.device, &pipelines, fitted.params, &particles).unwrap();
+    let (g_room, g_fitted) = (*sim_room.grid(), *sim_fitted.grid());
+    assert!(!g_fitted.is_hashed(), "{g_fitted:?}");
+    assert!(g_room.is_hashed(), "{g_room:?}");
+    assert_eq!(*cpu_room.grid(), g_room);
+    assert!(
+        g_room.dense_cells() > 100 * g_fitted.dense_cells(),
+        "{} against {} cells",
+        g_room.dense_cells(),
+        g_fitted.dense_cells()
+    );
+    // Memory follows the particles: at a size past the smallest hashed grid, the room's
+    // buffers are the fitted box's within the bucket rounding, not 384 times them.
+    let big = |scene: &Scene| {
+        let scene = scene.clone().with_particles(200_000);
+        let sim = Simulation::new(&ctx.device, &pipelines, &scene).unwrap();
+        (
+            sim.gpu_bytes() as f64 / sim.len() as f64,
+            sim.grid().dense_cells(),
+        )
+    };
+    let ((room_bytes, room_cells), (fitted_bytes, fitted_cells)) = (big(&room), big(&fitted));
+    assert!(
+        room_cells > 300 * fitted_cells,
+        "{room_cells} against {fitted_cells} cells"
+    );
+    assert!(
+        room_bytes <= 1.1 * fitted_bytes && room_bytes <= 160.0,
+        "{room_bytes} bytes a particle in the room against {fitted_bytes} in the fitted box"
+    );
+
+    let h = room.params.h;
+    for block in 1..=4 {
+        run(&ctx, |enc| sim_room.step(enc, 100));
+        cpu_room.run(100);
+        cpu_fitted.run(100);
+        let g = sim_room.read_particles(&ctx.device, &ctx.queue).unwrap();
+        let (c, f) = (cpu_room.snapshot(), cpu_fitted.snapshot());
+        // The GPU on the hashed grid: the CPU reference's sums in the CPU's order (bitwise on
+        // lavapipe's Vulkan; the tolerance is the other adapters' of `runs.rs`).
+        let dx = max_dx(&g, &c);
+        assert!(
+            dx <= 1e-3 * h,
+            "step {}: GPU and CPU differ by {dx} m",
+            100 * block
+        );
+        assert_eq!(g.neighbours, c.neighbours, "step {}", 100 * block);
+        // The hashed grid against the fitted one: the same neighbours summed in another order,
+        // so only rounding apart.
+        let df = max_dx(&c, &f);
+        assert!(
+            df <= 1e-3 * h,
+            "step {}: room and fitted box differ by {df} m",
+            100 * block
+        );
+        assert_eq!(c.neighbours, f.neighbours, "step {}", 100 * block);
+    }
+    let moved = cpu_room
+        .snapshot()
+        .pos
+        .iter()
+        .zip(&particles)
+        .map(|(p, q)| (*p - q.pos).length())
+        .fold(0.0, f32::max);
+    assert!(moved > 0.5 * h, "the fluid moved only {moved} m");
+    let ids: Vec<u32> = sim_room
+        .read_raw(&ctx.device, &ctx.queue, ParticleBuffer::State)
+        .unwrap()
+        .iter()
+        .map(|q| q.id)
+        .collect();
+    assert_eq!(ids, cpu_room.raw().id, "sorted order on the hashed grid");
+}
