@@ -20,8 +20,8 @@ struct Sum {
 fn kernel_sum(y: vec3<f32>, start: Sum) -> Sum {
     var s = start;
     let b = rows_around(params, y);
-    for (var row = 0u; row < row_count(b); row++) {
-        let slots = row_slots(params, b, row);
+    for (var seg = 0u; seg < segment_count(b); seg++) {
+        let slots = segment_slots(params, b, seg);
         for (var k = slots.x; k < slots.y; k++) {
             let d = y - sorted[k].pos;
             let r2 = dot(d, d);

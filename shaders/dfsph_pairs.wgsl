@@ -45,8 +45,8 @@ fn add(f: ptr<function, Found>, i: u32, r: vec3<f32>, j: u32, mirror: u32) {
 // The candidates around `y`'s cell, seen from x_i through mirror `mi` (identity when real).
 fn search(f: ptr<function, Found>, i: u32, xi: vec3<f32>, y: vec3<f32>, mi: Mirror, mirror: u32) {
     let b = rows_around(params, y);
-    for (var row = 0u; row < row_count(b); row++) {
-        let slots = row_slots(params, b, row);
+    for (var seg = 0u; seg < segment_count(b); seg++) {
+        let slots = segment_slots(params, b, seg);
         for (var j = slots.x; j < slots.y; j++) {
             let xj = sorted[j].pos;
             if mirror == 0u {

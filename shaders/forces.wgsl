@@ -37,8 +37,8 @@ fn pair(acc: ptr<function, Acc>, me: Me, r: vec3<f32>, r2: f32, vj: vec3<f32>, r
 // in the CPU's order. The ghosts near x_i are the images of the real particles near R(x_i).
 fn add_neighbours(acc: ptr<function, Acc>, me: Me, mi: Mirror, real: bool) {
     let b = rows_around(params, select(mirror_position(mi, me.x), me.x, real));
-    for (var row = 0u; row < row_count(b); row++) {
-        let slots = row_slots(params, b, row);
+    for (var seg = 0u; seg < segment_count(b); seg++) {
+        let slots = segment_slots(params, b, seg);
         for (var j = slots.x; j < slots.y; j++) {
             let xj = sorted[j].pos;
             let r = me.x - select(mirror_position(mi, xj), xj, real);

@@ -39,8 +39,10 @@ struct Params {
     no_slip: u32,
     // k/kappa, the stiffness of the elastic energy (diagnostics only).
     energy_stiffness: f32,
-    // Column buckets of the grid (sph_core::grid::Grid::columns): dims.x·dims.y when dense.
+    // Bucket blocks of the grid (sph_core::grid::Grid::columns): dims.x·dims.y when dense.
     grid_columns: u32,
+    // Cells along z in a block (Grid::slab): dims.z when dense.
+    grid_slab: u32,
 }
 
 // Matches `sph_wgpu::GpuParticle`; position first so a renderer can read it as a vertex attribute.
@@ -94,25 +96,30 @@ fn cell_of(p: Params, x: vec3<f32>) -> vec3<u32> {
     return vec3<u32>(cl);
 }
 
-// Grid::hash: the bucket z + dimZ column(x, y), on a dense grid the original program's
-// z + y dimZ + x dimY dimZ.
+// Grid::hash: the bucket z mod slab + slab block(x, y, z / slab), on a dense grid (one slab
+// of dimZ cells) the original program's z + y dimZ + x dimY dimZ.
 fn cell_hash(p: Params, c: vec3<u32>) -> u32 {
-    return c.z + p.grid_dims.z * grid_column(p, c.x, c.y);
+    return c.z % p.grid_slab + p.grid_slab * grid_block(p, c.x, c.y, c.z / p.grid_slab);
 }
 
-// Grid::is_hashed: columns share buckets.
+// Grid::is_hashed: blocks share buckets.
 fn grid_is_hashed(p: Params) -> bool {
-    return p.grid_columns != p.grid_dims.x * p.grid_dims.y;
+    return p.grid_slab != p.grid_dims.z || p.grid_columns != p.grid_dims.x * p.grid_dims.y;
 }
 
-// Grid::column: the bucket of column (x, y), y + x·dimY when dense, else its multiplicative
-// hash (2^32/φ) modulo the column buckets.
-fn grid_column(p: Params, x: u32, y: u32) -> u32 {
-    let original = y + x * p.grid_dims.y;
-    if grid_is_hashed(p) {
-        return (original * 0x9E3779B1u) % p.grid_columns;
+// Grid::block: the bucket block of column (x, y)'s slab s: the original column y + x dimY
+// when dense, else the top log2(columns) bits of the block's original index times 2^32/φ
+// (columns is then a power of two).
+fn grid_block(p: Params, x: u32, y: u32, s: u32) -> u32 {
+    let column = y + x * p.grid_dims.y;
+    if !grid_is_hashed(p) {
+        return column;
     }
-    return original;
+    if p.grid_columns == 1u {
+        return 0u;
+    }
+    let original = column + s * (p.grid_dims.x * p.grid_dims.y);
+    return (original * 0x9E3779B1u) >> (32u - countTrailingZeros(p.grid_columns));
 }
 
 // Constants::pressure: the equation of state.

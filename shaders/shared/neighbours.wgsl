@@ -1,51 +1,70 @@
 // The 27-cell search of density and forces (grid::for_each_candidate): the cells around a cell
-// as 9 contiguous z-ranges of the sorted order, x outer and y inner as on the CPU, so that the
-// sums run in the CPU's order. On a hashed grid a row whose column bucket an earlier row of the
-// box already visited is empty, so no candidate is summed twice. Binds the cell ranges at 2
-// and 3, as both passes do.
+// as 9 rows (x outer, y inner) of contiguous z-ranges of the sorted order, one range a row on a
+// dense grid, one per slab the range crosses (its parts) on a hashed one, so that the sums run
+// in the CPU's order. A (bucket block, part) that an earlier segment of the box visited is
+// empty, so no candidate is summed twice. Binds the cell ranges at 2 and 3, as both passes do.
 #import common
 
 @group(0) @binding(2) var<storage, read> cell_start: array<u32>;
 @group(0) @binding(3) var<storage, read> cell_end: array<u32>;
 
-// The 27 cells around a cell, as the box of their (x, y) rows.
+// The 27 cells around a cell: the box of their (x, y) rows, the slab parts of its z-range,
+// and each segment's bucket block (segment = row · parts + part; EMPTY_SEGMENT for one whose
+// (block, part) an earlier segment has), computed once for the box.
 struct CellBox {
     lo: vec3<u32>,
     hi: vec3<u32>,
+    parts: u32,
+    blocks: array<u32, 18>,
 }
+
+const EMPTY_SEGMENT: u32 = 0xffffffffu;
 
 fn cell_box(p: Params, c: vec3<u32>) -> CellBox {
     let lo = select(c - vec3<u32>(1u), vec3<u32>(0u), c == vec3<u32>(0u));
     let hi = min(c + vec3<u32>(1u), p.grid_dims - vec3<u32>(1u));
-    return CellBox(lo, hi);
+    let first_slab = lo.z / p.grid_slab;
+    let parts = hi.z / p.grid_slab - first_slab + 1u;
+    var b = CellBox(lo, hi, parts, array<u32, 18>());
+    var keys = array<u32, 18>();
+    let ny = hi.y - lo.y + 1u;
+    let segments = (hi.x - lo.x + 1u) * ny * parts;
+    let hashed = grid_is_hashed(p);
+    for (var seg = 0u; seg < segments; seg++) {
+        let row = seg / parts;
+        let part = seg % parts;
+        var block = grid_block(p, lo.x + row / ny, lo.y + row % ny, first_slab + part);
+        keys[seg] = 2u * block + part;
+        if hashed {
+            for (var earlier = 0u; earlier < seg; earlier++) {
+                if keys[earlier] == keys[seg] {
+                    block = EMPTY_SEGMENT;
+                }
+            }
+        }
+        b.blocks[seg] = block;
+    }
+    return b;
 }
 
-// The rows around the cell of position x (a row is one z-range).
+// The box around the cell of position x.
 fn rows_around(p: Params, x: vec3<f32>) -> CellBox {
     return cell_box(p, cell_of(p, x));
 }
 
-fn row_count(b: CellBox) -> u32 {
-    return (b.hi.x - b.lo.x + 1u) * (b.hi.y - b.lo.y + 1u);
+fn segment_count(b: CellBox) -> u32 {
+    return (b.hi.x - b.lo.x + 1u) * (b.hi.y - b.lo.y + 1u) * b.parts;
 }
 
-// The column bucket of row `row` of the box (rows y fastest, as the CPU loops).
-fn row_column(p: Params, b: CellBox, row: u32) -> u32 {
-    let ny = b.hi.y - b.lo.y + 1u;
-    return grid_column(p, b.lo.x + row / ny, b.lo.y + row % ny);
-}
-
-// The sorted slots [start, end) of row `row` of the box; empty when an earlier row shares its
-// bucket (hashed grids only).
-fn row_slots(p: Params, b: CellBox, row: u32) -> vec2<u32> {
-    let column = row_column(p, b, row);
-    if grid_is_hashed(p) {
-        for (var earlier = 0u; earlier < row; earlier++) {
-            if row_column(p, b, earlier) == column {
-                return vec2<u32>(0u, 0u);
-            }
-        }
+// The sorted slots [start, end) of segment `seg` of the box; empty for a repeated one.
+fn segment_slots(p: Params, b: CellBox, seg: u32) -> vec2<u32> {
+    let block = b.blocks[seg];
+    if block == EMPTY_SEGMENT {
+        return vec2<u32>(0u, 0u);
     }
-    let base = p.grid_dims.z * column;
-    return vec2<u32>(cell_start[base + b.lo.z], cell_end[base + b.hi.z]);
+    let s = b.lo.z / p.grid_slab + seg % b.parts;
+    let z0 = max(b.lo.z, s * p.grid_slab);
+    let z1 = min(b.hi.z, (s + 1u) * p.grid_slab - 1u);
+    let base = p.grid_slab * block;
+    return vec2<u32>(cell_start[base + z0 % p.grid_slab], cell_end[base + z1 % p.grid_slab]);
 }

@@ -10,6 +10,7 @@ use crate::solve_stats::SolveStats;
 use anyhow::Result;
 use clap::ValueEnum;
 use sph_core::diagnostics::Diagnostics;
+use sph_core::grid::Grid;
 use sph_core::reference::boundary::BodyForce;
 use sph_core::reference::{CpuSolver, DfsphSolver, DfsphStep, ParticleSnapshot};
 use sph_core::scene::Scene;
@@ -54,6 +55,8 @@ pub struct SolverInfo {
     pub params: SimParams,
     /// Mass, time step, sound speed.
     pub derived: Derived,
+    /// The neighbour grid: its cells and buckets (hashed in a box much larger than the fluid).
+    pub grid: Grid,
 }
 
 /// A running simulation, whatever computes it.
@@ -262,6 +265,7 @@ impl Cpu {
             particles: solver.len(),
             params: *solver.params(),
             derived: *solver.derived(),
+            grid: *solver.grid(),
         };
         Self { solver, info }
     }
@@ -325,6 +329,7 @@ impl CpuDfsph {
             particles: solver.len(),
             params: *solver.params(),
             derived: *solver.derived(),
+            grid: *solver.grid(),
         };
         Self {
             solver,

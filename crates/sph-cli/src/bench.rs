@@ -77,10 +77,33 @@ struct Report<'a> {
     ms_per_step_untimed: Option<f64>,
     psps_untimed: Option<f64>,
     mean_neighbours: f64,
+    /// The neighbour grid: cells per axis, the buckets of its per-cell arrays, and whether
+    /// its columns are hashed (a box much larger than the fluid).
+    grid: GridRecord,
     /// GPU: bytes of every buffer the scene holds, and per particle (`null` on the CPU).
     gpu_bytes: Option<u64>,
     bytes_per_particle: Option<f64>,
     passes: Passes,
+}
+
+/// `Report::grid`.
+#[derive(serde::Serialize)]
+struct GridRecord {
+    dims: [u32; 3],
+    cells: u64,
+    buckets: usize,
+    hashed: bool,
+}
+
+impl From<&sph_core::grid::Grid> for GridRecord {
+    fn from(g: &sph_core::grid::Grid) -> Self {
+        Self {
+            dims: g.dims.to_array(),
+            cells: g.dense_cells(),
+            buckets: g.num_cells(),
+            hashed: g.is_hashed(),
+        }
+    }
 }
 
 /// The header lines of the table.
@@ -99,6 +122,19 @@ fn print_setup(args: &BenchArgs, scene: &Scene, solver: &dyn Solver) {
         solver.params().formulation.name(),
     );
     crate::say!("  backend {}: {}", solver.backend(), solver.adapter());
+    let g = &solver.info().grid;
+    crate::say!(
+        "  grid {}×{}×{} cells in {} buckets{}",
+        g.dims.x,
+        g.dims.y,
+        g.dims.z,
+        g.num_cells(),
+        if g.is_hashed() {
+            " (hashed: a box much larger than its fluid)"
+        } else {
+            ""
+        }
+    );
     crate::say!(
         "  {} warm-up steps, then {} timed steps",
         args.warmup,
@@ -173,6 +209,7 @@ fn measure<'a>(
         ms_per_step_untimed: untimed.map(|w| w * 1e3 / args.steps as f64),
         psps_untimed: untimed.map(|w| n as f64 * args.steps as f64 / w),
         mean_neighbours,
+        grid: (&solver.info().grid).into(),
         gpu_bytes,
         bytes_per_particle: gpu_bytes.map(|b| b as f64 / n as f64),
         passes: Passes(passes),

@@ -36,6 +36,7 @@ impl Gpu {
             particles: sim.len(),
             params: *sim.params(),
             derived: *sim.derived(),
+            grid: *sim.grid(),
         };
         Ok(Self {
             info,

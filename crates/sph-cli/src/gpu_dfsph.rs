@@ -34,6 +34,7 @@ impl GpuDfsph {
             particles: sim.len(),
             params: *sim.params(),
             derived: *sim.derived(),
+            grid: *sim.grid(),
         };
         Ok(Self {
             ctx,

@@ -14,7 +14,7 @@ pub enum SolverArg {
     /// under the acoustic limit.
     Wcsph,
     /// Divergence-free SPH: pressure solved each step to hold the density at ρ0, a
-    /// CFL-adaptive Δt (CPU reference only for now).
+    /// CFL-adaptive Δt, on the CPU reference and the GPU (scenes with mesh obstacles: not yet).
     Dfsph,
 }
 

@@ -7,31 +7,38 @@
 //! range of the sorted order: the 27-cell visit is 9 range scans.
 //!
 //! A box much larger than its fluid (a puddle in a room) would need far more cells than
-//! particles, so [`Grid::for_particles`] hashes its (x, y) columns into fewer column buckets
-//! ([`Grid::columns`]): bucket `z + dimZ·column(x, y)` with a multiplicative hash of the
-//! original column index. z-ranges stay contiguous, so the visit is still 9 range scans; a
-//! bucket may hold the particles of several far-apart columns, which the solvers' `r < h` test
-//! drops, and two of the 9 columns around a cell that share a bucket are visited once.
-//! A box that needs at most [`DENSE_CELLS_PER_PARTICLE`] cells a particle keeps the original
-//! hash exactly (one bucket per column).
+//! particles, so [`Grid::for_particles`] hashes it instead: z is cut into slabs of
+//! [`HASHED_SLAB`] cells, and each block of one (x, y) column and one slab goes to one of
+//! [`Grid::columns`] bucket blocks (a power of two) by a Fibonacci (multiplicative) hash of its
+//! original index; cell c's bucket is `c.z mod slab + slab·block(x, y, c.z / slab)`. A
+//! z-range of 3 cells lies in one or two slabs, so the visit is 9 rows of one or two range
+//! scans. A bucket block may hold the particles of far-apart blocks, which the solvers'
+//! `r < h` test drops, and a bucket block that two of the visit's blocks share is visited at
+//! the first. A box that needs at most [`DENSE_CELLS_PER_PARTICLE`] cells a particle keeps the
+//! original hash exactly (one slab of dimZ cells, one bucket block per column).
 
 use glam::{UVec3, Vec3, Vec3A};
 use serde::Serialize;
 
 /// Most cells a particle for which [`Grid::for_particles`] keeps one bucket per cell (the
-/// original hash); a sparser box hashes its columns into about this many buckets a particle.
-/// Each bucket costs the solvers 12 bytes (count, start, end).
+/// original hash); a sparser box hashes its blocks into half to all of this many buckets a
+/// particle. Each bucket costs the solvers 12 bytes (count, start, end).
 pub const DENSE_CELLS_PER_PARTICLE: usize = 2;
 
 /// Fewest buckets of a hashed grid (768 KiB of ranges): a box of fewer cells stays dense, so
 /// small scenes keep the original hash, and tiny scenes in huge boxes still spread out.
 pub const MIN_HASHED_BUCKETS: usize = 1 << 16;
 
-/// Knuth's multiplicative hash constant (2³² / φ), which spreads neighbouring column indices.
-const COLUMN_HASH: u32 = 0x9E37_79B1;
+/// Cells along z in a block of a hashed grid: a 3-cell z-range crosses a slab boundary in a
+/// quarter of the rows, and a block's empty cells waste at most 7 buckets.
+pub const HASHED_SLAB: u32 = 8;
 
-/// Cell geometry: `dims` cells of edge `cell` from `origin`, their (x, y) columns in
-/// `columns` buckets.
+/// Knuth's multiplicative hash constant (2³² / φ): its product's top bits spread neighbouring
+/// block indices.
+const BLOCK_HASH: u32 = 0x9E37_79B1;
+
+/// Cell geometry: `dims` cells of edge `cell` from `origin`; their blocks of `slab` cells
+/// along z in `columns` bucket blocks.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Grid {
     /// Lower corner of cell (0, 0, 0) \[m\].
@@ -40,7 +47,10 @@ pub struct Grid {
     pub cell: f32,
     /// Number of cells per axis (each ≥ 1).
     pub dims: UVec3,
-    /// Column buckets: `dims.x·dims.y` (dense: the original hash) or fewer (hashed).
+    /// Cells along z in a block: `dims.z` when dense, at most [`HASHED_SLAB`] when hashed.
+    pub slab: u32,
+    /// Bucket blocks: `dims.x·dims.y` when dense (one per column, the original hash), else a
+    /// power of two.
     pub columns: u32,
 }
 
@@ -54,12 +64,13 @@ impl Grid {
             origin: min,
             cell: h,
             dims,
+            slab: dims.z,
             columns: dims.x.saturating_mul(dims.y),
         }
     }
 
     /// The grid of `n` particles in the box: dense while the box needs at most
-    /// [`DENSE_CELLS_PER_PARTICLE`] cells a particle, else its columns hashed into about that
+    /// [`DENSE_CELLS_PER_PARTICLE`] cells a particle, else hashed into half to all of that
     /// many buckets a particle, so that memory follows the particles, not the box.
     pub fn for_particles(min: Vec3, max: Vec3, h: f32, n: usize) -> Self {
         let dense = Self::new(min, max, h);
@@ -67,24 +78,24 @@ impl Grid {
         if dense.dense_cells() <= budget as u64 {
             return dense;
         }
-        let columns = budget.div_ceil(dense.dims.z as usize).max(1) as u32;
-        dense.with_columns(columns)
+        let slab = HASHED_SLAB.min(dense.dims.z) as usize;
+        dense.hashed((budget / slab).max(1) as u32)
     }
 
-    /// This grid with its columns hashed into `columns` buckets (at least 1; as many as the
-    /// grid has columns or more gives the dense grid).
-    pub fn with_columns(self, columns: u32) -> Self {
-        let all = self.dims.x.saturating_mul(self.dims.y);
+    /// This grid hashed into `blocks` bucket blocks (rounded down to a power of two, at least
+    /// 1) of [`HASHED_SLAB`] cells along z, or of `dims.z` where that is fewer.
+    pub fn hashed(self, blocks: u32) -> Self {
         Self {
-            columns: columns.clamp(1, all),
+            slab: HASHED_SLAB.min(self.dims.z),
+            columns: 1 << blocks.max(1).ilog2(),
             ..self
         }
     }
 
-    /// Whether columns share buckets (fewer buckets than columns).
+    /// Whether blocks share buckets (the grid is not the original one).
     #[inline]
     pub fn is_hashed(&self) -> bool {
-        self.columns != self.dims.x.saturating_mul(self.dims.y)
+        self.slab != self.dims.z || self.columns != self.dims.x.saturating_mul(self.dims.y)
     }
 
     /// Cells of the box, `dims.x·dims.y·dims.z`, whatever the buckets.
@@ -94,19 +105,23 @@ impl Grid {
 
     /// Buckets: the length of the per-cell arrays (the number of cells when dense).
     pub fn num_cells(&self) -> usize {
-        self.columns as usize * self.dims.z as usize
+        self.columns as usize * self.slab as usize
     }
 
-    /// The bucket of column (x, y): the original `y + x·dimY` when dense, else its
-    /// multiplicative hash modulo [`Grid::columns`].
+    /// The bucket block of column (x, y)'s slab `s`: the original column `y + x·dimY` when
+    /// dense, else the top log₂([`Grid::columns`]) bits of the product of the block's
+    /// original index with 2³²/φ (Fibonacci hashing).
     #[inline]
-    pub fn column(&self, x: u32, y: u32) -> u32 {
-        let original = y.wrapping_add(x.wrapping_mul(self.dims.y));
-        if self.is_hashed() {
-            original.wrapping_mul(COLUMN_HASH) % self.columns
-        } else {
-            original
+    pub fn block(&self, x: u32, y: u32, s: u32) -> u32 {
+        let column = y.wrapping_add(x.wrapping_mul(self.dims.y));
+        if !self.is_hashed() {
+            return column;
         }
+        if self.columns == 1 {
+            return 0;
+        }
+        let original = column.wrapping_add(s.wrapping_mul(self.dims.x.wrapping_mul(self.dims.y)));
+        original.wrapping_mul(BLOCK_HASH) >> (32 - self.columns.ilog2())
     }
 
     /// Cell of a position; positions outside the grid fall into its border cells.
@@ -118,11 +133,11 @@ impl Grid {
         c.max(Vec3::ZERO).min(max).as_uvec3()
     }
 
-    /// The bucket of cell `c`: z + dimZ·column(x, y), which is the original program's
-    /// z + y·dimZ + x·dimY·dimZ on a dense grid.
+    /// The bucket of cell `c`: `c.z mod slab + slab·block(x, y, c.z / slab)`, which is the
+    /// original program's z + y·dimZ + x·dimY·dimZ on a dense grid.
     #[inline]
     pub fn hash(&self, c: UVec3) -> u32 {
-        c.z + self.dims.z * self.column(c.x, c.y)
+        c.z % self.slab + self.slab * self.block(c.x, c.y, c.z / self.slab)
     }
 
     /// Hash of the cell holding `p`.
@@ -144,32 +159,43 @@ pub struct CellIndex {
     pub cell_end: Vec<u32>,
 }
 
-/// Calls `f(k)` for every sorted position k in the 27 cells around `cell`, as 9 contiguous
-/// ranges (z fastest). Visits each candidate once, the particle itself included; on a hashed
-/// grid the candidates also include particles of far columns that share a bucket (beyond h),
-/// and a bucket that two of the 9 columns share is visited at its first.
+/// Calls `f(k)` for every sorted position k in the 27 cells around `cell`, as 9 rows (x
+/// outer, y inner) of contiguous z-ranges: one range on a dense grid, one per slab the range
+/// crosses (its parts) on a hashed one. Visits each candidate once, the particle itself
+/// included; on a hashed grid the candidates also include particles of far blocks that share a
+/// bucket block (beyond h). Two blocks of the visit that share a bucket block cover the same
+/// buckets if they are the same part (lower or upper slab), disjoint ones if not, so a
+/// (bucket block, part) already visited is skipped.
 #[inline]
 pub fn for_each_candidate(grid: &Grid, index: &CellIndex, cell: UVec3, mut f: impl FnMut(usize)) {
     let lo = cell.saturating_sub(UVec3::ONE);
     let hi = (cell + UVec3::ONE).min(grid.dims - UVec3::ONE);
     let hashed = grid.is_hashed();
-    let mut seen = [0u32; 9];
-    let mut rows = 0;
+    let first_slab = lo.z / grid.slab;
+    let parts = hi.z / grid.slab - first_slab + 1;
+    let mut seen = [0u32; 18];
+    let mut visited = 0;
     for x in lo.x..=hi.x {
         for y in lo.y..=hi.y {
-            let column = grid.column(x, y);
-            if hashed {
-                if seen[..rows].contains(&column) {
-                    continue;
+            for part in 0..parts {
+                let s = first_slab + part;
+                let z0 = lo.z.max(s * grid.slab);
+                let z1 = hi.z.min((s + 1) * grid.slab - 1);
+                let block = grid.block(x, y, s);
+                if hashed {
+                    let key = 2 * block + part;
+                    if seen[..visited].contains(&key) {
+                        continue;
+                    }
+                    seen[visited] = key;
+                    visited += 1;
                 }
-                seen[rows] = column;
-                rows += 1;
-            }
-            let base = grid.dims.z * column;
-            let (first, last) = ((base + lo.z) as usize, (base + hi.z) as usize);
-            let (s, e) = (index.cell_start[first], index.cell_end[last]);
-            for k in s..e {
-                f(k as usize);
+                let base = grid.slab * block;
+                let first = (base + z0 % grid.slab) as usize;
+                let last = (base + z1 % grid.slab) as usize;
+                for k in index.cell_start[first]..index.cell_end[last] {
+                    f(k as usize);
+                }
             }
         }
     }
@@ -202,7 +228,7 @@ mod tests {
     /// exactly once, on the dense grid and on hashed ones down to a single column bucket.
     #[test]
     fn hashed_grids_find_every_neighbour_once() {
-        let (min, max, h) = (Vec3::new(-0.3, 0.0, 0.1), Vec3::new(2.1, 1.3, 0.9), 0.1);
+        let (min, max, h) = (Vec3::new(-0.3, 0.0, 0.1), Vec3::new(2.1, 1.3, 2.1), 0.1);
         // An irregular cloud (an LCG; clustered so that cells hold several particles).
         let mut state = 0x2545_f491_u32;
         let mut next = || {
@@ -211,19 +237,16 @@ mod tests {
         };
         let pos: Vec<Vec3A> = (0..900)
             .map(|i| {
-                let centre = Vec3::new(0.2 + 0.5 * (i % 4) as f32, 0.4, 0.5);
+                // The clusters cross the slab boundaries of a hashed grid (z cells 8, 16).
+                let centre =
+                    Vec3::new(0.2 + 0.5 * (i % 4) as f32, 0.4, 0.4 + 0.45 * (i % 4) as f32);
                 let p = centre + Vec3::new(next(), next(), next()) * 0.35 - 0.17;
                 Vec3A::from(p.clamp(min, max))
             })
             .collect();
         let dense = Grid::new(min, max, h);
-        let all = dense.columns;
-        for grid in [
-            dense,
-            dense.with_columns(all / 3),
-            dense.with_columns(7),
-            dense.with_columns(1),
-        ] {
+        let grids = [dense, dense.hashed(400), dense.hashed(7), dense.hashed(1)];
+        for grid in grids {
             let hashes: Vec<u32> = pos.iter().map(|&p| grid.hash_of(p.into())).collect();
             assert!(hashes.iter().all(|&b| (b as usize) < grid.num_cells()));
             let mut index = CellIndex::default();
@@ -267,11 +290,13 @@ mod tests {
         assert_eq!(room.dense_cells(), 200_000_000);
         let per_particle = room.num_cells() as f64 / 1e6;
         assert!(
-            (2.0..2.001).contains(&per_particle),
+            (1.0..=2.0).contains(&per_particle),
             "{per_particle} buckets a particle"
         );
-        // The z-rows of a column stay contiguous: consecutive z, consecutive buckets.
+        assert!(room.columns.is_power_of_two() && room.slab == HASHED_SLAB);
+        // Within a slab, consecutive z are consecutive buckets.
         let c = UVec3::new(640, 377, 12);
         assert_eq!(room.hash(c + UVec3::Z), room.hash(c) + 1);
+        assert_eq!(room.hash(c + 3 * UVec3::Z) % HASHED_SLAB, 7);
     }
 }

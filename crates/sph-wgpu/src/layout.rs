@@ -68,8 +68,10 @@ pub struct GpuParams {
     pub no_slip: u32,
     /// k/κ: the elastic energy's stiffness, κ the gradient correction (diagnostics only).
     pub energy_stiffness: f32,
-    /// Column buckets of the grid (`Grid::columns`): `grid_dims.x·grid_dims.y` when dense.
+    /// Bucket blocks of the grid (`Grid::columns`): `grid_dims.x·grid_dims.y` when dense.
     pub grid_columns: u32,
+    /// Cells along z in a block (`Grid::slab`): `grid_dims.z` when dense.
+    pub grid_slab: u32,
 }
 
 impl GpuParams {
@@ -108,6 +110,7 @@ impl GpuParams {
             energy_stiffness: (params.stiffness as f64 / params.gradient_correction() as f64)
                 as f32,
             grid_columns: grid.columns,
+            grid_slab: grid.slab,
         }
     }
 

@@ -60,13 +60,14 @@ fn shared_structs_match_the_shaders() {
         spacing,
         no_slip,
         energy_stiffness,
-        grid_columns
+        grid_columns,
+        grid_slab
     });
     let bytes = params.to_bytes();
     let fields = encoded!(params => box_min, h, box_max, h2, gravity, mass, grid_origin, cell,
         grid_dims, num_cells, num_particles, formulation, clamp_pressure, wall_correction,
         rest_density, stiffness, restitution, dt, density_coef, gradient_coef, viscosity_coef,
-        half_dt, spacing, no_slip, energy_stiffness, grid_columns);
+        half_dt, spacing, no_slip, energy_stiffness, grid_columns, grid_slab);
     let mut checked = 0;
     for (shader, _) in shaders::SOLVER {
         if shaders::source(shader).contains("var<uniform> params: Params") {

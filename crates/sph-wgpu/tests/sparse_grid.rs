@@ -111,3 +111,61 @@ fn a_puddle_in_a_room_hashes_its_grid_and_keeps_the_fitted_box_results() {
         .collect();
     assert_eq!(ids, cpu_room.raw().id, "sorted order on the hashed grid");
 }
+
+/// A pool spreading over the floor of a room much larger than it in every direction: the
+/// hashed grid's z-ranges cross slabs, blocks share buckets, and the GPU keeps the CPU
+/// reference's results and order.
+#[test]
+fn a_pool_spreading_in_a_hashed_room_runs_as_on_the_cpu() {
+    let ctx = gpu();
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
+    let mut scene = Scene::builtin("drop").unwrap().with_particles(2000);
+    let particles = scene.particles().unwrap();
+    let dt = CpuSolver::from_particles(scene.params, &particles)
+        .unwrap()
+        .derived()
+        .dt;
+    let extent = scene.params.box_max - scene.params.box_min;
+    scene.params.box_max = scene.params.box_min + extent * Vec3::new(12.0, 6.0, 12.0);
+    scene.params.dt = Some(dt);
+    let mut cpu = CpuSolver::from_particles(scene.params, &particles).unwrap();
+    let mut sim =
+        Simulation::from_particles(&ctx.device, &pipelines, scene.params, &particles).unwrap();
+    let grid = *sim.grid();
+    assert!(grid.is_hashed() && grid.slab < grid.dims.z, "{grid:?}");
+    let h = scene.params.h;
+    for block in 1..=3 {
+        run(&ctx, |enc| sim.step(enc, 100));
+        cpu.run(100);
+        let (g, c) = (
+            sim.read_particles(&ctx.device, &ctx.queue).unwrap(),
+            cpu.snapshot(),
+        );
+        let dx = max_dx(&g, &c);
+        assert!(
+            dx <= 1e-3 * h,
+            "step {}: GPU and CPU differ by {dx} m",
+            100 * block
+        );
+        assert_eq!(g.neighbours, c.neighbours, "step {}", 100 * block);
+    }
+    // The fluid fills z-cells on both sides of a slab boundary, so the parts were exercised.
+    let z_cells: std::collections::BTreeSet<u32> = cpu
+        .snapshot()
+        .pos
+        .iter()
+        .map(|p| grid.cell_of(*p).z)
+        .collect();
+    assert!(
+        z_cells.iter().any(|z| z % grid.slab == 0 && *z > 0),
+        "{z_cells:?} (slab {})",
+        grid.slab
+    );
+    let ids: Vec<u32> = sim
+        .read_raw(&ctx.device, &ctx.queue, ParticleBuffer::State)
+        .unwrap()
+        .iter()
+        .map(|q| q.id)
+        .collect();
+    assert_eq!(ids, cpu.raw().id, "sorted order on the hashed grid");
+}

@@ -28,6 +28,7 @@ use crate::readback::PendingRead;
 use crate::scan::entry;
 use crate::simulation::Simulation;
 use layout::MAX_PAIRS_OFFSET;
+use sph_core::grid::Grid;
 use sph_core::reference::dfsph::{frame_remaining, time_after};
 use sph_core::reference::{self, Constants, DfsphError, DfsphStep, DfsphTotals};
 use sph_core::scene::{InitialParticle, Scene};
@@ -604,6 +605,10 @@ impl DfsphSimulation {
     /// The derived values (mass, limits, the weakly compressible Δt).
     pub fn derived(&self) -> &Derived {
         &self.derived
+    }
+    /// The neighbour grid (the weakly compressible simulation's, which sorts the particles).
+    pub fn grid(&self) -> &Grid {
+        self.sim.grid()
     }
     /// Number of particles.
     pub fn len(&self) -> usize {
