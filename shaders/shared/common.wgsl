@@ -108,18 +108,14 @@ fn grid_is_hashed(p: Params) -> bool {
 }
 
 // Grid::block: the bucket block of column (x, y)'s slab s: the original column y + x dimY
-// when dense, else the top log2(columns) bits of the block's original index times 2^32/φ
-// (columns is then a power of two).
+// when dense, else the block's original index y + x dimY + s dimX dimY modulo the (odd)
+// number of bucket blocks.
 fn grid_block(p: Params, x: u32, y: u32, s: u32) -> u32 {
     let column = y + x * p.grid_dims.y;
     if !grid_is_hashed(p) {
         return column;
     }
-    if p.grid_columns == 1u {
-        return 0u;
-    }
-    let original = column + s * (p.grid_dims.x * p.grid_dims.y);
-    return (original * 0x9E3779B1u) >> (32u - countTrailingZeros(p.grid_columns));
+    return (column + s * (p.grid_dims.x * p.grid_dims.y)) % p.grid_columns;
 }
 
 // Constants::pressure: the equation of state.

@@ -9,8 +9,10 @@
 //! A box much larger than its fluid (a puddle in a room) would need far more cells than
 //! particles, so [`Grid::for_particles`] hashes it instead: z is cut into slabs of
 //! [`HASHED_SLAB`] cells, and each block of one (x, y) column and one slab goes to one of
-//! [`Grid::columns`] bucket blocks (a power of two) by a Fibonacci (multiplicative) hash of its
-//! original index; cell c's bucket is `c.z mod slab + slab·block(x, y, c.z / slab)`. A
+//! [`Grid::columns`] bucket blocks (an odd number) by its original index `y + x·dimY +
+//! s·dimX·dimY` modulo that number, which keeps neighbouring blocks next to each other in
+//! memory as the original hash does; cell c's bucket is `c.z mod slab + slab·block(x, y, c.z /
+//! slab)`. A
 //! z-range of 3 cells lies in one or two slabs, so the visit is 9 rows of one or two range
 //! scans. A bucket block may hold the particles of far-apart blocks, which the solvers'
 //! `r < h` test drops, and a bucket block that two of the visit's blocks share is visited at
@@ -33,10 +35,6 @@ pub const MIN_HASHED_BUCKETS: usize = 1 << 16;
 /// quarter of the rows, and a block's empty cells waste at most 7 buckets.
 pub const HASHED_SLAB: u32 = 8;
 
-/// Knuth's multiplicative hash constant (2³² / φ): its product's top bits spread neighbouring
-/// block indices.
-const BLOCK_HASH: u32 = 0x9E37_79B1;
-
 /// Cell geometry: `dims` cells of edge `cell` from `origin`; their blocks of `slab` cells
 /// along z in `columns` bucket blocks.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -50,7 +48,7 @@ pub struct Grid {
     /// Cells along z in a block: `dims.z` when dense, at most [`HASHED_SLAB`] when hashed.
     pub slab: u32,
     /// Bucket blocks: `dims.x·dims.y` when dense (one per column, the original hash), else a
-    /// power of two.
+    /// odd number.
     pub columns: u32,
 }
 
@@ -82,12 +80,13 @@ impl Grid {
         dense.hashed((budget / slab).max(1) as u32)
     }
 
-    /// This grid hashed into `blocks` bucket blocks (rounded down to a power of two, at least
-    /// 1) of [`HASHED_SLAB`] cells along z, or of `dims.z` where that is fewer.
+    /// This grid hashed into `blocks` bucket blocks (made odd, so that the even strides of
+    /// a box's rows do not fold onto each other) of [`HASHED_SLAB`] cells along z, or of
+    /// `dims.z` where that is fewer.
     pub fn hashed(self, blocks: u32) -> Self {
         Self {
             slab: HASHED_SLAB.min(self.dims.z),
-            columns: 1 << blocks.max(1).ilog2(),
+            columns: blocks | 1,
             ..self
         }
     }
@@ -109,19 +108,16 @@ impl Grid {
     }
 
     /// The bucket block of column (x, y)'s slab `s`: the original column `y + x·dimY` when
-    /// dense, else the top log₂([`Grid::columns`]) bits of the product of the block's
-    /// original index with 2³²/φ (Fibonacci hashing).
+    /// dense, else the block's original index `y + x·dimY + s·dimX·dimY` modulo
+    /// [`Grid::columns`].
     #[inline]
     pub fn block(&self, x: u32, y: u32, s: u32) -> u32 {
         let column = y.wrapping_add(x.wrapping_mul(self.dims.y));
         if !self.is_hashed() {
             return column;
         }
-        if self.columns == 1 {
-            return 0;
-        }
         let original = column.wrapping_add(s.wrapping_mul(self.dims.x.wrapping_mul(self.dims.y)));
-        original.wrapping_mul(BLOCK_HASH) >> (32 - self.columns.ilog2())
+        original % self.columns
     }
 
     /// Cell of a position; positions outside the grid fall into its border cells.
@@ -290,10 +286,10 @@ mod tests {
         assert_eq!(room.dense_cells(), 200_000_000);
         let per_particle = room.num_cells() as f64 / 1e6;
         assert!(
-            (1.0..=2.0).contains(&per_particle),
+            (1.99..2.01).contains(&per_particle),
             "{per_particle} buckets a particle"
         );
-        assert!(room.columns.is_power_of_two() && room.slab == HASHED_SLAB);
+        assert!(room.columns % 2 == 1 && room.slab == HASHED_SLAB);
         // Within a slab, consecutive z are consecutive buckets.
         let c = UVec3::new(640, 377, 12);
         assert_eq!(room.hash(c + UVec3::Z), room.hash(c) + 1);
