@@ -3,18 +3,21 @@
 //! ([`Transform`]: scale, then rotations about x, y and z in that order, then translation), its
 //! checks ([`check`]: closed, consistently oriented, not inverted, no degenerate triangle, not
 //! too thin for the spacing), the inside test and closest point ([`query::MeshQuery`], parry3d's
-//! BVH) and the sampling of its surface into boundary particles ([`sample`]).
+//! BVH), the sampling of its surface into boundary particles ([`sample`]) and the kinematic
+//! motion of a moving obstacle ([`motion`]).
 
 use glam::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 
 pub mod check;
 pub mod load;
+pub mod motion;
 pub mod query;
 pub mod sample;
 
 pub use check::{check_mesh, MeshError, THIN_SPACINGS};
 pub use load::{load_mesh_bytes, load_mesh_file, MeshFormat, MAX_MESH_BYTES, MAX_MESH_TRIANGLES};
+pub use motion::{Motion, Pose};
 pub use query::MeshQuery;
 pub use sample::{sample_surface, sample_surface_inset};
 

@@ -39,10 +39,21 @@
 //! - **Force on the body**: the opposite of the fluid's accelerations from its particles times
 //!   the fluid mass, evaluated pair by pair from the boundary's side with the same function
 //!   (so action and reaction are the same numbers), summed per body in f64 in storage order.
+//! - **Motion** (kinematic, [`crate::geometry::Motion`]): each step [`Boundary::move_to`]
+//!   puts a moving body's particles at pose(t) of their places at t = 0 and gives them the
+//!   body's velocity there, both from t itself (nothing accumulates), then sorts all boundary
+//!   particles by cell again. The velocity enters the friction term above (v_b − v_i). The
+//!   pressure term has no velocity in it (Akinci's neither: their pressure force is a
+//!   function of positions and densities only); the motion enters it through the moved
+//!   positions, in the fluid's and the boundary particles' densities. Ψ_b depends only on the
+//!   distances between boundary particles: a rigid motion keeps those within a body, so Ψ_b
+//!   is recomputed each step only where a moving body shares the scene with another body
+//!   (whose particles it may approach). [`keep_out`] tests a moving body's mesh at its pose
+//!   and reflects the fluid's velocity relative to the body's.
 
 use super::{hash, reorder, sort, Constants, MIN_CHUNK};
 use crate::geometry::sample_surface_inset;
-use crate::geometry::MeshQuery;
+use crate::geometry::{MeshQuery, Motion, Pose};
 use crate::grid::{for_each_candidate, CellIndex, Grid};
 use crate::scene::{FluidSide, SceneGeometry};
 use glam::{DVec3, Vec3A};
@@ -53,8 +64,10 @@ use rayon::prelude::*;
 pub struct Boundary {
     /// Positions \[m\].
     pub pos: Vec<Vec3A>,
-    /// Velocities \[m/s\] (zero: the bodies are static).
+    /// Velocities \[m/s\] (zero for a static body).
     pub vel: Vec<Vec3A>,
+    /// Positions at t = 0 \[m\], what a moving body's particles are placed from.
+    pub rest: Vec<Vec3A>,
     /// Ψ_b = ρ0 V_b \[kg\].
     pub psi: Vec<f32>,
     /// The static part of each particle's density: ρ0 less the share of the fluid's first row
@@ -74,8 +87,21 @@ pub struct Boundary {
     pub pressure_force: Vec<Vec3A>,
     /// Per particle, the friction force of the fluid on it at the last evaluation \[N\].
     pub friction_force: Vec<Vec3A>,
-    /// Each obstacle's inside test, and the fluid's side of it, for [`keep_out`].
+    /// Each obstacle's inside test (at t = 0), and the fluid's side of it, for [`keep_out`].
     pub meshes: Vec<(MeshQuery, FluidSide)>,
+    /// Each obstacle's motion (`None`: static).
+    pub motions: Vec<Option<Motion>>,
+    /// Each obstacle's pose at [`Boundary::time`].
+    pub poses: Vec<Pose>,
+    /// The time the particles are placed at \[s\].
+    pub time: f64,
+    /// The sampling spacing \[m\] (for Ψ_b).
+    spacing: f32,
+    /// Whether Ψ_b must be recomputed after a move: a body moves and another is there.
+    volumes_move: bool,
+    /// Scratch for the cell sort.
+    hashes: Vec<u32>,
+    counts: Vec<u32>,
 }
 
 /// The force of the fluid on one obstacle \[N\].
@@ -135,13 +161,18 @@ impl Boundary {
         let mut hashes = Vec::new();
         hash(grid, &pos, &mut hashes);
         let mut index = CellIndex::default();
-        sort(&hashes, grid.num_cells(), &mut index, &mut Vec::new());
+        let mut counts = Vec::new();
+        sort(&hashes, grid.num_cells(), &mut index, &mut counts);
         let mut sorted = Vec::new();
         reorder(&index.order, &pos, &mut sorted);
         let mut sorted_body = Vec::new();
         reorder(&index.order, &body, &mut sorted_body);
         let n = sorted.len();
+        let motions: Vec<Option<Motion>> =
+            geometry.obstacles.iter().map(|(m, _)| m.motion).collect();
+        let moving = motions.iter().filter(|m| m.is_some()).count();
         let mut b = Self {
+            rest: sorted.clone(),
             pos: sorted,
             vel: vec![Vec3A::ZERO; n],
             psi: vec![0.0; n],
@@ -158,9 +189,79 @@ impl Boundary {
                 .iter()
                 .map(|(m, side)| (m.query.clone(), *side))
                 .collect(),
+            poses: vec![Pose::IDENTITY; motions.len()],
+            volumes_move: moving > 0 && motions.len() > 1,
+            motions,
+            time: 0.0,
+            spacing,
+            hashes,
+            counts,
         };
+        b.place_moving(0.0);
         b.compute_volumes(c, grid, spacing);
         Ok(b)
+    }
+
+    /// Whether a body moves.
+    pub fn is_moving(&self) -> bool {
+        self.motions.iter().any(Option::is_some)
+    }
+
+    /// Places the moving bodies' particles at time `t` (from their places at t = 0, and
+    /// their velocities there), sorts all particles by cell again and, where another body
+    /// is there, recomputes Ψ_b. Nothing for static bodies.
+    pub fn move_to(&mut self, c: &Constants, grid: &Grid, t: f64) {
+        if !self.is_moving() {
+            return;
+        }
+        self.place_moving(t);
+        hash(grid, &self.pos, &mut self.hashes);
+        sort(
+            &self.hashes,
+            grid.num_cells(),
+            &mut self.index,
+            &mut self.counts,
+        );
+        let order = &self.index.order;
+        let mut v3 = Vec::with_capacity(self.pos.len());
+        for arr in [&mut self.pos, &mut self.vel, &mut self.rest] {
+            reorder(order, arr, &mut v3);
+            std::mem::swap(arr, &mut v3);
+        }
+        let mut f = Vec::with_capacity(self.pos.len());
+        for arr in [&mut self.psi, &mut self.static_density] {
+            reorder(order, arr, &mut f);
+            std::mem::swap(arr, &mut f);
+        }
+        let mut u = Vec::with_capacity(self.pos.len());
+        reorder(order, &self.body, &mut u);
+        self.body = u;
+        if self.volumes_move {
+            self.compute_volumes(c, grid, self.spacing);
+        }
+    }
+
+    /// Positions and velocities of the moving bodies' particles at `t`, in place.
+    fn place_moving(&mut self, t: f64) {
+        self.time = t;
+        for (pose, m) in self.poses.iter_mut().zip(&self.motions) {
+            *pose = m.map_or(Pose::IDENTITY, |m| m.pose(t));
+        }
+        let (poses, motions, body) = (&self.poses, &self.motions, &self.body);
+        self.pos
+            .par_iter_mut()
+            .zip(self.vel.par_iter_mut())
+            .zip(self.rest.par_iter())
+            .enumerate()
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(k, ((x, v), x0))| {
+                let b = body[k] as usize;
+                if let Some(m) = motions[b] {
+                    let now = poses[b].apply((*x0).into());
+                    *x = now.into();
+                    *v = m.velocity(now, t).into();
+                }
+            });
     }
 
     /// Number of boundary particles.
@@ -379,8 +480,10 @@ pub fn keep_out(
                 return 0;
             }
             let mut moved = 0;
-            for (q, side) in &boundary.meshes {
-                let p = glam::Vec3::from(*x);
+            for (k, (q, side)) in boundary.meshes.iter().enumerate() {
+                // A moving body is tested where the particle was on it at t = 0.
+                let pose = &boundary.poses[k];
+                let p = pose.invert(glam::Vec3::from(*x));
                 let (lo, hi) = q.bounds();
                 if *side == FluidSide::Outside && (p.cmplt(lo).any() || p.cmpgt(hi).any()) {
                     continue;
@@ -394,10 +497,15 @@ pub fn keep_out(
                     continue;
                 }
                 // The outward normal for the fluid: from the particle to its closest point.
-                let n = Vec3A::from((cl.point - p) / cl.distance);
-                *x = Vec3A::from(cl.point)
-                    + n * (cl.distance * c.restitution).min(0.5 * c.kernels.h);
-                let vn = v.dot(n);
+                let n = pose.rotate((cl.point - p) / cl.distance);
+                let point = pose.apply(cl.point);
+                let n = Vec3A::from(n);
+                *x = Vec3A::from(point) + n * (cl.distance * c.restitution).min(0.5 * c.kernels.h);
+                // The velocity relative to the body's surface there is reflected.
+                let vb = boundary.motions[k].map_or(Vec3A::ZERO, |m| {
+                    Vec3A::from(m.velocity(point, boundary.time))
+                });
+                let vn = (*v - vb).dot(n);
                 if vn < 0.0 {
                     *v -= n * (vn * (1.0 + c.restitution));
                 }

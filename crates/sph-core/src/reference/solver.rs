@@ -347,7 +347,10 @@ impl CpuSolver {
             &mut self.vel,
             &self.acc,
         );
-        if let Some(b) = &self.boundary {
+        if let Some(b) = &mut self.boundary {
+            // Moving bodies to t^{n+1}, where the drift has put the fluid.
+            let t = (self.steps + 1) as f64 * self.derived.dt as f64;
+            b.move_to(&self.constants, &self.grid, t);
             let moved = keep_out(
                 &self.constants,
                 b,

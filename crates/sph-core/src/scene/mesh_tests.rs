@@ -2,7 +2,7 @@
 //! lattice kept out of obstacles and inside containers, fluid meshes filled.
 
 use super::*;
-use crate::geometry::{MeshQuery, TriMesh};
+use crate::geometry::{MeshQuery, Motion, TriMesh};
 use glam::Vec3;
 
 fn obj_text(m: &TriMesh) -> String {
@@ -177,5 +177,103 @@ fn a_copy_of_a_builtin_scene_finds_its_embedded_mesh() {
     let g = Scene::from_file(&path).unwrap().geometry().unwrap();
     let (lo, hi) = g.obstacles[0].0.query.bounds();
     assert!((hi - lo - Vec3::new(0.2, 0.1, 0.3)).length() < 1e-6);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_motion_table_is_read_checked_and_written_back() {
+    let dir = scratch("motion");
+    let plate = TriMesh::cuboid(Vec3::ZERO, Vec3::new(0.03, 0.18, 0.25));
+    std::fs::write(dir.join("meshes/plate.obj"), obj_text(&plate)).unwrap();
+    let with = |motion: &str| {
+        format!(
+            "{POOL}\n[[obstacle]]\nmesh = \"meshes/plate.obj\"\ntranslate = [0.05, 0.0, 0.0]\n[obstacle.motion]\n{motion}"
+        )
+    };
+    let path = dir.join("paddle.toml");
+    let text = with("kind = \"sine\"\naxis = [2.0, 0.0, 0.0]\namplitude = 0.03\nperiod = 0.8\n");
+    std::fs::write(&path, &text).unwrap();
+    let s = Scene::from_file(&path).unwrap();
+    let sine = Motion::Sine {
+        axis: Vec3::new(2.0, 0.0, 0.0),
+        amplitude: 0.03,
+        period: 0.8,
+    };
+    assert_eq!(s.obstacles[0].motion, Some(sine));
+    let g = s.geometry().unwrap();
+    assert_eq!(g.obstacles[0].0.motion, Some(sine));
+    assert!(g.any_moving());
+    // Written back, read again: the same scene (motion included).
+    let back = Scene::from_toml(&s.to_toml(), &path).unwrap();
+    assert_eq!(back, s);
+    assert!(s.to_toml().contains("kind = \"sine\""), "{}", s.to_toml());
+    // Inside the box for a long run: the plate swings over x = 0.02 .. 0.11 of 0.3.
+    s.check_motions(&g, 100.0).unwrap();
+    // Bad values: named with the table's file, line and what is wrong.
+    for (motion, word) in [
+        (
+            "kind = \"sine\"\naxis = [1.0, 0.0, 0.0]\namplitude = 0.03\nperiod = -1.0\n",
+            "period = -1 s",
+        ),
+        (
+            "kind = \"sine\"\naxis = [0.0, 0.0, 0.0]\namplitude = 0.03\nperiod = 1.0\n",
+            "must not be zero",
+        ),
+        (
+            "kind = \"rotation\"\naxis = [0.0, 1.0, 0.0]\ncenter = [0.1, 0.0, 0.1]\nrate = nan\n",
+            "rate = NaN",
+        ),
+    ] {
+        let s = Scene::from_toml(&with(motion), &path).unwrap();
+        let e = s.particles().unwrap_err().to_string();
+        assert!(
+            e.contains("obstacle 0 (`meshes/plate.obj`): motion") && e.contains(word),
+            "{e}"
+        );
+    }
+    // Parse errors: an unknown kind, a stray key, a missing one.
+    for (motion, word) in [
+        ("kind = \"wobble\"\n", "wobble"),
+        (
+            "kind = \"velocity\"\nvelocity = [0.1, 0.0, 0.0]\nperiod = 1.0\n",
+            "period",
+        ),
+        (
+            "kind = \"rotation\"\naxis = [0.0, 1.0, 0.0]\nrate = 10.0\n",
+            "center",
+        ),
+    ] {
+        let e = Scene::from_toml(&with(motion), &path)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(word), "{e}");
+    }
+    // A constant velocity carries the plate through the far wall within 10 s, not 1 s.
+    let s = Scene::from_toml(
+        &with("kind = \"velocity\"\nvelocity = [0.1, 0.0, 0.0]\n"),
+        &path,
+    )
+    .unwrap();
+    let g = s.geometry().unwrap();
+    s.check_motions(&g, 1.0).unwrap();
+    let e = s.check_motions(&g, 10.0).unwrap_err().to_string();
+    assert!(
+        e.contains(
+            "obstacle 0 (`meshes/plate.obj`): its motion (velocity) carries it out of the box"
+        ),
+        "{e}"
+    );
+    // A turn about a vertical axis through the plate's far edge sweeps it past x = 0 within
+    // half a turn, not within a tenth of one.
+    let s = Scene::from_toml(
+        &with(
+            "kind = \"rotation\"\naxis = [0.0, 1.0, 0.0]\ncenter = [0.08, 0.0, 0.0]\nrate = 90.0\n",
+        ),
+        &path,
+    )
+    .unwrap();
+    let g = s.geometry().unwrap();
+    s.check_motions(&g, 0.1).unwrap();
+    assert!(s.check_motions(&g, 2.0).is_err());
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -13,6 +13,11 @@
 //! rotate = [0.0, 0.0, 0.0]    # degrees about x, then y, then z
 //! translate = [0.5, 0.0, 0.1] # [m], last
 //! fluid = "outside"           # or "inside": a container
+//! [obstacle.motion]           # optional: the obstacle moves (see crate::geometry::motion)
+//! kind = "sine"               # or "velocity", "rotation"
+//! axis = [1.0, 0.0, 0.0]
+//! amplitude = 0.04            # [m]
+//! period = 1.0                # [s]
 //! [[fluid_mesh]]
 //! mesh = "blob.stl"
 //! velocity = [0.0, -1.0, 0.0]
@@ -20,7 +25,8 @@
 
 use super::{Scene, SceneError};
 use crate::geometry::{
-    check, load_mesh_bytes, load_mesh_file, MeshError, MeshFormat, MeshQuery, Transform, TriMesh,
+    check, load_mesh_bytes, load_mesh_file, MeshError, MeshFormat, MeshQuery, Motion, Transform,
+    TriMesh,
 };
 use crate::params::strict_vec3;
 use glam::Vec3;
@@ -71,6 +77,10 @@ pub struct Obstacle {
     /// The fluid's side: outside (an obstacle, the default) or inside (a container).
     #[serde(default)]
     pub fluid: FluidSide,
+    /// How the obstacle moves, from where the transform puts it at t = 0 (`[obstacle.motion]`,
+    /// see [`Motion`]); `None`, the default: it stands still.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<Motion>,
     /// The mesh itself, given from code (in the mesh's own coordinates, before the transform);
     /// `None` reads [`Obstacle::mesh`].
     #[serde(skip)]
@@ -81,8 +91,13 @@ pub struct Obstacle {
 
 impl PartialEq for Obstacle {
     fn eq(&self, o: &Self) -> bool {
-        (&self.mesh, self.transform(), self.fluid, &self.geometry)
-            == (&o.mesh, o.transform(), o.fluid, &o.geometry)
+        (
+            &self.mesh,
+            self.transform(),
+            self.fluid,
+            self.motion,
+            &self.geometry,
+        ) == (&o.mesh, o.transform(), o.fluid, o.motion, &o.geometry)
     }
 }
 
@@ -102,9 +117,24 @@ impl Obstacle {
             rotate: Vec3::ZERO,
             translate: Vec3::ZERO,
             fluid,
+            motion: None,
             geometry: Some(mesh),
             origin: None,
         }
+    }
+
+    /// This obstacle placed by `transform` (scale, rotate, translate) at t = 0.
+    pub fn placed(mut self, transform: Transform) -> Self {
+        self.scale = transform.scale;
+        self.rotate = transform.rotate;
+        self.translate = transform.translate;
+        self
+    }
+
+    /// This obstacle moving by `motion` from its placement at t = 0.
+    pub fn with_motion(mut self, motion: Motion) -> Self {
+        self.motion = Some(motion);
+        self
     }
 
     /// The placement.
@@ -174,8 +204,11 @@ pub struct PlacedMesh {
     pub label: String,
     /// The mesh in scene coordinates.
     pub mesh: TriMesh,
-    /// Its inside test and closest points.
+    /// Its inside test and closest points (at t = 0 for a moving obstacle: query a point
+    /// moved back by [`crate::geometry::Pose::invert`]).
     pub query: MeshQuery,
+    /// How it moves (always `None` for a fluid shape).
+    pub motion: Option<Motion>,
 }
 
 /// A scene's meshes, loaded, placed and checked: what the lattice and the solvers use.
@@ -214,6 +247,38 @@ impl SceneGeometry {
     pub fn no_obstacles(&self) -> bool {
         self.obstacles.is_empty()
     }
+
+    /// Whether an obstacle moves.
+    pub fn any_moving(&self) -> bool {
+        self.obstacles.iter().any(|(m, _)| m.motion.is_some())
+    }
+
+    /// Refuses a motion that carries an obstacle out of the box `[lo, hi]` (grown by `slack`)
+    /// between t = 0 and `end` \[s\]: every vertex is checked at the path's extremes (a
+    /// translation, a sine) or at every degree (a rotation). The neighbour grid covers the
+    /// box; a body outside it would crowd its border cells, and no fluid is there to push.
+    pub fn check_motions(&self, lo: Vec3, hi: Vec3, slack: f32, end: f64) -> Result<(), String> {
+        let (glo, ghi) = (lo - slack, hi + slack);
+        for (m, _) in &self.obstacles {
+            let Some(motion) = m.motion else { continue };
+            for pose in motion.sample_poses(end) {
+                let out = m
+                    .mesh
+                    .vertices
+                    .iter()
+                    .map(|&v| pose.apply(v))
+                    .find(|p| p.cmplt(glo).any() || p.cmpgt(ghi).any());
+                if let Some(p) = out {
+                    return Err(format!(
+                        "{}: its motion ({}) carries it out of the box {lo:?}..{hi:?} (by more than {slack} m) within t = {end} s (a vertex reaches {p:?}); shorten the run, or change the motion or the box",
+                        m.label,
+                        motion.kind()
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The built-in scenes' meshes (`scenes/meshes/`), embedded as the scenes are.
@@ -233,6 +298,19 @@ struct MeshSpec<'a> {
 }
 
 impl Scene {
+    /// Refuses a motion that carries an obstacle of `geometry` (this scene's) out of the box
+    /// by more than a spacing within a run of `end` seconds
+    /// ([`SceneGeometry::check_motions`]).
+    pub fn check_motions(&self, geometry: &SceneGeometry, end: f64) -> Result<(), SceneError> {
+        let p = &self.params;
+        geometry
+            .check_motions(p.box_min, p.box_max, p.spacing, end)
+            .map_err(|what| SceneError::Shape {
+                scene: self.short_name(),
+                what,
+            })
+    }
+
     /// Loads, places and checks the scene's meshes (none: an empty geometry, no file read).
     pub fn geometry(&self) -> Result<SceneGeometry, SceneError> {
         let mut out = SceneGeometry::default();
@@ -245,7 +323,17 @@ impl Scene {
                 geometry: o.geometry.as_ref(),
                 origin: o.origin.as_ref(),
             };
-            out.obstacles.push((self.place(&spec)?, o.fluid));
+            let mut placed = self.place(&spec)?;
+            if let Some(m) = o.motion {
+                if let Some(problem) = m.problem() {
+                    return Err(SceneError::Shape {
+                        scene: self.short_name(),
+                        what: format!("{}: motion ({}): {problem}", placed.label, m.kind()),
+                    });
+                }
+                placed.motion = Some(m);
+            }
+            out.obstacles.push((placed, o.fluid));
         }
         for (index, f) in self.fluid_meshes.iter().enumerate() {
             let spec = MeshSpec {
@@ -292,7 +380,12 @@ impl Scene {
         check::check_mesh(&mesh).map_err(err)?;
         let query = MeshQuery::new(&mesh).map_err(err)?;
         check::check_thickness(&mesh, &query, self.params.spacing).map_err(err)?;
-        Ok(PlacedMesh { label, mesh, query })
+        Ok(PlacedMesh {
+            label,
+            mesh,
+            query,
+            motion: None,
+        })
     }
 }
 
