@@ -3,9 +3,11 @@
 //! A scene is read from TOML (unknown keys are refused; errors name file, line and column) or
 //! taken from the built-ins, the TOML files of `scenes/` embedded here: `dam_break` (Martin &
 //! Moyce's column, n² = 2), `still_water` (a resting pool), `drop` (a ball into a pool),
-//! `original` (the original program's slab and two balls, with correct physics) and
+//! `original` (the original program's slab and two balls, with correct physics),
 //! `dam_break_obstacle` (SPHERIC benchmark 2: a column collapsing onto a box obstacle, a
-//! mesh; CPU only so far). Obstacles, containers and fluid shapes from triangle meshes are
+//! mesh), `wave_tank` (a piston paddle moving with a sine makes waves along a long tank),
+//! `stirrer` (a turning paddle in a square tank) and `torus_drop` (a ring of water, a mesh,
+//! falls into a cylindrical mesh tank); the scenes with meshes run on the CPU so far. Obstacles, containers and fluid shapes from triangle meshes are
 //! `[[obstacle]]` and `[[fluid_mesh]]` tables (see [`Obstacle`], [`FluidMesh`]).
 //! `sph scenes --show NAME` prints one, to copy and edit.
 //!
@@ -205,7 +207,7 @@ pub const MAX_NAME_BYTES: usize = 200;
 /// The built-in scenes' TOML files (`scenes/` at the top of the repository), the default
 /// first; embedded, so that a binary needs no file beside it. A scene added here is known to
 /// `sph scenes`, `sph run NAME` and the viewer's number keys.
-const BUILTIN_FILES: [(&str, &str); 5] = [
+const BUILTIN_FILES: [(&str, &str); 8] = [
     ("dam_break", include_str!("../../../scenes/dam_break.toml")),
     (
         "still_water",
@@ -216,6 +218,12 @@ const BUILTIN_FILES: [(&str, &str); 5] = [
     (
         "dam_break_obstacle",
         include_str!("../../../scenes/dam_break_obstacle.toml"),
+    ),
+    ("wave_tank", include_str!("../../../scenes/wave_tank.toml")),
+    ("stirrer", include_str!("../../../scenes/stirrer.toml")),
+    (
+        "torus_drop",
+        include_str!("../../../scenes/torus_drop.toml"),
     ),
 ];
 

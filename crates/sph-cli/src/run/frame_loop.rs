@@ -1,8 +1,8 @@
 //! The frames of `sph run`: step the solver to each frame's time in chunks (so that Ctrl-C
 //! and the progress bar answer within a frame; an adaptive solver's steps are judged one by
 //! one, [`super::solve_watch`]), read the particles back, check them, mesh and draw them where
-//! asked, log their measures, and hand their files to the writer thread while the solver
-//! steps on.
+//! asked, log their measures, and hand their files (and the moving obstacles' surfaces at
+//! the frame's time) to the writer thread while the solver steps on.
 
 use super::solve_watch::{SolveWatch, Verdict};
 use super::summary::FrameRecord;
@@ -49,6 +49,8 @@ pub struct Setting<'a> {
     pub out: &'a Path,
     pub surface: &'a SurfaceParams,
     pub plan: &'a Plan,
+    /// The moving obstacles, written per frame (`None` where none moves).
+    pub moving: Option<&'a super::output::MovingBoundary>,
 }
 
 /// The frame loop's state.
@@ -257,6 +259,12 @@ impl<'a> FrameLoop<'a> {
             );
         }
         let mesh = self.mesh(k, &snap)?;
+        // Where the solver's particles are: its time, which a fixed step may put a little
+        // past the frame's.
+        let boundary = self.set.moving.map(|m| {
+            let path = self.set.out.join(super::output::boundary_frame_name(k));
+            (path, m.at(self.solver.time()))
+        });
         if let Some(pngs) = self.pngs.as_mut() {
             pngs.write(&self.set.out.join(crate::png::png_name(k)), &snap)
                 .with_context(|| format!("cannot render frame {k}"))?;
@@ -270,7 +278,7 @@ impl<'a> FrameLoop<'a> {
         self.rec.frame_log.push(FrameRecord::new(
             k, time, steps, solve, &snap, &d, params, &forces,
         ));
-        self.hand_over(k, time, snap, mesh, writer)?;
+        self.hand_over(k, time, snap, (mesh, boundary), writer)?;
         self.rec.io += t.elapsed();
         self.bar
             .set_message(format!("frame {k}/{}", self.set.args.frames));
@@ -301,7 +309,7 @@ impl<'a> FrameLoop<'a> {
         k: u32,
         time: f64,
         snap: ParticleSnapshot,
-        mesh: Option<(PathBuf, Mesh)>,
+        (mesh, boundary): (Option<(PathBuf, Mesh)>, Option<(PathBuf, (Mesh, String))>),
         writer: &mut WriterThread,
     ) -> Result<()> {
         let p = self.solver.params();
@@ -323,6 +331,10 @@ impl<'a> FrameLoop<'a> {
             frames::write_particles(format, &path, &snap, &notes)?;
             if let Some((path, mesh)) = mesh {
                 frames::write_frame_mesh(&path, &mesh, &notes)?;
+            }
+            if let Some((path, (mesh, comment))) = boundary {
+                sph_core::io::write_obj_file(&path, &mesh, &[&comment])
+                    .with_context(|| format!("cannot write {}", path.display()))?;
             }
             Ok(())
         })

@@ -388,7 +388,13 @@ pub fn run(args: RunArgs) -> Result<()> {
         args.dt,
     )?;
     // Every count of the frames bounded before the folder is touched.
-    Plan::new(&args, expected_clock(&scene.params, &derived))?;
+    let expected = Plan::new(&args, expected_clock(&scene.params, &derived))?;
+    // And every moving obstacle kept in the box until the last frame (and one more step).
+    let geometry = scene.geometry()?;
+    let end = expected.frame_interval * (args.frames as f64 + 1.0);
+    scene
+        .check_motions(&geometry, end)
+        .context("a moving obstacle leaves the box")?;
     let surface = args.surface.params()?;
     let out = args
         .out
@@ -405,8 +411,16 @@ pub fn run(args: RunArgs) -> Result<()> {
     // Every check has passed and the solver runs: the earlier run's files go now, so that
     // the folder holds this run's only.
     output::remove_earlier(&out)?;
-    if output::write_boundary(&out, &scene)? {
+    if output::write_boundary(&out, &scene, &geometry)? {
         crate::say!("  wrote {}", out.join(output::BOUNDARY_NAME).display());
+    }
+    let moving = output::MovingBoundary::of(&scene, &geometry);
+    if moving.is_some() {
+        crate::say!(
+            "  moving obstacles: {} … {}, one per frame",
+            output::boundary_frame_name(0),
+            output::boundary_frame_name(args.frames)
+        );
     }
 
     let initial = solver.diagnostics()?;
@@ -416,6 +430,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         out: &out,
         surface: &surface,
         plan: &plan,
+        moving: moving.as_ref(),
     };
     let recorded = FrameLoop::new(setting, solver.as_mut(), pngs).run()?;
     if args.format == ParticleFormat::Vtu {

@@ -4,6 +4,9 @@
 
 use crate::folder_lock::FolderLock;
 use anyhow::{Context, Result};
+use sph_core::geometry::{Motion, TriMesh};
+use sph_core::scene::{Scene, SceneGeometry};
+use sph_core::surface::Mesh;
 use std::path::{Path, PathBuf};
 
 /// `output/SCENE`, the scene's name made a folder name: anything but letters, digits, `-`
@@ -50,8 +53,9 @@ pub fn prepare(dir: &Path) -> Result<FolderLock> {
 
 /// True for the names `sph run` gives its files: `particles_NNNN.{ply,vtk,vtu,xyz}`,
 /// `mesh_NNNN.{obj,ply}`, `frame_NNNN.png` (four digits or more), `particles.pvd`,
-/// `boundary.obj` (the scene's mesh obstacles) and `summary.json`, and the plots `sph plot`
-/// makes of them ([`crate::plot::PLOT_NAMES`]).
+/// `boundary.obj` (the scene's static mesh obstacles), `boundary_NNNN.obj` (its moving ones,
+/// per frame) and `summary.json`, and the plots `sph plot` makes of them
+/// ([`crate::plot::PLOT_NAMES`]).
 pub fn is_run_output(name: &str) -> bool {
     let numbered = |prefix: &str, exts: &[&str]| {
         let Some(rest) = name.strip_prefix(prefix) else {
@@ -69,36 +73,96 @@ pub fn is_run_output(name: &str) -> bool {
         || numbered("particles_", &["ply", "vtk", "vtu", "xyz"])
         || numbered("mesh_", &["obj", "ply"])
         || numbered("frame_", &["png"])
+        || numbered("boundary_", &["obj"])
 }
 
-/// The surfaces of a scene's mesh obstacles, written once beside the frames.
+/// The surfaces of a scene's static mesh obstacles, written once beside the frames.
 pub const BOUNDARY_NAME: &str = "boundary.obj";
 
-/// Writes the scene's mesh obstacles (static, in scene coordinates) as one OBJ,
-/// `dir/boundary.obj`, atomically; nothing without obstacles. Returns whether it wrote.
-pub fn write_boundary(dir: &Path, scene: &sph_core::scene::Scene) -> Result<bool> {
-    if scene.obstacles.is_empty() {
-        return Ok(false);
-    }
-    let geometry = scene.geometry()?;
-    let mut all = sph_core::surface::Mesh::default();
-    for (placed, _) in &geometry.obstacles {
-        let m = placed.mesh.to_mesh();
+/// The surfaces of the moving obstacles at frame `k`: `boundary_NNNN.obj`.
+pub fn boundary_frame_name(k: u32) -> String {
+    format!("boundary_{k:04}.obj")
+}
+
+/// Meshes merged into one, numbering each one's vertices after the ones before.
+fn merged<'a>(meshes: impl Iterator<Item = &'a TriMesh>) -> Mesh {
+    let mut all = Mesh::default();
+    for t in meshes {
+        let m = t.to_mesh();
         let base = all.positions.len() as u32;
         all.positions.extend(&m.positions);
         all.normals.extend(&m.normals);
         all.indices
             .extend(m.indices.iter().map(|t| t.map(|i| i + base)));
     }
+    all
+}
+
+/// Writes the scene's static mesh obstacles (in scene coordinates) as one OBJ,
+/// `dir/boundary.obj`, atomically; nothing without static obstacles (moving ones are
+/// [`MovingBoundary`]'s, per frame). Returns whether it wrote.
+pub fn write_boundary(dir: &Path, scene: &Scene, geometry: &SceneGeometry) -> Result<bool> {
+    let fixed: Vec<&TriMesh> = geometry
+        .obstacles
+        .iter()
+        .filter(|(p, _)| p.motion.is_none())
+        .map(|(p, _)| &p.mesh)
+        .collect();
+    if fixed.is_empty() {
+        return Ok(false);
+    }
     let path = dir.join(BOUNDARY_NAME);
     let comment = format!(
-        "sph boundary: the {} mesh obstacle(s) of scene {}, in scene coordinates [m]",
-        geometry.obstacles.len(),
+        "sph boundary: the {} static mesh obstacle(s) of scene {}, in scene coordinates [m]",
+        fixed.len(),
         scene.name
     );
-    sph_core::io::write_obj_file(&path, &all, &[&comment])
+    sph_core::io::write_obj_file(&path, &merged(fixed.into_iter()), &[&comment])
         .with_context(|| format!("cannot write {}", path.display()))?;
     Ok(true)
+}
+
+/// A scene's moving obstacles, placed at a frame's time for its `boundary_NNNN.obj`.
+pub struct MovingBoundary {
+    scene: String,
+    /// Each moving obstacle's mesh at t = 0 and its motion.
+    bodies: Vec<(TriMesh, Motion)>,
+}
+
+impl MovingBoundary {
+    /// The moving obstacles of `geometry` (`None` where none moves).
+    pub fn of(scene: &Scene, geometry: &SceneGeometry) -> Option<Self> {
+        let bodies: Vec<(TriMesh, Motion)> = geometry
+            .obstacles
+            .iter()
+            .filter_map(|(p, _)| p.motion.map(|m| (p.mesh.clone(), m)))
+            .collect();
+        (!bodies.is_empty()).then(|| Self {
+            scene: scene.name.clone(),
+            bodies,
+        })
+    }
+
+    /// The moving obstacles' surfaces at time `t` \[s\], merged, and the file's comment.
+    pub fn at(&self, t: f64) -> (Mesh, String) {
+        let placed: Vec<TriMesh> = self
+            .bodies
+            .iter()
+            .map(|(mesh, motion)| {
+                let pose = motion.pose(t);
+                TriMesh::new(
+                    mesh.vertices.iter().map(|&v| pose.apply(v)).collect(),
+                    mesh.triangles.clone(),
+                )
+            })
+            .collect();
+        let comment = format!(
+            "sph boundary: the {} moving mesh obstacle(s) of scene {} at t = {t} s, in scene coordinates [m]",
+            self.bodies.len(),
+            self.scene
+        );
+        (merged(placed.iter()), comment)
+    }
 }
 
 /// Removes the files of an earlier run in `dir`: plain files named as [`is_run_output`] says
@@ -146,6 +210,7 @@ mod tests {
             "frame_0002.png",
             "summary.json",
             "boundary.obj",
+            "boundary_0007.obj",
         ] {
             assert!(is_run_output(name), "{name}");
         }
@@ -163,6 +228,8 @@ mod tests {
             ".sph-run.lock",
             "summary.json.old",
             "my_particles_0001.ply",
+            "boundary_0007.ply",
+            "boundary_07.obj",
         ] {
             assert!(!is_run_output(name), "{name}");
         }

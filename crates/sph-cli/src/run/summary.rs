@@ -86,6 +86,13 @@ pub struct ObstacleRecord {
     fluid: &'static str,
     /// Its boundary particles.
     boundary_particles: usize,
+    /// How it moves (absent for a static one): the scene's `[obstacle.motion]`, its `kind`
+    /// and values.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    motion: Option<sph_core::geometry::Motion>,
+    /// The file its surface is in: `boundary.obj` (static) or `boundary_NNNN.obj` (moving,
+    /// one per frame, at the frame's time).
+    surface_file: &'static str,
 }
 
 impl FrameRecord {
@@ -217,7 +224,8 @@ pub struct Summary<'a> {
     /// DFSPH: its settings and totals (absent for WCSPH).
     #[serde(skip_serializing_if = "Option::is_none")]
     dfsph: Option<DfsphRecord>,
-    /// The mesh obstacles (absent without); their surfaces are in boundary.obj.
+    /// The mesh obstacles (absent without); their surfaces are in boundary.obj (static) and
+    /// boundary_NNNN.obj (moving, per frame).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     obstacles: Vec<ObstacleRecord>,
     /// With obstacles: times a step carried a particle into one and the guard put it back
@@ -339,6 +347,12 @@ impl<'a> Summary<'a> {
                         FluidSide::Inside => "inside",
                     },
                     boundary_particles: count,
+                    motion: o.motion,
+                    surface_file: if o.motion.is_some() {
+                        "boundary_NNNN.obj"
+                    } else {
+                        super::output::BOUNDARY_NAME
+                    },
                 })
                 .collect(),
             obstacle_guard_corrections: (!scene.obstacles.is_empty()).then(|| solver.kept_out()),

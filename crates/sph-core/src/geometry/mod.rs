@@ -96,6 +96,32 @@ impl TriMesh {
         Self::new(v, t)
     }
 
+    /// A torus about the y axis through `center`: `major` the radius of its centre circle,
+    /// `minor` that of its tube, `around` segments along the circle and `tube` around the tube
+    /// (each at least 3), outward.
+    pub fn torus(center: Vec3, major: f32, minor: f32, around: u32, tube: u32) -> Self {
+        let (n, m) = (around.max(3), tube.max(3));
+        let mut v = Vec::with_capacity((n * m) as usize);
+        for i in 0..n {
+            let (su, cu) = (std::f32::consts::TAU * i as f32 / n as f32).sin_cos();
+            for j in 0..m {
+                let (sv, cv) = (std::f32::consts::TAU * j as f32 / m as f32).sin_cos();
+                let ring = major + minor * cv;
+                v.push(center + Vec3::new(ring * cu, minor * sv, ring * su));
+            }
+        }
+        let at = |i: u32, j: u32| (i % n) * m + (j % m);
+        let mut t = Vec::with_capacity(2 * (n * m) as usize);
+        for i in 0..n {
+            for j in 0..m {
+                // ∂p/∂v × ∂p/∂u points out of the tube: tube direction first.
+                t.push([at(i, j), at(i, j + 1), at(i + 1, j)]);
+                t.push([at(i + 1, j), at(i, j + 1), at(i + 1, j + 1)]);
+            }
+        }
+        Self::new(v, t)
+    }
+
     /// Corners of the bounding box; `None` without vertices.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
         let first = *self.vertices.first()?;
@@ -230,6 +256,15 @@ mod tests {
         // A 64-gon's area is (64/2π) sin(2π/64) of the circle's.
         let polygon = 32.0 * (std::f64::consts::TAU / 64.0).sin() * 0.01;
         assert!((c.signed_volume() - polygon * 0.25).abs() < 1e-6 * polygon);
+        // A torus of polygons: 2π² R r² times both polygons' area ratios, nearly.
+        let t = TriMesh::torus(Vec3::new(0.3, 0.2, 0.1), 0.2, 0.05, 96, 48);
+        check_mesh(&t).unwrap();
+        let exact = 2.0 * std::f64::consts::PI.powi(2) * 0.2 * 0.05f64.powi(2);
+        assert!(
+            (t.signed_volume() / exact - 1.0).abs() < 0.005,
+            "{}",
+            t.signed_volume()
+        );
     }
 
     #[test]

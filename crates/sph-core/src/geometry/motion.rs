@@ -89,6 +89,11 @@ impl Pose {
     pub fn rotate(&self, v: Vec3) -> Vec3 {
         (self.rotation * v.as_dvec3()).as_vec3()
     }
+
+    /// R⁻¹ v, for directions.
+    pub fn unrotate(&self, v: Vec3) -> Vec3 {
+        (self.rotation.transpose() * v.as_dvec3()).as_vec3()
+    }
 }
 
 /// Shortest axis accepted \[m or 1\]: below it the direction is noise.

@@ -496,11 +496,9 @@ pub fn keep_out(
                 if !wrong || cl.distance == 0.0 {
                     continue;
                 }
-                // The outward normal for the fluid: from the particle to its closest point.
-                let n = pose.rotate((cl.point - p) / cl.distance);
-                let point = pose.apply(cl.point);
+                let (point, n, to) = exit(c, q, pose, p, cl);
                 let n = Vec3A::from(n);
-                *x = Vec3A::from(point) + n * (cl.distance * c.restitution).min(0.5 * c.kernels.h);
+                *x = Vec3A::from(to);
                 // The velocity relative to the body's surface there is reflected.
                 let vb = boundary.motions[k].map_or(Vec3A::ZERO, |m| {
                     Vec3A::from(m.velocity(point, boundary.time))
@@ -514,6 +512,55 @@ pub fn keep_out(
             moved
         })
         .sum()
+}
+
+/// Where a particle that a step carried through a body's surface (at `p`, in the body's
+/// frame at t = 0, `cl` its closest surface point) goes back out: the surface point, the
+/// outward normal for the fluid there and the place it is put, in the scene's frame. The
+/// place is off the surface along the normal by the overshoot times the restitution (at
+/// most h/2). Where that is outside the box (the closest face lies on a box wall: a body
+/// standing on the floor), the nearest exit along the six axis directions that stays in the
+/// box instead; where none does, the place clamped into the box.
+fn exit(
+    c: &Constants,
+    q: &MeshQuery,
+    pose: &Pose,
+    p: glam::Vec3,
+    cl: crate::geometry::query::Closest,
+) -> (glam::Vec3, glam::Vec3, glam::Vec3) {
+    let (lo, hi) = (glam::Vec3::from(c.box_min), glam::Vec3::from(c.box_max));
+    let in_box = |x: glam::Vec3| x.cmpge(lo).all() && x.cmple(hi).all();
+    let off = |depth: f32| (depth * c.restitution).min(0.5 * c.kernels.h);
+    // The outward normal for the fluid: from the particle to its closest point.
+    let n = pose.rotate((cl.point - p) / cl.distance);
+    let point = pose.apply(cl.point);
+    let to = point + n * off(cl.distance);
+    if in_box(to) {
+        return (point, n, to);
+    }
+    let (blo, bhi) = q.bounds();
+    let reach = (bhi - blo).length();
+    let axes = [
+        glam::Vec3::X,
+        glam::Vec3::NEG_X,
+        glam::Vec3::Y,
+        glam::Vec3::NEG_Y,
+        glam::Vec3::Z,
+        glam::Vec3::NEG_Z,
+    ];
+    let best = axes
+        .into_iter()
+        .filter_map(|axis| {
+            let d = q.ray_distance(p, pose.unrotate(axis), reach)?;
+            let at = pose.apply(p + pose.unrotate(axis) * d);
+            let to = at + axis * off(d);
+            in_box(to).then_some((d, at, axis, to))
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    match best {
+        Some((_, at, axis, to)) => (at, axis, to),
+        None => (point, n, to.clamp(lo, hi)),
+    }
 }
 
 /// Adds the boundary's pressure and friction accelerations to every fluid particle. `vel`

@@ -165,10 +165,19 @@ fn the_estimate_is_near_the_count() {
             s.estimate_particles() as f64,
             s.particles().unwrap().len() as f64,
         );
-        assert!(
-            (est / n - 1.0).abs() < 0.02,
-            "{name}: estimate {est}, count {n}"
-        );
+        if s.obstacles.is_empty() {
+            assert!(
+                (est / n - 1.0).abs() < 0.02,
+                "{name}: estimate {est}, count {n}"
+            );
+        } else {
+            // Obstacles and containers are not subtracted: the estimate bounds the count
+            // (a stirrer's blade takes 6%, a tank's walls cut its block to 60%).
+            assert!(
+                est >= 0.98 * n && est < 2.0 * n,
+                "{name}: estimate {est}, count {n}"
+            );
+        }
     }
 }
 

@@ -1,6 +1,7 @@
 //! Scenes with meshes: files relative to the scene, errors with the file and line, the
 //! lattice kept out of obstacles and inside containers, fluid meshes filled.
 
+use super::meshes::builtin_mesh_bytes;
 use super::*;
 use crate::geometry::{MeshQuery, Motion, TriMesh};
 use glam::Vec3;
@@ -276,4 +277,51 @@ fn a_motion_table_is_read_checked_and_written_back() {
     s.check_motions(&g, 0.1).unwrap();
     assert!(s.check_motions(&g, 2.0).is_err());
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The meshes of the built-in scenes that code makes (`scenes/meshes/`), and how: a file is
+/// checked against its maker here, and `SPH_WRITE_SCENE_MESHES=1 cargo test -p sph-core
+/// shipped_meshes` writes them again.
+fn generated_meshes() -> [(&'static str, &'static str, TriMesh); 3] {
+    [
+        (
+            "unit_cube.obj",
+            "a unit cube, lower corner at the origin (TriMesh::cuboid); scenes scale it into paddles",
+            TriMesh::cuboid(Vec3::ZERO, Vec3::ONE),
+        ),
+        (
+            "cylinder.obj",
+            "a closed cylinder about the y axis, radius 1, height 1, base centre at the origin, 64 sides (TriMesh::cylinder)",
+            TriMesh::cylinder(Vec3::ZERO, 1.0, 1.0, 64),
+        ),
+        (
+            "torus.obj",
+            "a torus about the y axis through the origin, radii 1 and 0.375, 64 × 24 segments (TriMesh::torus)",
+            TriMesh::torus(Vec3::ZERO, 1.0, 0.375, 64, 24),
+        ),
+    ]
+}
+
+#[test]
+fn shipped_meshes_are_the_ones_the_code_makes() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/meshes");
+    if std::env::var_os("SPH_WRITE_SCENE_MESHES").is_some() {
+        for (name, what, mesh) in generated_meshes() {
+            let comment = format!(
+                "{what}; made by sph-core's test shipped_meshes_are_the_ones_the_code_makes, free to use"
+            );
+            crate::io::write_obj_file(&dir.join(name), &mesh.to_mesh(), &[&comment]).unwrap();
+        }
+    }
+    for (name, _, mesh) in generated_meshes() {
+        let bytes = std::fs::read(dir.join(name)).unwrap();
+        assert!(
+            builtin_mesh_bytes(&format!("meshes/{name}")) == Some(&bytes[..]),
+            "{name}: the embedded copy differs from the file (rebuild)"
+        );
+        let read =
+            crate::geometry::load_mesh_bytes(crate::geometry::MeshFormat::Obj, &bytes).unwrap();
+        assert_eq!(read, crate::geometry::load::weld(&mesh), "{name}");
+        crate::geometry::check_mesh(&read).unwrap();
+    }
 }

@@ -282,10 +282,24 @@ impl SceneGeometry {
 }
 
 /// The built-in scenes' meshes (`scenes/meshes/`), embedded as the scenes are.
-const BUILTIN_MESHES: [(&str, &[u8]); 1] = [(
-    "meshes/spheric_box.obj",
-    include_bytes!("../../../../scenes/meshes/spheric_box.obj"),
-)];
+const BUILTIN_MESHES: [(&str, &[u8]); 4] = [
+    (
+        "meshes/spheric_box.obj",
+        include_bytes!("../../../../scenes/meshes/spheric_box.obj"),
+    ),
+    (
+        "meshes/unit_cube.obj",
+        include_bytes!("../../../../scenes/meshes/unit_cube.obj"),
+    ),
+    (
+        "meshes/cylinder.obj",
+        include_bytes!("../../../../scenes/meshes/cylinder.obj"),
+    ),
+    (
+        "meshes/torus.obj",
+        include_bytes!("../../../../scenes/meshes/torus.obj"),
+    ),
+];
 
 /// What a mesh table says, for [`place`].
 struct MeshSpec<'a> {
@@ -387,6 +401,12 @@ impl Scene {
             motion: None,
         })
     }
+}
+
+/// The embedded bytes of a built-in scene's mesh, for the tests.
+#[cfg(test)]
+pub(super) fn builtin_mesh_bytes(file: &str) -> Option<&'static [u8]> {
+    builtin_mesh(file)
 }
 
 /// The embedded mesh of the built-in scenes named `file`, if there is one.
