@@ -9,7 +9,7 @@ import sph
 
 
 def test_the_builtin_scenes_load_with_their_particles():
-    assert sph.builtin_scenes() == ["dam_break", "still_water", "drop", "original", "dam_break_obstacle"]
+    assert sph.builtin_scenes() == ["dam_break", "still_water", "drop", "original", "dam_break_obstacle", "wave_tank", "stirrer", "torus_drop"]
     dam = sph.Scene.builtin("dam_break")
     # Martin & Moyce's column: 20 × 40 × 6 lattice sites at the default spacing.
     assert dam.particle_count == 20 * 40 * 6
