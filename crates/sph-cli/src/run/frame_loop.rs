@@ -42,6 +42,13 @@ pub struct Recorded {
     pub timed_steps: Option<u64>,
 }
 
+/// A frame's meshes beside its particles, each with its file: the fluid's surface (with
+/// `--mesh`) and the moving obstacles' surfaces with their file's comment.
+struct FrameMeshes {
+    mesh: Option<(PathBuf, Mesh)>,
+    boundary: Option<(PathBuf, (Mesh, String))>,
+}
+
 /// What the frames are made of: the run's settings, fixed before the first frame.
 pub struct Setting<'a> {
     pub args: &'a RunArgs,
@@ -278,7 +285,7 @@ impl<'a> FrameLoop<'a> {
         self.rec.frame_log.push(FrameRecord::new(
             k, time, steps, solve, &snap, &d, params, &forces,
         ));
-        self.hand_over(k, time, snap, (mesh, boundary), writer)?;
+        self.hand_over(k, time, snap, FrameMeshes { mesh, boundary }, writer)?;
         self.rec.io += t.elapsed();
         self.bar
             .set_message(format!("frame {k}/{}", self.set.args.frames));
@@ -309,7 +316,7 @@ impl<'a> FrameLoop<'a> {
         k: u32,
         time: f64,
         snap: ParticleSnapshot,
-        (mesh, boundary): (Option<(PathBuf, Mesh)>, Option<(PathBuf, (Mesh, String))>),
+        FrameMeshes { mesh, boundary }: FrameMeshes,
         writer: &mut WriterThread,
     ) -> Result<()> {
         let p = self.solver.params();
