@@ -57,10 +57,11 @@ enum Command {
     /// status 130. The temporaries a killed `sph` left in the output folder are removed.
     Mesh(mesh::MeshArgs),
     /// Draw a run's validations as PNG charts from its summary.json and last frame: the
-    /// surge front against Martin & Moyce, the pressure against ρ0·g·depth, the energies.
+    /// surge front against Martin & Moyce, the pressure against ρ0·g·depth, the energies,
+    /// the force on each mesh obstacle.
     ///
-    /// Writes plot_front.png, plot_pressure.png and plot_energy.png into the run folder (or
-    /// --out). Text is drawn with a font shipped in the binary: no system font is needed.
+    /// Writes plot_front.png, plot_pressure.png, plot_energy.png and, with mesh obstacles,
+    /// plot_force.png into the run folder (or --out). Text is drawn with a font shipped in the binary: no system font is needed.
     Plot(plot::PlotArgs),
 }
 

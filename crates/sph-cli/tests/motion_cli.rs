@@ -1,6 +1,7 @@
 //! Moving obstacles through `sph run`: one `boundary_NNNN.obj` per frame with the body where
-//! its motion puts it at the frame's time, the motion in summary.json, and a motion that
-//! leaves the box refused before the output folder is touched.
+//! its motion puts it at the frame's time, the motion in summary.json, the force history
+//! drawn by `sph plot`, and a motion that leaves the box refused before the output folder is
+//! touched.
 
 use std::fs;
 
@@ -55,6 +56,15 @@ fn a_moving_paddle_is_written_per_frame_where_its_sine_puts_it() {
     // By frame 1 (t = 0.125 s) the paddle has pushed into the water: the water pushes back.
     let fx = log[1]["obstacle_forces"][0]["total_n"][0].as_f64().unwrap();
     assert!(fx < 0.0, "{fx}");
+    // sph plot draws the force history beside the other charts.
+    ok(&sph(&["plot", out.to_str().unwrap()]));
+    let png = fs::read(out.join("plot_force.png")).unwrap();
+    assert!(
+        png.starts_with(b"\x89PNG") && png.len() > 5000,
+        "{}",
+        png.len()
+    );
+    assert_ne!(png, fs::read(out.join("plot_energy.png")).unwrap());
     fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -1,7 +1,8 @@
 //! `sph plot DIR`: the validations of a run as PNG charts, from its summary.json and its last
 //! particle frame: the surge front against Martin & Moyce's (1952) experiment
 //! (`plot_front.png`), the pressure against ρ0·g·depth (`plot_pressure.png`, for a resting
-//! pool), and the energies over time (`plot_energy.png`).
+//! pool), the energies over time (`plot_energy.png`) and, for a scene with mesh obstacles, the
+//! force of the fluid on each over time (`plot_force.png`).
 //!
 //! [`sources`] reads the run into series, [`chart`] draws and writes them.
 
@@ -19,7 +20,12 @@ use std::path::{Path, PathBuf};
 
 /// The files `sph plot` writes, in its run folder by default (a later `sph run` into the
 /// folder removes them with the run's other files).
-pub const PLOT_NAMES: [&str; 3] = ["plot_front.png", "plot_pressure.png", "plot_energy.png"];
+pub const PLOT_NAMES: [&str; 4] = [
+    "plot_front.png",
+    "plot_pressure.png",
+    "plot_energy.png",
+    "plot_force.png",
+];
 
 #[derive(Args, Debug)]
 pub struct PlotArgs {
@@ -147,6 +153,39 @@ fn energy_chart(run: &RunSummary) -> Chart<'static> {
     }
 }
 
+/// The force of the fluid on each obstacle (pressure and friction), x, y and z, over time;
+/// `None` without obstacles.
+fn force_chart(run: &RunSummary) -> Option<Chart<'static>> {
+    let forces = run.forces();
+    if forces.is_empty() {
+        return None;
+    }
+    let colors = [BLUE, GREEN, ORANGE];
+    let series = forces
+        .into_iter()
+        .enumerate()
+        .flat_map(|(k, axes)| {
+            axes.into_iter()
+                .zip(["x", "y", "z"])
+                .zip(colors)
+                .map(move |((points, axis), color)| Series {
+                    label: format!("obstacle {k}: F_{axis}"),
+                    points,
+                    mark: Mark::Line,
+                    // Later obstacles in grey: the first is the one a scene is about.
+                    color: if k == 0 { color } else { GREY },
+                })
+        })
+        .collect();
+    Some(Chart {
+        title: "Force of the fluid on the obstacles",
+        x_label: "t [s]",
+        y_label: "force [N]",
+        series,
+        legend: SeriesLabelPosition::UpperLeft,
+    })
+}
+
 fn write(chart: &Chart, out: &Path, name: &str, size: (u32, u32)) -> Result<()> {
     let path = out.join(name);
     chart.write_png(&path, size)?;
@@ -182,7 +221,11 @@ pub fn plot(args: PlotArgs) -> Result<()> {
             run.particle_format
         ),
     }
-    write(&energy_chart(&run), &out, PLOT_NAMES[2], args.size)
+    write(&energy_chart(&run), &out, PLOT_NAMES[2], args.size)?;
+    if let Some(chart) = force_chart(&run) {
+        write(&chart, &out, PLOT_NAMES[3], args.size)?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

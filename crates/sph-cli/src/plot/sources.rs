@@ -18,6 +18,8 @@ pub struct FrameLog {
     pub front: f64,
     /// `height` \[m\].
     pub height: f64,
+    /// The `total_n` of each obstacle's `obstacle_forces`, x y z \[N\] (empty without).
+    pub forces: Vec<[f64; 3]>,
 }
 
 /// One frame's pressures against depth.
@@ -53,6 +55,26 @@ fn num(v: &Value, key: &str, path: &Path) -> Result<f64> {
             path.display()
         )
     })
+}
+
+/// The `total_n` of each entry of a frame record's `obstacle_forces` (none: empty).
+fn forces(r: &Value, path: &Path) -> Result<Vec<[f64; 3]>> {
+    let Some(list) = r.get("obstacle_forces").and_then(Value::as_array) else {
+        return Ok(Vec::new());
+    };
+    list.iter()
+        .map(|f| {
+            let v = &f["total_n"];
+            let c = |k: usize| v[k].as_f64();
+            match (c(0), c(1), c(2)) {
+                (Some(x), Some(y), Some(z)) => Ok([x, y, z]),
+                _ => bail!(
+                    "{}: an `obstacle_forces` entry without `total_n` [x, y, z]",
+                    path.display()
+                ),
+            }
+        })
+        .collect()
 }
 
 impl RunSummary {
@@ -91,6 +113,7 @@ impl RunSummary {
                     total: num(r, "total_energy", &path)?,
                     front: num(r, "front_x", &path)?,
                     height: num(r, "height", &path)?,
+                    forces: forces(r, &path)?,
                 })
             })
             .collect::<Result<Vec<_>>>()?;
@@ -122,6 +145,27 @@ impl RunSummary {
         self.frames
             .iter()
             .map(|f| (f.time * scale, f.front / a))
+            .collect()
+    }
+
+    /// Per obstacle, per axis: (t, the fluid's force on it) \[s, N\]; empty without
+    /// obstacles.
+    pub fn forces(&self) -> Vec<[Vec<(f64, f64)>; 3]> {
+        let bodies = self
+            .frames
+            .iter()
+            .map(|f| f.forces.len())
+            .max()
+            .unwrap_or(0);
+        (0..bodies)
+            .map(|k| {
+                [0, 1, 2].map(|axis| {
+                    self.frames
+                        .iter()
+                        .filter_map(|f| f.forces.get(k).map(|v| (f.time, v[axis])))
+                        .collect()
+                })
+            })
             .collect()
     }
 
