@@ -131,7 +131,29 @@ impl Obstacle {
         self
     }
 
-    /// This obstacle moving by `motion` from its placement at t = 0.
+    /// This obstacle moving by `motion` from its placement at t = 0. From code:
+    ///
+    /// ```
+    /// use sph_core::geometry::{Motion, Transform, TriMesh};
+    /// use sph_core::glam::Vec3;
+    /// use sph_core::reference::CpuSolver;
+    /// use sph_core::scene::{FluidSide, Obstacle, Scene};
+    ///
+    /// let mut scene = Scene::builtin("still_water").unwrap().with_particles(2000);
+    /// // A paddle 4 cm thick standing in the pool, pushed to and fro along x.
+    /// let paddle = TriMesh::cuboid(Vec3::ZERO, Vec3::new(0.04, 0.15, 0.1));
+    /// let placed = Transform { translate: Vec3::new(0.03, 0.0, 0.0), ..Transform::default() };
+    /// let sine = Motion::Sine { axis: Vec3::X, amplitude: 0.01, period: 0.5 };
+    /// scene.obstacles.push(
+    ///     Obstacle::from_mesh("paddle", paddle, FluidSide::Outside)
+    ///         .placed(placed)
+    ///         .with_motion(sine),
+    /// );
+    /// let mut solver = CpuSolver::new(&scene).unwrap();
+    /// solver.run(50);
+    /// let b = solver.boundary().unwrap();
+    /// assert!(b.is_moving() && b.time == solver.time());
+    /// ```
     pub fn with_motion(mut self, motion: Motion) -> Self {
         self.motion = Some(motion);
         self
