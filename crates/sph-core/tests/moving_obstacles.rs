@@ -1,6 +1,7 @@
 //! Moving obstacles on the CPU reference: the boundary particles are where the analytic motion
 //! puts them (positions and velocities, at several times), a plate sliding in its own plane
-//! drags the fluid next to it as a viscous wall does, and the force history stays finite.
+//! drags the fluid next to it as a viscous wall does, the stirrer's turning blade spins the
+//! water its way, and the force history stays finite.
 
 use sph_core::geometry::{Motion, Transform, TriMesh};
 use sph_core::glam::{DVec3, Vec3};
@@ -218,4 +219,56 @@ fn a_sliding_plate_drags_the_fluid_next_to_it() {
     let carried = near_v - far_v;
     assert!(far_v < 0.0, "{far_v}");
     assert!(carried > 0.3 * u as f64 && carried < u as f64, "{carried}");
+}
+
+/// The fluid's angular momentum about the stirrer's axis (vertical, through x = z = 0.2 m)
+/// \[kg·m²/s\].
+fn spin(s: &CpuSolver) -> f64 {
+    let snap = s.snapshot();
+    let m = s.derived().mass as f64;
+    snap.pos
+        .iter()
+        .zip(&snap.vel)
+        .map(|(x, v)| {
+            let (rx, rz) = (x.x as f64 - 0.2, x.z as f64 - 0.2);
+            // (r × v)_y = r_z v_x − r_x v_z.
+            m * (rz * v.x as f64 - rx * v.z as f64)
+        })
+        .sum()
+}
+
+#[test]
+fn the_turning_blade_spins_the_water_its_way() {
+    let turning = Scene::builtin("stirrer").unwrap().with_particles(3000);
+    let mut standing = turning.clone();
+    standing.obstacles[0].motion = None;
+    let (mut a, mut b) = (
+        CpuSolver::new(&turning).unwrap(),
+        CpuSolver::new(&standing).unwrap(),
+    );
+    let steps = (0.3 / a.derived().dt as f64) as u64;
+    let mut spins = Vec::new();
+    for _ in 0..3 {
+        a.run(steps / 3);
+        b.run(steps / 3);
+        spins.push((spin(&a), spin(&b)));
+    }
+    // Scales: the water of the blade's disc (radius R = 0.12 m, 0.09 m deep below the
+    // surface's reach) turning with the blade holds ½ M R² ω; all the tank's water turning
+    // as a solid with it, ρ d L⁴/6 ω (L = 0.4 m, d = 0.12 m).
+    let omega = 120f64.to_radians();
+    let disc = 1000.0 * std::f64::consts::PI * 0.12f64.powi(2) * 0.09;
+    let disc_spin = 0.5 * disc * 0.12f64.powi(2) * omega;
+    let solid_spin = 1000.0 * 0.12 * 0.4f64.powi(4) / 6.0 * omega;
+    println!("spin (turning, standing) at 0.1, 0.2, 0.3 s: {spins:?} kg·m²/s; the disc turning with the blade {disc_spin:.4}, the tank's water as a solid {solid_spin:.4}");
+    // +y by the right-hand rule, growing; far more than the standing blade's noise. Measured
+    // (2751 particles): 0.042, 0.062, 0.070 (1.1× the disc's) against the standing blade's
+    // 0.006, −0.002, 0.001.
+    assert!(spins.windows(2).all(|w| w[1].0 > w[0].0), "{spins:?}");
+    let (last, noise) = spins[2];
+    assert!(
+        last > 0.3 * disc_spin && last < 3.0 * disc_spin && last < solid_spin,
+        "{last} against {disc_spin} and {solid_spin}"
+    );
+    assert!(noise.abs() < 0.1 * last, "{noise} against {last}");
 }
