@@ -158,11 +158,8 @@ impl Boundary {
             body.extend(std::iter::repeat_n(k as u32, samples.len()));
             pos.extend(samples.into_iter().map(Vec3A::from));
         }
-        let mut hashes = Vec::new();
-        hash(grid, &pos, &mut hashes);
-        let mut index = CellIndex::default();
-        let mut counts = Vec::new();
-        sort(&hashes, grid.num_cells(), &mut index, &mut counts);
+        let (mut hashes, mut counts, mut index) = (Vec::new(), Vec::new(), CellIndex::default());
+        sort_by_cell(grid, &pos, &mut hashes, &mut counts, &mut index);
         let mut sorted = Vec::new();
         reorder(&index.order, &pos, &mut sorted);
         let mut sorted_body = Vec::new();
@@ -215,12 +212,12 @@ impl Boundary {
             return;
         }
         self.place_moving(t);
-        hash(grid, &self.pos, &mut self.hashes);
-        sort(
-            &self.hashes,
-            grid.num_cells(),
-            &mut self.index,
+        sort_by_cell(
+            grid,
+            &self.pos,
+            &mut self.hashes,
             &mut self.counts,
+            &mut self.index,
         );
         let order = &self.index.order;
         let mut v3 = Vec::with_capacity(self.pos.len());
@@ -324,6 +321,19 @@ impl Boundary {
         }
         out
     }
+}
+
+/// The cell order of boundary particles at `pos` over the fluid's grid (`hashes`, `counts`:
+/// scratch), into `index`: the one place the boundary meets the grid's sort.
+fn sort_by_cell(
+    grid: &Grid,
+    pos: &[Vec3A],
+    hashes: &mut Vec<u32>,
+    counts: &mut Vec<u32>,
+    index: &mut CellIndex,
+) {
+    hash(grid, pos, hashes);
+    sort(hashes, grid.num_cells(), index, counts);
 }
 
 /// How far behind the surface the boundary particles sit, in spacings.
