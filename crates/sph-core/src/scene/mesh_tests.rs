@@ -1,8 +1,9 @@
 //! Scenes with meshes: files relative to the scene, errors with the file and line, the
 //! lattice kept out of obstacles and inside containers, fluid meshes filled.
 
+use super::meshes::builtin_mesh_bytes;
 use super::*;
-use crate::geometry::{MeshQuery, TriMesh};
+use crate::geometry::{MeshQuery, Motion, TriMesh};
 use glam::Vec3;
 
 fn obj_text(m: &TriMesh) -> String {
@@ -178,4 +179,149 @@ fn a_copy_of_a_builtin_scene_finds_its_embedded_mesh() {
     let (lo, hi) = g.obstacles[0].0.query.bounds();
     assert!((hi - lo - Vec3::new(0.2, 0.1, 0.3)).length() < 1e-6);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_motion_table_is_read_checked_and_written_back() {
+    let dir = scratch("motion");
+    let plate = TriMesh::cuboid(Vec3::ZERO, Vec3::new(0.03, 0.18, 0.25));
+    std::fs::write(dir.join("meshes/plate.obj"), obj_text(&plate)).unwrap();
+    let with = |motion: &str| {
+        format!(
+            "{POOL}\n[[obstacle]]\nmesh = \"meshes/plate.obj\"\ntranslate = [0.05, 0.0, 0.0]\n[obstacle.motion]\n{motion}"
+        )
+    };
+    let path = dir.join("paddle.toml");
+    let text = with("kind = \"sine\"\naxis = [2.0, 0.0, 0.0]\namplitude = 0.03\nperiod = 0.8\n");
+    std::fs::write(&path, &text).unwrap();
+    let s = Scene::from_file(&path).unwrap();
+    let sine = Motion::Sine {
+        axis: Vec3::new(2.0, 0.0, 0.0),
+        amplitude: 0.03,
+        period: 0.8,
+    };
+    assert_eq!(s.obstacles[0].motion, Some(sine));
+    let g = s.geometry().unwrap();
+    assert_eq!(g.obstacles[0].0.motion, Some(sine));
+    assert!(g.any_moving());
+    // Written back, read again: the same scene (motion included).
+    let back = Scene::from_toml(&s.to_toml(), &path).unwrap();
+    assert_eq!(back, s);
+    assert!(s.to_toml().contains("kind = \"sine\""), "{}", s.to_toml());
+    // Inside the box for a long run: the plate swings over x = 0.02 .. 0.11 of 0.3.
+    s.check_motions(&g, 100.0).unwrap();
+    // Bad values: named with the table's file, line and what is wrong.
+    for (motion, word) in [
+        (
+            "kind = \"sine\"\naxis = [1.0, 0.0, 0.0]\namplitude = 0.03\nperiod = -1.0\n",
+            "period = -1 s",
+        ),
+        (
+            "kind = \"sine\"\naxis = [0.0, 0.0, 0.0]\namplitude = 0.03\nperiod = 1.0\n",
+            "must not be zero",
+        ),
+        (
+            "kind = \"rotation\"\naxis = [0.0, 1.0, 0.0]\ncenter = [0.1, 0.0, 0.1]\nrate = nan\n",
+            "rate = NaN",
+        ),
+    ] {
+        let s = Scene::from_toml(&with(motion), &path).unwrap();
+        let e = s.particles().unwrap_err().to_string();
+        assert!(
+            e.contains("obstacle 0 (`meshes/plate.obj`): motion") && e.contains(word),
+            "{e}"
+        );
+    }
+    // Parse errors: an unknown kind, a stray key, a missing one.
+    for (motion, word) in [
+        ("kind = \"wobble\"\n", "wobble"),
+        (
+            "kind = \"velocity\"\nvelocity = [0.1, 0.0, 0.0]\nperiod = 1.0\n",
+            "period",
+        ),
+        (
+            "kind = \"rotation\"\naxis = [0.0, 1.0, 0.0]\nrate = 10.0\n",
+            "center",
+        ),
+    ] {
+        let e = Scene::from_toml(&with(motion), &path)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(word), "{e}");
+    }
+    // A constant velocity carries the plate through the far wall within 10 s, not 1 s.
+    let s = Scene::from_toml(
+        &with("kind = \"velocity\"\nvelocity = [0.1, 0.0, 0.0]\n"),
+        &path,
+    )
+    .unwrap();
+    let g = s.geometry().unwrap();
+    s.check_motions(&g, 1.0).unwrap();
+    let e = s.check_motions(&g, 10.0).unwrap_err().to_string();
+    assert!(
+        e.contains(
+            "obstacle 0 (`meshes/plate.obj`): its motion (velocity) carries it out of the box"
+        ),
+        "{e}"
+    );
+    // A turn about a vertical axis through the plate's far edge sweeps it past x = 0 within
+    // half a turn, not within a tenth of one.
+    let s = Scene::from_toml(
+        &with(
+            "kind = \"rotation\"\naxis = [0.0, 1.0, 0.0]\ncenter = [0.08, 0.0, 0.0]\nrate = 90.0\n",
+        ),
+        &path,
+    )
+    .unwrap();
+    let g = s.geometry().unwrap();
+    s.check_motions(&g, 0.1).unwrap();
+    assert!(s.check_motions(&g, 2.0).is_err());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The meshes of the built-in scenes that code makes (`scenes/meshes/`), and how: a file is
+/// checked against its maker here, and `SPH_WRITE_SCENE_MESHES=1 cargo test -p sph-core
+/// shipped_meshes` writes them again.
+fn generated_meshes() -> [(&'static str, &'static str, TriMesh); 3] {
+    [
+        (
+            "unit_cube.obj",
+            "a unit cube, lower corner at the origin (TriMesh::cuboid); scenes scale it into paddles",
+            TriMesh::cuboid(Vec3::ZERO, Vec3::ONE),
+        ),
+        (
+            "cylinder.obj",
+            "a closed cylinder about the y axis, radius 1, height 1, base centre at the origin, 64 sides (TriMesh::cylinder)",
+            TriMesh::cylinder(Vec3::ZERO, 1.0, 1.0, 64),
+        ),
+        (
+            "torus.obj",
+            "a torus about the y axis through the origin, radii 1 and 0.375, 64 × 24 segments (TriMesh::torus)",
+            TriMesh::torus(Vec3::ZERO, 1.0, 0.375, 64, 24),
+        ),
+    ]
+}
+
+#[test]
+fn shipped_meshes_are_the_ones_the_code_makes() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/meshes");
+    if std::env::var_os("SPH_WRITE_SCENE_MESHES").is_some() {
+        for (name, what, mesh) in generated_meshes() {
+            let comment = format!(
+                "{what}; made by sph-core's test shipped_meshes_are_the_ones_the_code_makes, free to use"
+            );
+            crate::io::write_obj_file(&dir.join(name), &mesh.to_mesh(), &[&comment]).unwrap();
+        }
+    }
+    for (name, _, mesh) in generated_meshes() {
+        let bytes = std::fs::read(dir.join(name)).unwrap();
+        assert!(
+            builtin_mesh_bytes(&format!("meshes/{name}")) == Some(&bytes[..]),
+            "{name}: the embedded copy differs from the file (rebuild)"
+        );
+        let read =
+            crate::geometry::load_mesh_bytes(crate::geometry::MeshFormat::Obj, &bytes).unwrap();
+        assert_eq!(read, crate::geometry::load::weld(&mesh), "{name}");
+        crate::geometry::check_mesh(&read).unwrap();
+    }
 }
