@@ -1,8 +1,9 @@
 // Stage 2 of the surface mesher (Rust: sph-wgpu src/surface/bricks.rs; CPU twin: sph-core
 // surface::bricks::ActiveBricks).
 // Active bricks. `mark`: each particle flags the bricks holding a cell with a corner within
-// R of it (cells [lo - 1, hi] for the points [lo, hi] it reaches), so every point with a
-// non-zero field, every crossed edge and every crossed cell lies in a flagged brick.
+// its reach `surf.reach` (R, or the anisotropic kernel's R (sigma_max + lambda)): cells
+// [lo - 1, hi] for the points [lo, hi] it reaches, so every point with a non-zero field,
+// every crossed edge and every crossed cell lies in a flagged brick.
 // The flags are then scanned (scan.wgsl), and `compact` lists the flagged bricks in index
 // order and gives each its slot.
 #import common
@@ -28,7 +29,7 @@ fn mark(
     var lo = vec3<u32>(0u);
     var hi = vec3<u32>(0u);
     for (var a = 0u; a < 3u; a++) {
-        let r = points_within(p[a], surf.radius, surf.origin[a], surf.dims[a]);
+        let r = points_within(p[a], surf.reach, surf.origin[a], surf.dims[a]);
         if r.x > r.y {
             return;
         }

@@ -59,9 +59,12 @@ struct SurfaceParams {
     // in windows of its own.
     vertex_offset: u32,
     triangle_offset: u32,
+    // The farthest a particle's metaball reaches from the particle [m]: R, or
+    // R (sigma_max + lambda) for the anisotropic kernel (sph-core `SurfaceParams::reach`);
+    // `mark` flags the bricks within it.
+    reach: f32,
     _pad0: u32,
     _pad1: u32,
-    _pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> surf: SurfaceParams;

@@ -10,8 +10,9 @@ use glam::Vec3;
 use sph_core::surface::bounds::bounds_words;
 use sph_core::surface::cells::{classify, FieldView, POINT_EDGES};
 use sph_core::surface::{
-    brick_field, fixed_point_scale, marching_cubes, surface_grid, ActiveBricks, Mesh, ScalarField,
-    SurfaceParams,
+    add_brick_ellipsoids, brick_ellipsoid_field, brick_field, brick_keep, ellipsoids,
+    fixed_point_scale, marching_cubes, reconstruct, surface_grid, ActiveBricks, Ellipsoid, Mesh,
+    NeighbourCells, ScalarField, SurfaceKernel, SurfaceParams,
 };
 use sph_wgpu::pipelines::WORKGROUP;
 use sph_wgpu::surface::{GpuSurface, StageBuffers, SurfacePipelines};
@@ -231,4 +232,143 @@ fn emission_matches_marching_cubes_of_the_gpu_field() {
     gpu_tris.sort_unstable();
     cpu_tris.sort_unstable();
     assert!(gpu_tris == cpu_tris, "other triangles");
+}
+
+/// The lopsided fluid with what the anisotropic kernel is for: a sheet one particle thick
+/// (tilted), a filament and a lone particle.
+fn fluid_with_spray(rng: &mut Rng, dx: f32) -> Vec<Vec3> {
+    let mut pos = lopsided_fluid(rng, dx);
+    let offset = Vec3::new(-1.2345, 0.4321, 2.2222);
+    let jitter = Vec3::splat(0.1 * dx);
+    for j in 0..7 {
+        for i in 0..9 {
+            let p = Vec3::new(
+                2.0 + i as f32,
+                18.0 + 0.2 * i as f32,
+                3.0 + j as f32 + 0.5 * i as f32,
+            );
+            pos.push(offset + p * dx + rng.vec3(-jitter, jitter));
+        }
+    }
+    for i in 0..8 {
+        let p = Vec3::new(24.0 + 0.9 * i as f32, 6.0 + 0.4 * i as f32, 2.0);
+        pos.push(offset + p * dx + rng.vec3(-jitter, jitter));
+    }
+    pos.push(offset + Vec3::new(8.0, -7.0, 12.0) * dx);
+    pos
+}
+
+/// Ellipsoids (f32 bits) that differ.
+fn differing(gpu: &[Ellipsoid], cpu: &[Ellipsoid]) -> Vec<usize> {
+    assert_eq!(gpu.len(), cpu.len());
+    let words = |e: &Ellipsoid| bytemuck::cast::<Ellipsoid, [u32; 16]>(*e);
+    (0..gpu.len())
+        .filter(|&i| words(&gpu[i]) != words(&cpu[i]))
+        .collect()
+}
+
+/// The anisotropic kernel stage by stage: neighbour cells, ellipsoids, the field of the
+/// ellipsoids, the keep balls and the field with them, each its twin's bit for bit; the
+/// cells' twin fed the GPU's field; the mesh closed and within stated bounds of the CPU
+/// reference's (f32 field, not fixed point).
+#[test]
+fn anisotropic_stages_match_their_cpu_twins() {
+    let ctx = gpu();
+    let dx = 0.01;
+    let pos = fluid_with_spray(&mut Rng(33), dx);
+    let params = SurfaceParams {
+        kernel: SurfaceKernel::Anisotropic,
+        ..SurfaceParams::default()
+    };
+    let (mesh, gpu) = mesh_and_stages(&ctx, &pos, dx, &params);
+    let radius = params.radius * dx;
+    let a = &params.anisotropy;
+
+    let cells = NeighbourCells::new(&pos, radius);
+    assert_eq!(gpu.cell_start, cells.start, "neighbour cell starts");
+    assert_eq!(gpu.cell_order, cells.order, "neighbour cell order");
+
+    let cpu_e = ellipsoids(&pos, dx, radius, a);
+    let bad = differing(&gpu.ellipsoids, &cpu_e);
+    if let Some(&i) = bad.first() {
+        panic!(
+            "{} of {} ellipsoids differ; particle {i}: GPU {:?}, CPU {:?}",
+            bad.len(),
+            pos.len(),
+            gpu.ellipsoids[i],
+            cpu_e[i]
+        );
+    }
+    // Not trivially spheres: stretched, flattened and isolated ones among them.
+    let isolated = 1.0 / a.isolated.powi(3);
+    let lone = cpu_e.iter().filter(|e| e.amplitude == isolated).count();
+    let stretched = cpu_e
+        .iter()
+        .filter(|e| e.amplitude > 1.3 && e.amplitude < isolated)
+        .count();
+    println!(
+        "{} particles: {lone} isolated, {stretched} flattened",
+        pos.len()
+    );
+    assert!(
+        lone >= 1 && stretched > 50,
+        "{lone} isolated, {stretched} flattened"
+    );
+
+    let grid = surface_grid(&pos, dx, &params).unwrap().unwrap();
+    let bricks = ActiveBricks::of(&pos, &grid, params.reach() * dx);
+    assert_eq!(gpu.active, bricks.active, "active list");
+    assert_eq!(gpu.brick_map, bricks.brick_map, "brick map");
+
+    let to_fixed = params.to_fixed();
+    let from_fixed = 1.0 / to_fixed;
+    let mut field = brick_ellipsoid_field(&cpu_e, &grid, &bricks, to_fixed);
+    let keep = brick_keep(
+        &field,
+        &grid,
+        &bricks,
+        from_fixed,
+        &cpu_e,
+        a.keep * params.raw_iso(),
+        a.isolated * radius,
+    );
+    let bad = differing(&gpu.keep, &keep);
+    assert!(
+        bad.is_empty(),
+        "{} keep balls differ: {:?}",
+        bad.len(),
+        &bad[..bad.len().min(8)]
+    );
+    let kept = keep.iter().filter(|e| e.amplitude > 0.0).count();
+    println!("{kept} particles kept by a ball");
+    assert!(kept >= 1 && kept < pos.len() / 4, "{kept} kept");
+    add_brick_ellipsoids(&mut field, &keep, &grid, &bricks, to_fixed);
+    assert!(!field.overflow);
+    let differ = gpu
+        .field
+        .iter()
+        .zip(&field.values)
+        .filter(|(g, c)| g != c)
+        .count();
+    assert_eq!(differ, 0, "{differ} field values differ");
+
+    let view = FieldView {
+        grid: &grid,
+        bricks: &bricks,
+        values: &gpu.field,
+        from_fixed,
+        iso: params.raw_iso(),
+    };
+    let classified = classify(&view, WORKGROUP);
+    assert_eq!(gpu.point_info, classified.point_info, "point info");
+    assert_eq!(gpu.group_triangles, classified.group_triangles);
+
+    assert!(mesh.is_closed_manifold(), "GPU mesh not closed");
+    let cpu = reconstruct(&pos, dx, &params).unwrap();
+    assert!(cpu.is_closed_manifold());
+    let (gt, ct) = (mesh.triangle_count() as f64, cpu.triangle_count() as f64);
+    let (gv, cv) = (mesh.volume(), cpu.volume());
+    println!("triangles GPU {gt} CPU {ct}, volume GPU {gv:.6e} CPU {cv:.6e}");
+    assert!((gt / ct - 1.0).abs() < 0.005, "triangles {gt} vs {ct}");
+    assert!((gv / cv - 1.0).abs() < 0.005, "volume {gv} vs {cv}");
 }

@@ -32,7 +32,8 @@
 //! stretch about 1.1, and the sheet's field passes the iso value that the isotropic field
 //! of a sheet never reaches. A lone particle: f(s)/k_n³ over a ball of radius k_n R.
 
-use super::field::ScalarField;
+use super::bricks::ActiveBricks;
+use super::field::{BrickField, SampleGrid, ScalarField};
 use glam::{Mat3, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -113,7 +114,8 @@ impl Default for AnisotropyParams {
 /// `reach` from its centre along each axis (the half-sides of the ellipsoid's bounding box).
 ///
 /// Plain old data of 16 f32, the centre first, so that a GPU stage can read it as a
-/// particle buffer of stride 16 words (the GPU mesher does not have this kernel yet).
+/// particle buffer of stride 16 words (the GPU mesher's `Ellipsoid` in
+/// `shaders/shared/surface_aniso.wgsl`, checked by a layout test).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Ellipsoid {
@@ -125,8 +127,9 @@ pub struct Ellipsoid {
     pub matrix: [f32; 6],
     /// Half-sides of the bounding box of {s < 1} \[m\].
     pub reach: [f32; 3],
-    /// Padding to 16 words.
-    pub pad: [f32; 3],
+    /// The particle's own position \[m\] (the centre before smoothing), where the keep
+    /// step reads the field and puts its ball ([`keep_particles`]).
+    pub particle: [f32; 3],
 }
 
 impl Ellipsoid {
@@ -138,7 +141,7 @@ impl Ellipsoid {
             amplitude: 1.0,
             matrix: [inv2, inv2, inv2, 0.0, 0.0, 0.0],
             reach: [radius; 3],
-            pad: [0.0; 3],
+            particle: centre.to_array(),
         }
     }
 
@@ -251,7 +254,7 @@ pub fn stretches(values: [f32; 3], neighbours: u32, p: &AnisotropyParams) -> [f3
 }
 
 /// The ellipsoid of axes `q` (columns, unit) and stretches `sigma` (units of `radius` \[m\])
-/// at `centre`.
+/// at `centre` (also its `particle`).
 pub fn ellipsoid(centre: Vec3, q: Mat3, sigma: [f32; 3], radius: f32) -> Ellipsoid {
     // N = Q diag(1/(σR)²) Qᵀ, and its inverse's diagonal gives the bounding box:
     // reach_a = R √(Σ_k σ_k² Q_ak²).
@@ -279,7 +282,7 @@ pub fn ellipsoid(centre: Vec3, q: Mat3, sigma: [f32; 3], radius: f32) -> Ellipso
             entry(1, 2),
         ],
         reach: [reach(0), reach(1), reach(2)],
-        pad: [0.0; 3],
+        particle: centre.to_array(),
     }
 }
 
@@ -309,28 +312,63 @@ pub fn keep_particles(
         .collect()
 }
 
-/// The particles sorted into cubic cells of edge at least `radius` over their bounding box
-/// (a counting sort), for the neighbour sums.
-struct Cells {
-    origin: Vec3,
-    inv: f32,
-    dims: [u32; 3],
-    /// Particle indices, cell by cell (x fastest), input order within a cell.
-    order: Vec<u32>,
-    /// First entry of each cell in `order`, and one past the last.
-    start: Vec<u32>,
+/// The GPU keep pass's twin (`shaders/surface_keep.wgsl`): [`keep_particles`] over the
+/// fixed-point field of the active bricks ([`BrickField::sample`]), one entry per ellipsoid
+/// in input order, at its `particle`: the ball of radius `keep_radius` \[m\] (k_n R) whose
+/// amplitude lifts the point to `floor`, or all zeros (amplitude 0: no ball) where the point
+/// reads `floor` already, lies off the grid, or its cell's lowest point lies in no active
+/// brick (the grid's padding and the bricks' reach rule both out).
+pub fn brick_keep(
+    field: &BrickField,
+    grid: &SampleGrid,
+    bricks: &ActiveBricks,
+    from_fixed: f32,
+    ellipsoids: &[Ellipsoid],
+    floor: f32,
+    keep_radius: f32,
+) -> Vec<Ellipsoid> {
+    ellipsoids
+        .iter()
+        .map(|e| {
+            let p = Vec3::from_array(e.particle);
+            let (u, d) = ((p - grid.origin) / grid.cell, grid.dims);
+            if d.min_element() < 2 || u.min_element() < 0.0 || u.cmpgt((d - 1).as_vec3()).any() {
+                return Ellipsoid::default();
+            }
+            if bricks.index_of(u.floor().as_uvec3().min(d - 2)).is_none() {
+                return Ellipsoid::default();
+            }
+            let phi = field.sample(grid, bricks, from_fixed, p);
+            if phi < floor {
+                Ellipsoid {
+                    amplitude: floor - phi,
+                    ..Ellipsoid::sphere(p, keep_radius)
+                }
+            } else {
+                Ellipsoid::default()
+            }
+        })
+        .collect()
 }
 
-impl Cells {
-    fn new(positions: &[Vec3], radius: f32) -> Self {
-        let (lo, hi) = positions
-            .iter()
-            .fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &p| {
-                (lo.min(p), hi.max(p))
-            });
-        // Cells of edge R (at least), so that the 27 around a particle hold its neighbours;
-        // wider where the box is large, so that there are at most 256³ of them whatever the
-        // positions (the work then grows, the memory does not).
+/// The cubic cells of the neighbour sums over the particles' bounding box `lo`..`hi`: edge
+/// at least R, so that the 27 cells around a particle hold its neighbours; wider where the
+/// box is large, so that there are at most 256³ of them whatever the positions (the work then
+/// grows, the memory does not). The GPU's neighbour pass (sph-wgpu `surface::anisotropy`)
+/// gets the same numbers from the same box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NeighbourGrid {
+    /// The lower corner of cell (0, 0, 0): the box's `lo` \[m\].
+    pub origin: Vec3,
+    /// 1 / the cells' edge \[1/m\].
+    pub inv: f32,
+    /// Cells per axis (1 to 256).
+    pub dims: [u32; 3],
+}
+
+impl NeighbourGrid {
+    /// The cells over the box `lo`..`hi` \[m\] for influence radius `radius` \[m\].
+    pub fn around(lo: Vec3, hi: Vec3, radius: f32) -> Self {
         let edge = radius.max((hi - lo).max_element() / 256.0);
         let inv = 1.0 / edge;
         let dims = ((hi - lo) * inv)
@@ -338,18 +376,60 @@ impl Cells {
             .as_uvec3()
             .to_array()
             .map(|d| d.min(255) + 1);
-        let count = dims[0] as usize * dims[1] as usize * dims[2] as usize;
-        let cell_of = |p: Vec3| {
-            let c = ((p - lo) * inv).floor().as_uvec3();
-            let c = [
-                c.x.min(dims[0] - 1),
-                c.y.min(dims[1] - 1),
-                c.z.min(dims[2] - 1),
-            ];
-            (c[0] as usize) + dims[0] as usize * (c[1] as usize + dims[1] as usize * c[2] as usize)
-        };
+        Self {
+            origin: lo,
+            inv,
+            dims,
+        }
+    }
+
+    /// Cells in all.
+    pub fn len(&self) -> usize {
+        self.dims.iter().map(|&d| d as usize).product()
+    }
+
+    /// Never: a grid has at least one cell.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// The index (x fastest) of the cell holding `p` (clamped to the grid).
+    pub fn cell_of(&self, p: Vec3) -> usize {
+        let dims = self.dims;
+        let c = ((p - self.origin) * self.inv).floor().as_uvec3();
+        let c = [
+            c.x.min(dims[0] - 1),
+            c.y.min(dims[1] - 1),
+            c.z.min(dims[2] - 1),
+        ];
+        (c[0] as usize) + dims[0] as usize * (c[1] as usize + dims[1] as usize * c[2] as usize)
+    }
+}
+
+/// The particles sorted into the cells of a [`NeighbourGrid`] (a stable counting sort), for
+/// the neighbour sums; the GPU's neighbour pass leaves the same `order` and `start`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NeighbourCells {
+    /// The cells.
+    pub grid: NeighbourGrid,
+    /// Particle indices, cell by cell (x fastest), ascending within a cell.
+    pub order: Vec<u32>,
+    /// First entry of each cell in `order`, and one past the last (cells + 1 entries).
+    pub start: Vec<u32>,
+}
+
+impl NeighbourCells {
+    /// The cells of radius `radius` \[m\] over `positions` (at least one, all finite).
+    pub fn new(positions: &[Vec3], radius: f32) -> Self {
+        let (lo, hi) = positions
+            .iter()
+            .fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &p| {
+                (lo.min(p), hi.max(p))
+            });
+        let grid = NeighbourGrid::around(lo, hi, radius);
+        let count = grid.len();
         let mut start = vec![0u32; count + 1];
-        let cells: Vec<usize> = positions.iter().map(|&p| cell_of(p)).collect();
+        let cells: Vec<usize> = positions.iter().map(|&p| grid.cell_of(p)).collect();
         for &c in &cells {
             start[c + 1] += 1;
         }
@@ -362,19 +442,15 @@ impl Cells {
             order[fill[c] as usize] = i as u32;
             fill[c] += 1;
         }
-        Self {
-            origin: lo,
-            inv,
-            dims,
-            order,
-            start,
-        }
+        Self { grid, order, start }
     }
 
-    /// Calls `visit` with every particle index in the 27 cells around `p`.
+    /// Calls `visit` with every particle index in the 27 cells around `p`: z, then y
+    /// slowest, each row of three cells as one run of `order` (the GPU's order too).
     fn around(&self, p: Vec3, mut visit: impl FnMut(u32)) {
-        let c = ((p - self.origin) * self.inv).floor().as_ivec3();
-        let d = self.dims.map(|d| d as i32);
+        let g = &self.grid;
+        let c = ((p - g.origin) * g.inv).floor().as_ivec3();
+        let d = g.dims.map(|d| d as i32);
         for z in (c.z - 1).max(0)..=(c.z + 1).min(d[2] - 1) {
             for y in (c.y - 1).max(0)..=(c.y + 1).min(d[1] - 1) {
                 let row = d[0] as usize * (y as usize + d[1] as usize * z as usize);
@@ -387,6 +463,12 @@ impl Cells {
             }
         }
     }
+}
+
+/// λ_b \[m²\]: the covariance of a particle deep in a lattice of spacing `spacing` \[m\]
+/// for influence radius `radius` \[m\] ([`lattice_spread`] in metres).
+pub fn bulk_spread(spacing: f32, radius: f32) -> f32 {
+    (lattice_spread((radius / spacing) as f64) * (spacing as f64).powi(2)) as f32
 }
 
 /// Each particle's ellipsoid for particles at `positions` \[m\] of influence radius `radius`
@@ -402,9 +484,8 @@ pub fn ellipsoids(
     if positions.is_empty() {
         return Vec::new();
     }
-    let cells = Cells::new(positions, radius);
-    let bulk = (lattice_spread((radius / spacing) as f64) * (spacing as f64).powi(2)) as f32;
-    let inv_bulk = 1.0 / bulk;
+    let cells = NeighbourCells::new(positions, radius);
+    let inv_bulk = 1.0 / bulk_spread(spacing, radius);
     let (r2, inv_r) = (radius * radius, 1.0 / radius);
     positions
         .par_iter()
@@ -434,7 +515,10 @@ pub fn ellipsoids(
             let (values, q) = symmetric_eigen(cov * inv_bulk);
             let sigma = stretches(values, neighbours, params);
             let centre = xi + params.smoothing * mean;
-            ellipsoid(centre, q, sigma, radius)
+            Ellipsoid {
+                particle: xi.to_array(),
+                ..ellipsoid(centre, q, sigma, radius)
+            }
         })
         .collect()
 }

@@ -417,6 +417,105 @@ pub fn brick_field(
     field
 }
 
+/// The GPU field stage's twin for stretched metaballs (`splat_ellipsoids` in
+/// `shaders/surface_field.wgsl`): [`add_ellipsoids`]' ranges, chords and expression order,
+/// each point adding `round(a · f(s) · to_fixed)` to a [`BrickField`] of zeros.
+pub fn brick_ellipsoid_field(
+    ellipsoids: &[Ellipsoid],
+    grid: &SampleGrid,
+    bricks: &ActiveBricks,
+    to_fixed: f32,
+) -> BrickField {
+    let mut field = BrickField {
+        values: vec![0; bricks.points()],
+        overflow: false,
+    };
+    add_brick_ellipsoids(&mut field, ellipsoids, grid, bricks, to_fixed);
+    field
+}
+
+/// Adds stretched metaballs to a fixed-point field as [`brick_ellipsoid_field`] does; one
+/// of amplitude 0 (the keep step's particles that need no ball) adds nothing.
+pub fn add_brick_ellipsoids(
+    field: &mut BrickField,
+    ellipsoids: &[Ellipsoid],
+    grid: &SampleGrid,
+    bricks: &ActiveBricks,
+    to_fixed: f32,
+) {
+    let (d, o, c) = (grid.dims, grid.origin, grid.cell);
+    let inv_cell = 1.0 / c;
+    for e in ellipsoids.iter().filter(|e| e.amplitude != 0.0) {
+        let range = |a: usize| points_within(e.centre[a], e.reach[a], o[a], d[a], inv_cell);
+        let (Some((y0, y1)), Some((z0, z1))) = (range(1), range(2)) else {
+            continue;
+        };
+        let p = Vec3::from_array(e.centre);
+        for z in z0..=z1 {
+            let dz = o.z + z as f32 * c - p.z;
+            for y in y0..=y1 {
+                let dy = o.y + y as f32 * c - p.y;
+                let (qa, qb, qc) = e.row(dy, dz);
+                let disc = qb * qb - qa * (qc - 1.0);
+                if disc <= 0.0 {
+                    continue;
+                }
+                let (mid, half) = (p.x - qb / qa, disc.sqrt() / qa);
+                let Some((x0, x1)) = points_within(mid, half, o.x, d.x, inv_cell) else {
+                    continue;
+                };
+                for x in x0..=x1 {
+                    let dx = o.x + x as f32 * c - p.x;
+                    let s = ((qa * dx + 2.0 * qb) * dx + qc).max(0.0).sqrt().min(1.0);
+                    let q =
+                        (e.amplitude * metaball_unclamped(s) * to_fixed).round_ties_even() as u32;
+                    let Some(i) = bricks.index_of(UVec3::new(x, y, z)).filter(|_| q > 0) else {
+                        continue;
+                    };
+                    let (sum, wrapped) = field.values[i].overflowing_add(q);
+                    field.values[i] = sum;
+                    field.overflow |= wrapped;
+                }
+            }
+        }
+    }
+}
+
+impl BrickField {
+    /// The field at grid point `g` in raw units (0 outside the active bricks), as the cell
+    /// and keep passes read it: `value · from_fixed`.
+    pub fn at(&self, bricks: &ActiveBricks, g: UVec3, from_fixed: f32) -> f32 {
+        bricks
+            .index_of(g)
+            .map_or(0.0, |i| self.values[i] as f32 * from_fixed)
+    }
+
+    /// [`ScalarField::sample`] of this field: the trilinear interpolation at `p` \[m\] of
+    /// the 8 points around it, in the same expression order; 0 outside the grid.
+    pub fn sample(
+        &self,
+        grid: &SampleGrid,
+        bricks: &ActiveBricks,
+        from_fixed: f32,
+        p: Vec3,
+    ) -> f32 {
+        let u = (p - grid.origin) / grid.cell;
+        let d = grid.dims;
+        if d.min_element() < 2 || u.min_element() < 0.0 || u.cmpgt((d - 1).as_vec3()).any() {
+            return 0.0;
+        }
+        let i = u.floor().as_uvec3().min(d - 2);
+        let t = u - i.as_vec3();
+        let v = |dx: u32, dy: u32, dz: u32| self.at(bricks, i + UVec3::new(dx, dy, dz), from_fixed);
+        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+        let x00 = lerp(v(0, 0, 0), v(1, 0, 0), t.x);
+        let x10 = lerp(v(0, 1, 0), v(1, 1, 0), t.x);
+        let x01 = lerp(v(0, 0, 1), v(1, 0, 1), t.x);
+        let x11 = lerp(v(0, 1, 1), v(1, 1, 1), t.x);
+        lerp(lerp(x00, x10, t.y), lerp(x01, x11, t.y), t.z)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

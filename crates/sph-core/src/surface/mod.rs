@@ -94,12 +94,16 @@ pub mod tables;
 #[cfg(test)]
 mod tests;
 
-pub use anisotropy::{ellipsoids, keep_particles, AnisotropyParams, Ellipsoid, SurfaceKernel};
+pub use anisotropy::{
+    brick_keep, bulk_spread, ellipsoids, keep_particles, AnisotropyParams, Ellipsoid,
+    NeighbourCells, NeighbourGrid, SurfaceKernel,
+};
 pub use bricks::ActiveBricks;
 pub use enclosure::{enclosure, Enclosure};
 pub use field::{
-    add_ellipsoids, brick_field, ellipsoid_field, fixed_point_scale, lattice_plateau, metaball,
-    metaball_field, points_within, BrickField, SampleGrid, ScalarField, FIELD_HEADROOM,
+    add_brick_ellipsoids, add_ellipsoids, brick_ellipsoid_field, brick_field, ellipsoid_field,
+    fixed_point_scale, lattice_plateau, metaball, metaball_field, points_within, BrickField,
+    SampleGrid, ScalarField, FIELD_HEADROOM,
 };
 pub use marching::marching_cubes;
 pub use mesh::{Mesh, MeshDefect};
@@ -277,13 +281,34 @@ impl SurfaceParams {
         Ok(())
     }
 
-    /// The farthest a particle's metaball reaches from its centre, in particle spacings:
-    /// R, or R·σ_max for anisotropic kernels. The sampling grid is padded by it.
+    /// The farthest a particle's metaball reaches from the particle, in particle spacings:
+    /// R, or R·(σ_max + λ) for anisotropic kernels (an ellipsoid reaches R·σ_max from its
+    /// centre, which the smoothing moves less than λR). The sampling grid is padded by it,
+    /// so its outer layers read 0 and the mesh is closed; the GPU's active bricks are the
+    /// bricks within it of a particle.
     pub fn reach(&self) -> f32 {
         match self.kernel {
             SurfaceKernel::Isotropic => self.radius,
-            SurfaceKernel::Anisotropic => self.radius * self.anisotropy.max_stretch,
+            SurfaceKernel::Anisotropic => {
+                self.radius * (self.anisotropy.max_stretch + self.anisotropy.smoothing)
+            }
         }
+    }
+
+    /// The largest field value one particle's metaball can add, in raw units: 1, or
+    /// 1/k_n³ for anisotropic kernels (a lone particle's ball). The fixed-point field of the
+    /// GPU mesher leaves room for [`FIELD_HEADROOM`] times this or the plateau, the larger.
+    pub fn peak(&self) -> f32 {
+        match self.kernel {
+            SurfaceKernel::Isotropic => 1.0,
+            SurfaceKernel::Anisotropic => 1.0 / self.anisotropy.isolated.powi(3),
+        }
+    }
+
+    /// The fixed-point scale of the GPU mesher's field ([`fixed_point_scale`] of the
+    /// plateau or the [`peak`](Self::peak), the larger).
+    pub fn to_fixed(&self) -> f32 {
+        fixed_point_scale(self.plateau().max(self.peak()))
     }
 
     /// Plateau of the raw field, P = Σ f(|x_j|/R) over the lattice of spacing Δx.

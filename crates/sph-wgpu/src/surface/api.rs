@@ -54,14 +54,19 @@ impl GpuSurface {
     ) -> Result<Mesh, GpuSurfaceError> {
         self.last = None;
         self.bounds.reset();
-        super::check_kernel(params)?;
         let Some(grid) = surface_grid(positions, spacing, params)? else {
             return Ok(Mesh::default());
         };
+        let bounds = positions
+            .iter()
+            .fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &p| {
+                (lo.min(p), hi.max(p))
+            });
         self.mesh(
             device,
             queue,
             Input::Positions(positions),
+            bounds,
             grid,
             spacing,
             params,
@@ -186,7 +191,6 @@ impl GpuSurface {
             )));
         }
         params.validate()?;
-        super::check_kernel(params)?;
         if !(spacing.is_finite() && spacing > 0.0) {
             return Err(SurfaceError::Spacing(spacing).into());
         }
@@ -217,6 +221,7 @@ impl GpuSurface {
                 stride,
                 count,
             },
+            (lo, hi),
             grid,
             spacing,
             params,

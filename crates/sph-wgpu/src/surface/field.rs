@@ -13,24 +13,57 @@
 //!
 //! It runs in the same compute pass as the cell stage, every window's splat before any
 //! classification (a window's corners and gradients reach into its neighbours').
+//!
+//! With the anisotropic kernel ([`super::anisotropy`]) the splat is `splat_ellipsoids` of
+//! the particles' ellipsoids; then every window's keep pass (`shaders/surface_keep.wgsl`)
+//! reads that field at the particles and writes the balls that lift the points left below
+//! γ · iso, and a second `splat_ellipsoids` adds them.
 
+use super::anisotropy::Ellipsoids;
 use super::buffers::{bind, compile, groups, part, whole, Grown};
 use super::windows::BoundWindow;
 use crate::error::GpuError;
 use crate::pipelines::dispatch;
 pub use sph_core::surface::{fixed_point_scale, FIELD_HEADROOM};
 
-/// The compiled splat.
+/// The compiled splats and the keep pass.
 #[derive(Clone, Debug)]
 pub(super) struct FieldPipelines {
     splat: wgpu::ComputePipeline,
+    splat_ellipsoids: wgpu::ComputePipeline,
+    keep: wgpu::ComputePipeline,
 }
 
 impl FieldPipelines {
     pub(super) fn new(device: &wgpu::Device) -> Self {
-        let [splat] = compile(device, "surface_field", ["splat"]);
-        Self { splat }
+        let [splat, splat_ellipsoids] =
+            compile(device, "surface_field", ["splat", "splat_ellipsoids"]);
+        let [keep] = compile(device, "surface_keep", ["keep_particles"]);
+        Self {
+            splat,
+            splat_ellipsoids,
+            keep,
+        }
     }
+}
+
+/// What each particle splats.
+#[derive(Clone, Copy)]
+pub(super) enum Splat<'a> {
+    /// The isotropic kernel's sphere at each position of this particle buffer.
+    Spheres(&'a wgpu::Buffer),
+    /// The anisotropic kernel's ellipsoids, then the keep step's balls.
+    Ellipsoids(&'a Ellipsoids),
+}
+
+/// The anisotropic kernel's bindings of a frame: the ellipsoids' splat, the keep pass and the
+/// keep balls' splat, per window.
+struct KeepStep {
+    keeps: Vec<wgpu::BindGroup>,
+    keep_splats: Vec<wgpu::BindGroup>,
+    keep: wgpu::Buffer,
+    keep_bytes: u64,
+    particle_groups: [u32; 3],
 }
 
 /// Invocations of the splat per particle: the points within R of a coordinate along one axis
@@ -60,6 +93,7 @@ pub(super) struct FieldPass {
     bytes: u64,
     splats: Vec<wgpu::BindGroup>,
     groups: [u32; 3],
+    keep: Option<KeepStep>,
 }
 
 impl Field {
@@ -77,34 +111,80 @@ impl Field {
         p: &FieldPipelines,
         windows: &[BoundWindow],
         point_bytes: u64,
-        particles: &wgpu::Buffer,
+        source: Splat<'_>,
         brick_map: &wgpu::Buffer,
         status: &wgpu::Buffer,
         groups: [u32; 3],
     ) -> Result<FieldPass, GpuError> {
         let values = self.values.get_owned(device, point_bytes)?;
-        let splats = windows
-            .iter()
-            .map(|w| {
-                bind(
-                    device,
-                    &p.splat,
-                    "sph.surface.splat",
-                    &[
-                        whole(0, &w.uniform),
-                        whole(1, particles),
-                        whole(2, brick_map),
-                        whole(4, status),
-                        part(3, &values, w.range),
-                    ],
-                )
-            })
-            .collect();
+        let splat_with = |w: &BoundWindow, pipeline, input: &wgpu::Buffer| {
+            bind(
+                device,
+                pipeline,
+                "sph.surface.splat",
+                &[
+                    whole(0, &w.uniform),
+                    match source {
+                        Splat::Spheres(_) => whole(1, input),
+                        Splat::Ellipsoids(_) => whole(5, input),
+                    },
+                    whole(2, brick_map),
+                    whole(4, status),
+                    part(3, &values, w.range),
+                ],
+            )
+        };
+        let (splats, keep) = match source {
+            Splat::Spheres(particles) => (
+                windows
+                    .iter()
+                    .map(|w| splat_with(w, &p.splat, particles))
+                    .collect(),
+                None,
+            ),
+            Splat::Ellipsoids(e) => {
+                let splats = windows
+                    .iter()
+                    .map(|w| splat_with(w, &p.splat_ellipsoids, &e.ellipsoids))
+                    .collect();
+                let keeps = windows
+                    .iter()
+                    .map(|w| {
+                        bind(
+                            device,
+                            &p.keep,
+                            "sph.surface.keep",
+                            &[
+                                whole(0, &w.uniform),
+                                whole(1, brick_map),
+                                part(3, &values, w.range),
+                                whole(5, &e.ellipsoids),
+                                whole(6, &e.keep),
+                                whole(7, &e.uniform),
+                            ],
+                        )
+                    })
+                    .collect();
+                let keep_splats = windows
+                    .iter()
+                    .map(|w| splat_with(w, &p.splat_ellipsoids, &e.keep))
+                    .collect();
+                let keep = KeepStep {
+                    keeps,
+                    keep_splats,
+                    keep: e.keep.clone(),
+                    keep_bytes: 64 * e.count as u64,
+                    particle_groups: super::buffers::groups(device, "keep", e.count as u64)?,
+                };
+                (splats, Some(keep))
+            }
+        };
         Ok(FieldPass {
             values,
             bytes: point_bytes,
             splats,
             groups,
+            keep,
         })
     }
 
@@ -115,14 +195,31 @@ impl Field {
 }
 
 impl FieldPass {
-    /// Zeroes the sums (before the pass).
+    /// Zeroes the sums and the keep balls (before the pass).
     pub(super) fn clear(&self, enc: &mut wgpu::CommandEncoder) {
         enc.clear_buffer(&self.values, 0, Some(self.bytes));
+        if let Some(k) = &self.keep {
+            enc.clear_buffer(&k.keep, 0, Some(k.keep_bytes));
+        }
     }
 
     pub(super) fn record(&self, p: &FieldPipelines, pass: &mut wgpu::ComputePass<'_>) {
+        let Some(k) = &self.keep else {
+            for bg in &self.splats {
+                dispatch(pass, &p.splat, bg, self.groups);
+            }
+            return;
+        };
+        // Every window's ellipsoids before any keep pass reads the field, and every keep
+        // pass before its balls are added.
         for bg in &self.splats {
-            dispatch(pass, &p.splat, bg, self.groups);
+            dispatch(pass, &p.splat_ellipsoids, bg, self.groups);
+        }
+        for bg in &k.keeps {
+            dispatch(pass, &p.keep, bg, k.particle_groups);
+        }
+        for bg in &k.keep_splats {
+            dispatch(pass, &p.splat_ellipsoids, bg, self.groups);
         }
     }
 }

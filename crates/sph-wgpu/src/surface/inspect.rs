@@ -7,13 +7,24 @@ use super::{GpuSurface, BRICK_POINTS};
 use crate::error::GpuError;
 use crate::readback::read_buffer;
 use sph_core::surface::bounds::BoundsWords;
+use sph_core::surface::Ellipsoid;
 
 /// What each stage of the last reconstruction left in its buffers.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct StageBuffers {
     /// Stage 1: the bounds words (`sph_core::surface::bounds::bounds_words`); `None` when
     /// the positions came from the CPU.
     pub bounds: Option<BoundsWords>,
+    /// The anisotropic kernel's stage (all four empty after an isotropic mesh): each
+    /// neighbour cell's first entry in `cell_order`, and one past the last
+    /// (`NeighbourCells::start`).
+    pub cell_start: Vec<u32>,
+    /// The particles cell by cell (`NeighbourCells::order`).
+    pub cell_order: Vec<u32>,
+    /// Each particle's ellipsoid (`ellipsoids`).
+    pub ellipsoids: Vec<Ellipsoid>,
+    /// Each particle's keep ball, amplitude 0 for none (`brick_keep`).
+    pub keep: Vec<Ellipsoid>,
     /// Stage 2: the brick of each slot, and the slot of each brick (`ActiveBricks`).
     pub active: Vec<u32>,
     /// The slot of each brick (or `NONE`).
@@ -73,8 +84,20 @@ impl GpuSurface {
             None => None,
         };
         let [info, gverts, gtris, gvbase, gtbase] = cells.map(Some);
+        let (mut cell_start, mut cell_order, mut ellipsoids, mut keep) = Default::default();
+        if let Some(((n, num_cells), [start, order, e, k])) = self.aniso.last() {
+            let n = n as usize;
+            cell_start = read(Some(start), num_cells as usize + 1, "surface cell start")?;
+            cell_order = read(Some(order), n, "surface cell order")?;
+            ellipsoids = read_buffer(device, queue, e, 0, n, "surface ellipsoids")?;
+            keep = read_buffer(device, queue, k, 0, n, "surface keep")?;
+        }
         Ok(Some(StageBuffers {
             bounds,
+            cell_start,
+            cell_order,
+            ellipsoids,
+            keep,
             active: read(Some(active), slots, "surface active list")?,
             brick_map: read(Some(brick_map), stats.bricks as usize, "surface brick map")?,
             field: read(self.field.last(), points, "surface field")?,

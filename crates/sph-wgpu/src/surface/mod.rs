@@ -51,6 +51,7 @@
 //! }
 //! ```
 
+mod anisotropy;
 mod api;
 mod bounds;
 mod bricks;
@@ -62,6 +63,7 @@ mod inspect;
 mod params;
 mod windows;
 
+pub use anisotropy::GpuAnisoParams;
 pub use api::GpuMesh;
 pub use bricks::{BRICK, BRICK_POINTS};
 pub use field::{fixed_point_scale, FIELD_HEADROOM};
@@ -71,12 +73,13 @@ pub use windows::{plan_mesh_windows, plan_windows, MeshWindow, Window};
 
 use crate::error::GpuError;
 use crate::pipelines::Pipelines;
+use anisotropy::{AnisoPipelines, Anisotropy};
 use bounds::{Bounds, BoundsPipelines};
 use bricks::{ActiveList, BrickPipelines, Bricks};
 use buffers::{groups, small, uniform_block, Grown, Staging, UniformPool, STORAGE};
 use cells::{CellInputs, CellPass, CellPipelines, Cells};
 use emit::{Emit, EmitInputs, EmitPipelines};
-use field::{Field, FieldPipelines};
+use field::{Field, FieldPipelines, Splat};
 use glam::{UVec3, Vec3};
 use sph_core::surface::bricks::brick_dims;
 use sph_core::surface::{Mesh, SampleGrid, SurfaceError, SurfaceKernel, SurfaceParams};
@@ -112,18 +115,6 @@ pub enum GpuSurfaceError {
     /// The particle buffer's layout cannot be read.
     #[error("particle buffer: {0}")]
     BadBuffer(String),
-    /// A kernel the GPU mesher does not have yet (the anisotropic one is CPU only:
-    /// `sph_core::surface::reconstruct` meshes with it).
-    #[error("the GPU mesher has the isotropic kernel only; mesh with the {} kernel on the CPU (sph_core::surface::reconstruct, `sph mesh --backend cpu`)", .0.name())]
-    KernelNotOnGpu(SurfaceKernel),
-}
-
-/// Refuses a kernel the GPU passes do not have, before any work.
-fn check_kernel(params: &SurfaceParams) -> Result<(), GpuSurfaceError> {
-    match params.kernel {
-        SurfaceKernel::Isotropic => Ok(()),
-        other => Err(GpuSurfaceError::KernelNotOnGpu(other)),
-    }
 }
 
 /// The compiled surface passes, stage by stage, and the simulation's (for the prefix scan
@@ -136,6 +127,7 @@ pub struct SurfacePipelines {
     field: FieldPipelines,
     cells: CellPipelines,
     emit: EmitPipelines,
+    aniso: AnisoPipelines,
 }
 
 impl SurfacePipelines {
@@ -152,6 +144,7 @@ impl SurfacePipelines {
             field: FieldPipelines::new(device),
             cells: CellPipelines::new(device),
             emit: EmitPipelines::new(device),
+            aniso: AnisoPipelines::new(device),
         })
     }
 }
@@ -179,6 +172,9 @@ pub struct SurfaceStats {
     /// positions from the CPU), active bricks, field and counts, emission with the mesh's
     /// read-back. Includes encoding and the wait, so it is what a caller waits for.
     pub stage_ms: [f64; 4],
+    /// Wall time of the anisotropic kernel's neighbour cells and ellipsoids \[ms\] (0 for
+    /// the isotropic kernel), before the active bricks; its keep step is part of the field's.
+    pub anisotropy_ms: f64,
 }
 
 /// The particles to mesh.
@@ -216,6 +212,7 @@ pub struct GpuSurface {
     field: Field,
     cells: Cells,
     emit: Emit,
+    aniso: Anisotropy,
     /// One uniform block per window of the last mesh that needed several.
     window_uniforms: UniformPool,
     /// One uniform block per mesh window (emission), likewise.
@@ -261,7 +258,7 @@ fn frame_params(
         num_bricks,
     )?;
     let radius = params.radius * spacing;
-    let to_fixed = fixed_point_scale(params.plateau());
+    let to_fixed = params.to_fixed();
     Ok(GpuSurfaceParams {
         origin: grid.origin.to_array(),
         cell: grid.cell,
@@ -277,7 +274,8 @@ fn frame_params(
         from_fixed: 1.0 / to_fixed,
         num_active: 0,
         num_bricks,
-        splat_planes: field::splat_planes(radius, grid.cell),
+        splat_planes: field::splat_planes(params.reach() * spacing, grid.cell),
+        reach: params.reach() * spacing,
         ..Default::default()
     })
 }
@@ -305,6 +303,7 @@ impl GpuSurface {
             field: Field::new(),
             cells: Cells::new(),
             emit: Emit::new(),
+            aniso: Anisotropy::new(device),
             window_uniforms: UniformPool::new("sph.surface.window_params"),
             mesh_uniforms: UniformPool::new("sph.surface.mesh_window_params"),
             binding_limit: None,
@@ -337,13 +336,15 @@ impl GpuSurface {
     }
 
     /// The stages in order, and the mesh read back unless `read_back` is false (then it
-    /// stays in emission's buffers, and an empty mesh is returned).
+    /// stays in emission's buffers, and an empty mesh is returned). `bounds` is the
+    /// particles' box (exact: the anisotropic kernel's neighbour cells are made from it).
     #[allow(clippy::too_many_arguments)]
     fn mesh(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         input: Input<'_>,
+        bounds: (Vec3, Vec3),
         grid: SampleGrid,
         spacing: f32,
         params: &SurfaceParams,
@@ -351,6 +352,7 @@ impl GpuSurface {
         read_back: bool,
     ) -> Result<Mesh, GpuSurfaceError> {
         let mut laps = Laps(Instant::now());
+        self.aniso.reset();
         if grid.dims.min_element() < 2 {
             return Ok(Mesh::default());
         }
@@ -368,6 +370,29 @@ impl GpuSurface {
             windows: 0,
             mesh_windows: 0,
             stage_ms: [bounds_ms, 0.0, 0.0, 0.0],
+            anisotropy_ms: 0.0,
+        };
+        let ellipsoids = match params.kernel {
+            SurfaceKernel::Isotropic => None,
+            SurfaceKernel::Anisotropic => {
+                let ap = GpuAnisoParams::new(params, spacing, bounds.0, bounds.1);
+                let e = self.aniso.run(
+                    device,
+                    queue,
+                    &self.pipelines.aniso,
+                    &self.pipelines.scan,
+                    &self.common.uniform,
+                    &particles,
+                    count,
+                    &ap,
+                )?;
+                stats.anisotropy_ms = laps.lap();
+                Some(e)
+            }
+        };
+        let splat = match &ellipsoids {
+            None => Splat::Spheres(&particles),
+            Some(e) => Splat::Ellipsoids(e),
         };
 
         let list = self.bricks.run(
@@ -395,8 +420,7 @@ impl GpuSurface {
         let windows = self.find_windows(device, queue, &list, UVec3::from_array(gp.bricks))?;
         stats.windows = windows.len() as u32;
         let bound = self.bind_windows(device, queue, &gp, &windows)?;
-        let counted =
-            self.field_and_cells(device, queue, &particles, &list, &bound, splat_groups)?;
+        let counted = self.field_and_cells(device, queue, splat, &list, &bound, splat_groups)?;
         let [nv, nt, overflow, _] = counted.totals;
         if overflow != 0 {
             return Err(GpuSurfaceError::FieldOverflow {
@@ -451,7 +475,7 @@ impl GpuSurface {
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        particles: &wgpu::Buffer,
+        splat: Splat<'_>,
         list: &ActiveList,
         windows: &[BoundWindow],
         splat_groups: [u32; 3],
@@ -463,7 +487,7 @@ impl GpuSurface {
             &p.field,
             windows,
             4 * points as u64,
-            particles,
+            splat,
             &list.brick_map,
             &c.status,
             splat_groups,

@@ -57,8 +57,12 @@ pub struct GpuSurfaceParams {
     pub vertex_offset: u32,
     /// The first triangle.
     pub triangle_offset: u32,
+    /// The farthest a particle's metaball reaches from the particle \[m\]
+    /// ([`SurfaceParams::reach`](sph_core::surface::SurfaceParams::reach) in metres): the
+    /// bricks within it are active.
+    pub reach: f32,
     /// Padding to a multiple of 16 bytes.
-    pub _pad: [u32; 3],
+    pub _pad: [u32; 2],
 }
 
 impl GpuSurfaceParams {
