@@ -8,7 +8,7 @@ use glam::Vec3;
 use sph_core::scene::Scene;
 use sph_core::surface::samples::ambiguous_xy_faces;
 use sph_core::surface::{
-    metaball_field, reconstruct, surface_grid, Mesh, SurfaceKernel, SurfaceParams,
+    metaball_field, reconstruct, surface_grid, AnisotropyParams, Mesh, SurfaceKernel, SurfaceParams,
 };
 use sph_wgpu::surface::{GpuSurface, GpuSurfaceError, SurfacePipelines};
 use sph_wgpu::{GpuContext, GpuError, GpuParticle, Pipelines, Simulation};
@@ -175,6 +175,22 @@ fn gpu_mesh_matches_the_cpu_reference() {
             iso: 0.45,
             ..SurfaceParams::default()
         },
+        SurfaceParams {
+            kernel: SurfaceKernel::Anisotropic,
+            ..SurfaceParams::default()
+        },
+        SurfaceParams {
+            radius: 3.0,
+            cell: 0.4,
+            iso: 0.55,
+            kernel: SurfaceKernel::Anisotropic,
+            anisotropy: AnisotropyParams {
+                smoothing: 0.5,
+                keep: 2.5,
+                max_ratio: 6.0,
+                ..AnisotropyParams::default()
+            },
+        },
     ] {
         let what = format!("{params:?}");
         let cpu = reconstruct(&pos, dx, &params).unwrap();
@@ -203,6 +219,10 @@ fn gpu_mesh_matches_the_cpu_reference() {
             .reconstruct(&ctx.device, &ctx.queue, &pos, dx, &params)
             .unwrap();
         assert!(again == g, "{what}: a second run differs");
+        if params.kernel == SurfaceKernel::Anisotropic {
+            // Its neighbour sums run in the particles' order, on the CPU too.
+            continue;
+        }
         let reversed: Vec<Vec3> = pos.iter().rev().copied().collect();
         let shuffled = surf
             .reconstruct(&ctx.device, &ctx.queue, &reversed, dx, &params)
@@ -357,23 +377,6 @@ fn bad_input_gives_clear_errors() {
     let bad = SurfaceParams { iso: 1.5, ..params };
     let e = surf.reconstruct(dev, q, &pos, 0.01, &bad).unwrap_err();
     assert!(e.to_string().contains("`iso` = 1.5"), "{e}");
-    // The anisotropic kernel is refused by name, not meshed with the isotropic one.
-    let aniso = SurfaceParams {
-        kernel: SurfaceKernel::Anisotropic,
-        ..params
-    };
-    let e = surf.reconstruct(dev, q, &pos, 0.01, &aniso).unwrap_err();
-    assert!(
-        matches!(
-            e,
-            GpuSurfaceError::KernelNotOnGpu(SurfaceKernel::Anisotropic)
-        ),
-        "{e}"
-    );
-    assert!(
-        e.to_string().contains("anisotropic kernel on the CPU"),
-        "{e}"
-    );
     assert!(surf
         .reconstruct(dev, q, &[], 0.01, &params)
         .unwrap()
@@ -494,6 +497,88 @@ fn windows_past_the_binding_limit_give_the_same_mesh_bit_for_bit() {
         m == whole,
         "a different mesh on the device of {limit} bytes"
     );
+}
+
+/// The anisotropic kernel's keep step reads the field at each particle in the window that
+/// owns the particle's cell, across the windows' seams: the same mesh in every windowing.
+#[test]
+fn anisotropic_windows_give_the_same_mesh_bit_for_bit() {
+    let ctx = gpu();
+    let mut rng = Rng(8);
+    let dx = 0.01;
+    // A tall column (room for several windows of brick z-layers) and beside it a column of
+    // loose spray (1.6 spacings apart) through every window.
+    let mut pos: Vec<Vec3> = block_and_drops(&mut rng, dx, 7);
+    for k in 0..80 {
+        for j in 0..6 {
+            for i in 0..7 {
+                let p = Vec3::new(i as f32, j as f32, k as f32 + 9.0) * dx;
+                pos.push(p + rng.vec3(Vec3::splat(-0.1 * dx), Vec3::splat(0.1 * dx)));
+            }
+        }
+    }
+    for k in 0..55 {
+        let p = Vec3::new(12.0 + 0.3 * (k % 3) as f32, 2.0, 1.6 * k as f32) * dx;
+        pos.push(p + rng.vec3(Vec3::splat(-0.2 * dx), Vec3::splat(0.2 * dx)));
+    }
+    let params = SurfaceParams {
+        kernel: SurfaceKernel::Anisotropic,
+        ..SurfaceParams::default()
+    };
+    let mut surf = surface(&ctx);
+    let whole = surf
+        .reconstruct(&ctx.device, &ctx.queue, &pos, dx, &params)
+        .unwrap();
+    let stats = surf.last_stats().unwrap();
+    assert_eq!(stats.windows, 1);
+    assert!(stats.anisotropy_ms > 0.0);
+    assert!(whole.is_closed_manifold());
+    let inside = sph_core::surface::enclosure(&whole, &pos, 0.5 * dx);
+    assert_eq!(inside.outside, 0, "{inside:?}");
+    for parts in [2u64, 3] {
+        surf.set_binding_limit(Some(2048 * (stats.active_bricks as u64).div_ceil(parts)));
+        let m = surf
+            .reconstruct(&ctx.device, &ctx.queue, &pos, dx, &params)
+            .unwrap();
+        let s = surf.last_stats().unwrap();
+        assert!(s.windows as u64 > parts, "1/{parts}: {} windows", s.windows);
+        assert!(m == whole, "{} windows: a different mesh", s.windows);
+    }
+}
+
+/// What the anisotropic kernel is for, on the GPU: a lone particle and a sheet one particle
+/// thick, which the isotropic kernel loses, give closed meshes around every particle.
+#[test]
+fn anisotropic_kernel_keeps_a_lone_particle_and_a_sheet_on_the_gpu() {
+    let ctx = gpu();
+    let mut surf = surface(&ctx);
+    let dx = 0.01;
+    let mut rng = Rng(4);
+    let mut pos = vec![Vec3::new(0.3, -0.2, 0.11)];
+    for j in 0..12 {
+        for i in 0..15 {
+            let p = Vec3::new(i as f32, 0.3 * j as f32, j as f32) * dx;
+            pos.push(p + rng.vec3(Vec3::splat(-0.05 * dx), Vec3::splat(0.05 * dx)));
+        }
+    }
+    let aniso = SurfaceParams {
+        kernel: SurfaceKernel::Anisotropic,
+        ..SurfaceParams::default()
+    };
+    let iso = SurfaceParams::default();
+    let (dev, q) = (&ctx.device, &ctx.queue);
+    let lost = surf.reconstruct(dev, q, &pos, dx, &iso).unwrap();
+    assert!(
+        lost.is_empty(),
+        "isotropic: {} triangles",
+        lost.triangle_count()
+    );
+    let m = surf.reconstruct(dev, q, &pos, dx, &aniso).unwrap();
+    assert_closed(&m, "anisotropic");
+    let inside = sph_core::surface::enclosure(&m, &pos, 0.5 * dx);
+    assert_eq!(inside.outside, 0, "{inside:?}");
+    // Two bodies: the droplet and the sheet.
+    assert_eq!(m.euler_characteristic(), 4);
 }
 
 #[test]

@@ -5,11 +5,13 @@
 use sph_core::surface::bricks::NO_SLOT;
 use sph_core::surface::cells::{POINT_CASE_MASK, POINT_EDGES};
 use sph_core::surface::tables::{EDGE_KEYS, TRIANGLES};
+use sph_core::surface::Ellipsoid;
 use sph_wgpu::layout::GpuLen;
 use sph_wgpu::pipelines::WORKGROUP;
 use sph_wgpu::shaders;
 use sph_wgpu::surface::{
-    fixed_point_scale, GpuSurfaceParams, GpuTables, BRICK, BRICK_POINTS, FIELD_HEADROOM,
+    fixed_point_scale, GpuAnisoParams, GpuSurfaceParams, GpuTables, BRICK, BRICK_POINTS,
+    FIELD_HEADROOM,
 };
 use std::mem::size_of;
 
@@ -29,11 +31,11 @@ fn check(shader: &str, wgsl: &str, rust_size: usize, rust: &[(&str, usize)]) {
 
 #[test]
 fn surface_shaders_validate_and_share_their_structs() {
-    assert_eq!(shaders::SURFACE.len(), 5);
+    assert_eq!(shaders::SURFACE.len(), 8);
     let params = fields!(GpuSurfaceParams: origin, cell, dims, num_particles, bricks, stride,
         radius, inv_cell, inv_radius, iso, to_fixed, from_fixed, num_active, num_bricks,
         splat_planes, own_first, own_slots, bound_first, bound_slots, own_bz_lo, own_bz_hi,
-        vertex_offset, triangle_offset);
+        vertex_offset, triangle_offset, reach);
     for (name, src) in shaders::SURFACE {
         let m = module(name);
         assert!(!src.contains("#import"), "{name}: unresolved import");
@@ -45,6 +47,20 @@ fn surface_shaders_validate_and_share_their_structs() {
         check_u32_constant(name, &m, "BRICK", BRICK);
         check_u32_constant(name, &m, "BRICK_POINTS", BRICK_POINTS);
         check_u32_constant(name, &m, "NONE", NO_SLOT);
+    }
+    // The anisotropic kernel's ellipsoids (sph-core's) and its parameter block.
+    let ellipsoid = fields!(Ellipsoid: centre, amplitude, matrix, reach, particle);
+    let aniso = fields!(GpuAnisoParams: cell_origin, cell_inv, cell_dims, num_cells, radius2,
+        inv_bulk, smoothing, max_ratio, isolated, max_stretch, min_neighbours, keep_floor,
+        keep_radius, keep_inv2);
+    for name in [
+        "surface_neighbours",
+        "surface_ellipsoids",
+        "surface_keep",
+        "surface_field",
+    ] {
+        check(name, "Ellipsoid", size_of::<Ellipsoid>(), ellipsoid);
+        check(name, "AnisoParams", size_of::<GpuAnisoParams>(), aniso);
     }
     let tables = fields!(GpuTables: cases, edges, corners);
     for name in ["surface_cells", "surface_emit"] {
