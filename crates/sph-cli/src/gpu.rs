@@ -117,25 +117,20 @@ impl Solver for Gpu {
     fn pass_timing_costs(&self) -> bool {
         self.timed
     }
-    fn surface(&mut self, snap: &ParticleSnapshot, params: &SurfaceParams) -> Result<Mesh> {
+    fn surface(&mut self, _snap: &ParticleSnapshot, params: &SurfaceParams) -> Result<Mesh> {
         let gpu = (&self.ctx, &self.pipelines, &self.sim);
-        mesh_on_gpu(&mut self.surface, gpu, snap, params)
+        mesh_on_gpu(&mut self.surface, gpu, params)
     }
 }
 
 /// The surface of a GPU simulation's particles, by the GPU mesher (made at the first call
-/// into `slot`) from the particle buffer, or for a kernel the GPU mesher does not have, by
-/// the CPU from the snapshot. Both GPU solvers mesh through it.
+/// into `slot`) straight from the particle buffer, with either kernel. Both GPU solvers mesh
+/// through it.
 pub fn mesh_on_gpu(
     slot: &mut Option<GpuSurface>,
     (ctx, pipelines, sim): (&GpuContext, &Pipelines, &Simulation),
-    snap: &ParticleSnapshot,
     params: &SurfaceParams,
 ) -> Result<Mesh> {
-    if params.kernel != sph_core::surface::SurfaceKernel::Isotropic {
-        let spacing = sim.params().spacing;
-        return Ok(sph_core::surface::reconstruct(&snap.pos, spacing, params)?);
-    }
     let device = &ctx.device;
     let surface = match slot {
         Some(s) => s,

@@ -110,8 +110,8 @@ impl Solver for GpuDfsph {
         .map(|(n, d)| (n.to_owned(), d))
         .collect()
     }
-    fn surface(&mut self, snap: &ParticleSnapshot, params: &SurfaceParams) -> Result<Mesh> {
+    fn surface(&mut self, _snap: &ParticleSnapshot, params: &SurfaceParams) -> Result<Mesh> {
         let gpu = (&self.ctx, &self.pipelines, self.sim.simulation());
-        crate::gpu::mesh_on_gpu(&mut self.surface, gpu, snap, params)
+        crate::gpu::mesh_on_gpu(&mut self.surface, gpu, params)
     }
 }

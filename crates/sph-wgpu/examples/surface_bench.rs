@@ -1,27 +1,35 @@
 //! Mesh time of the fluid's surface, CPU reference against GPU, for the built-in dam break at
-//! several particle counts and grid cells.
+//! several particle counts, grid cells and kernels.
 //!
 //! ```text
-//! cargo run --release -p sph-wgpu --example surface_bench -- [PARTICLES,...] [CELLS,...] [REPEATS] [TIMES,...]
-//! cargo run --release -p sph-wgpu --example surface_bench -- 65536,262144 0.5,0.25 5 0,0.4
+//! cargo run --release -p sph-wgpu --example surface_bench -- [PARTICLES,...] [CELLS,...] [REPEATS] [TIMES,...] [KERNELS,...]
+//! cargo run --release -p sph-wgpu --example surface_bench -- 65536,262144 0.5,0.25 5 0,0.4 isotropic,anisotropic
 //! ```
 //!
-//! TIMES (default 0) are the simulated seconds of dam break after which the frame is meshed:
-//! 0 is the scene's initial block, which fills its bounding box; 0.4 s is the surge hitting the
-//! far wall, a splashing frame whose bounding box is partly empty. A later time is simulated on the GPU
-//! first (`Simulation`), and its particle buffer is meshed in place. The particles are
+//! PARTICLES 0 is the scene's own count (4 800). TIMES (default 0) are the simulated seconds
+//! of dam break after which the frame is meshed: 0 is the scene's initial block, which fills
+//! its bounding box; 0.4 s is the surge hitting the far wall, a splashing frame whose bounding
+//! box is partly empty; 0.5 s is `sph run`'s frame 30. A later time is simulated on the GPU
+//! first (`Simulation`), in the steps `sph run` takes to its frames at 60 fps
+//! (round(60 t) frames of round((1/60)/Δt) steps), and its particle buffer is meshed in place.
+//! KERNELS (default both) are `isotropic` and `anisotropic` (`SurfaceKernel`). The particles are
 //! otherwise the scene's initial block, uploaded once into a buffer laid out as the
 //! simulation's (48-byte `GpuParticle`), which is what `sph run --mesh` meshes every frame:
 //! the GPU time is [`GpuSurface::reconstruct_buffer`], bounds reduction, passes and the mesh's
 //! read-back included. The CPU time is `sph_core::surface::reconstruct` on all cores. Each is
 //! the median of the repeats after one untimed run (shader compilation, buffer growth).
 //!
-//! The two meshes are checked to agree: the same volume to 1e-4, and vertex and triangle
-//! counts within what the grid points near the iso value allow (the last column). A row
-//! that fails is marked and the bench exits non-zero after the table.
+//! The two meshes are checked to agree: the same volume to 1e-4 (5e-3 for the anisotropic
+//! kernel, whose keep step reads the fixed-point field on the GPU), and vertex and triangle
+//! counts within what the grid points near the iso value allow. A row that fails is marked
+//! and the bench exits non-zero after the table. The GPU mesh's particles outside it (ray
+//! parity, `sph_core::surface::enclosure`) and its volume over N·Δx³ are the last columns.
 
 use sph_core::scene::Scene;
-use sph_core::surface::{metaball_field, reconstruct, surface_grid, SurfaceParams};
+use sph_core::surface::{
+    add_ellipsoids, ellipsoid_field, ellipsoids, enclosure, keep_particles, metaball_field,
+    reconstruct, surface_grid, SurfaceKernel, SurfaceParams,
+};
 use sph_wgpu::surface::{GpuSurface, GpuSurfaceError, SurfacePipelines};
 use sph_wgpu::{context, GpuError, GpuParticle, Pipelines, Simulation};
 use std::time::Instant;
@@ -50,6 +58,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let cells: Vec<f32> = list(args.next(), "0.5,0.25");
     let repeats: usize = args.next().map_or(Ok(5), |s| s.parse())?;
     let times: Vec<f64> = list(args.next(), "0");
+    let kernels: Vec<SurfaceKernel> = list::<String>(args.next(), "isotropic,anisotropic")
+        .iter()
+        .map(|k| match k.as_str() {
+            "isotropic" => SurfaceKernel::Isotropic,
+            "anisotropic" => SurfaceKernel::Anisotropic,
+            other => panic!("kernel {other:?} is not isotropic or anisotropic"),
+        })
+        .collect();
     let gpu = context::create_headless()?;
     let pipelines = Pipelines::new(&gpu.device)?;
     let mut surface = GpuSurface::new(
@@ -62,9 +78,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
     println!(
-        "| particles | t [s] | cell [Δx] | grid points | active bricks | triangles | CPU ms | GPU ms | GPU stages ms (bounds, bricks, field, emit) | CPU/GPU | GPU − CPU triangles (points within 1e-5 of iso) |"
+        "| particles | t [s] | kernel | cell [Δx] | grid points | active bricks | triangles | CPU ms | GPU ms | GPU stages ms (bounds, ellipsoids, bricks, field, emit) | CPU/GPU | GPU − CPU triangles (points within 1e-5 of iso) | GPU mesh: particles outside | volume / NΔx³ |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut disagreements = 0;
     for (&n, &time) in counts
         .iter()
@@ -80,10 +96,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let mut s = Simulation::new(&gpu.device, &pipelines, &scene)?;
             // Untimed steps run in one compute pass per submission: the quickest way there.
             s.disable_timestamps();
-            while s.time() < time {
+            let per_frame = ((1.0 / 60.0) / s.derived().dt as f64).round().max(1.0) as u32;
+            let mut left = (time * 60.0).round() as u32 * per_frame;
+            while left > 0 {
+                let k = left.min(100);
                 let mut enc = gpu.device.create_command_encoder(&Default::default());
-                s.step(&mut enc, 100);
+                s.step(&mut enc, k);
                 gpu.queue.submit([enc.finish()]);
+                left -= k;
             }
             let pos = s.read_particles(&gpu.device, &gpu.queue)?.pos;
             sim = Some(s);
@@ -110,9 +130,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .or(sim.as_ref().map(Simulation::particle_buffer))
             .expect("a particle buffer");
         let t_label = sim.as_ref().map_or(0.0, Simulation::time);
-        for &cell in &cells {
+        for (&kernel, &cell) in kernels
+            .iter()
+            .flat_map(|k| cells.iter().map(move |c| (k, c)))
+        {
             let params = SurfaceParams {
                 cell,
+                kernel,
                 ..SurfaceParams::default()
             };
             let mut cpu_ms = Vec::new();
@@ -144,8 +168,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let m = match m {
                     Err(GpuSurfaceError::Gpu(e @ GpuError::TooLarge { .. })) => {
                         println!(
-                            "| {} | {t_label:.3} | {cell} | {} | | {} | {:.1} | — | not on this adapter: {e} | | |",
+                            "| {} | {t_label:.3} | {} | {cell} | {} | | {} | {:.1} | — | not on this adapter: {e} | | | | |",
                             pos.len(),
+                            kernel.name(),
                             surface_grid(&pos, spacing, &params)?.map_or(0, |g| g.len()),
                             cpu_mesh.triangle_count(),
                             median(cpu_ms.clone()),
@@ -156,7 +181,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 };
                 if k > 0 {
                     gpu_ms.push(t.elapsed().as_secs_f64() * 1e3);
-                    stages.push(surface.last_stats().expect("a mesh").stage_ms);
+                    let st = surface.last_stats().expect("a mesh");
+                    let [b, k, f, e] = st.stage_ms;
+                    stages.push([b, st.anisotropy_ms, k, f, e]);
                 }
                 gpu_mesh = Some(m);
             }
@@ -174,19 +201,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let dt = gpu_mesh
                 .triangle_count()
                 .abs_diff(cpu_mesh.triangle_count());
+            let volume_tolerance = match kernel {
+                SurfaceKernel::Isotropic => 1e-4,
+                SurfaceKernel::Anisotropic => 5e-3,
+            };
             let agree = dv <= 4 + 6 * near
                 && dt <= 4 + 32 * near
-                && (gpu_mesh.volume() / cpu_mesh.volume() - 1.0).abs() < 1e-4;
+                && (gpu_mesh.volume() / cpu_mesh.volume() - 1.0).abs() < volume_tolerance;
             if !agree {
                 disagreements += 1;
             }
-            let stage: Vec<String> = (0..4)
+            let stage: Vec<String> = (0..5)
                 .map(|s| format!("{:.1}", median(stages.iter().map(|t| t[s]).collect())))
                 .collect();
             let (c, g) = (median(cpu_ms), median(gpu_ms));
+            let inside = enclosure(&gpu_mesh, &pos, 0.5 * spacing);
+            let fluid = pos.len() as f64 * (spacing as f64).powi(3);
             println!(
-                "| {} | {t_label:.3} | {cell} | {} | {} / {}{} | {} | {c:.1} | {g:.1} | {} | {:.2} | {} ({near}){} |",
+                "| {} | {t_label:.3} | {} | {cell} | {} | {} / {}{} | {} | {c:.1} | {g:.1} | {} | {:.2} | {} ({near}){} | {:.2}% | {:.3} |",
                 pos.len(),
+                kernel.name(),
                 stats.grid.len(),
                 stats.active_bricks,
                 stats.bricks,
@@ -200,6 +234,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 c / g,
                 gpu_mesh.triangle_count() as i64 - cpu_mesh.triangle_count() as i64,
                 if agree { "" } else { " **disagree**" },
+                100.0 * inside.outside as f64 / pos.len() as f64,
+                gpu_mesh.volume() / fluid,
             );
         }
     }
@@ -223,7 +259,18 @@ fn near_iso_points(
         return Ok(0);
     };
     let iso = params.raw_iso();
-    let field = metaball_field(pos, &grid, params.radius * spacing);
+    let radius = params.radius * spacing;
+    let field = match params.kernel {
+        SurfaceKernel::Isotropic => metaball_field(pos, &grid, radius),
+        SurfaceKernel::Anisotropic => {
+            // `reconstruct`'s field.
+            let a = &params.anisotropy;
+            let mut field = ellipsoid_field(&ellipsoids(pos, spacing, radius, a), &grid);
+            let extra = keep_particles(&field, pos, radius, a.keep * iso, a);
+            add_ellipsoids(&mut field, &extra);
+            field
+        }
+    };
     Ok(field
         .values
         .iter()

@@ -2,9 +2,9 @@
 //! pipelines and buffers kept from frame to frame of a sequence.
 
 use crate::backend::BackendKind;
-use anyhow::{bail, Result};
+use anyhow::Result;
 use glam::Vec3;
-use sph_core::surface::{reconstruct, Mesh, SurfaceKernel, SurfaceParams};
+use sph_core::surface::{reconstruct, Mesh, SurfaceParams};
 use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
 use sph_wgpu::{GpuContext, Pipelines};
 
@@ -43,18 +43,11 @@ pub enum Mesher {
 }
 
 impl Mesher {
-    /// The mesher of `backend` for meshes with `kernel`. The GPU mesher has the isotropic
-    /// kernel only: `auto` meshes anisotropic ones on the CPU, `gpu` refuses them.
-    pub fn new(backend: BackendKind, kernel: SurfaceKernel) -> Result<Self> {
-        let on_gpu = kernel == SurfaceKernel::Isotropic;
+    /// The mesher of `backend` (both have both kernels).
+    pub fn new(backend: BackendKind) -> Result<Self> {
         Ok(match backend {
             BackendKind::Cpu => Self::Cpu,
-            BackendKind::Gpu if !on_gpu => bail!(
-                "--backend gpu: the GPU mesher has the isotropic kernel only; pass --kernel isotropic, or --backend cpu for the {} kernel",
-                kernel.name()
-            ),
             BackendKind::Gpu => Self::Gpu(Box::new(GpuMesher::new(sph_wgpu::create_headless()?)?)),
-            BackendKind::Auto if !on_gpu => Self::Cpu,
             BackendKind::Auto => Self::auto(crate::backend::auto_context("meshing")),
         })
     }
@@ -142,14 +135,26 @@ mod tests {
     }
 
     #[test]
-    fn the_anisotropic_kernel_meshes_on_the_cpu_or_is_refused_on_the_gpu() {
-        assert!(matches!(
-            Mesher::new(BackendKind::Auto, SurfaceKernel::Anisotropic).unwrap(),
-            Mesher::Cpu
-        ));
-        let e = Mesher::new(BackendKind::Gpu, SurfaceKernel::Anisotropic)
-            .err()
-            .expect("refused");
-        assert!(e.to_string().contains("--kernel isotropic"), "{e}");
+    fn the_gpu_mesher_has_the_default_anisotropic_kernel() {
+        let mut m = Mesher::new(BackendKind::Gpu).unwrap();
+        assert!(matches!(m, Mesher::Gpu(_)));
+        // A slab with a droplet beside it: the kernel the isotropic one would lose.
+        let mut pos: Vec<Vec3> = (0..400)
+            .map(|i| Vec3::new((i % 10) as f32, (i / 10 % 10) as f32, (i / 100) as f32) * 0.01)
+            .collect();
+        pos.push(Vec3::new(0.2, 0.03, 0.02));
+        let params = SurfaceParams {
+            kernel: sph_core::surface::SurfaceKernel::Anisotropic,
+            ..SurfaceParams::default()
+        };
+        let (gpu, cpu) = (
+            m.mesh(&pos, 0.01, &params).unwrap(),
+            reconstruct(&pos, 0.01, &params).unwrap(),
+        );
+        assert!(gpu.is_closed_manifold());
+        assert_eq!(gpu.euler_characteristic(), 4, "slab and droplet");
+        let (g, c) = (gpu.triangle_count() as f64, cpu.triangle_count() as f64);
+        assert!((g / c - 1.0).abs() < 0.01, "{g} vs {c} triangles");
+        assert!((gpu.volume() / cpu.volume() - 1.0).abs() < 0.005);
     }
 }

@@ -40,9 +40,7 @@ pub struct SurfaceArgs {
     /// particle's neighbours (Yu & Turk 2013) and keeps spray and sheets one particle thick
     /// as small closed bodies: none of the dam break's particles lies outside its mesh at
     /// frames 0–30, against 9.9% at frame 30 with `isotropic`, the original's one sphere per
-    /// particle, which is about 1.7× faster and the only one the GPU mesher has (so
-    /// anisotropic meshes are made on the CPU; `sph mesh --backend gpu` without `--kernel`
-    /// meshes isotropic, with a note).
+    /// particle, which is faster. Both run on the CPU and the GPU (`--backend`).
     #[arg(long, value_enum)]
     pub kernel: Option<KernelArg>,
 }
@@ -50,9 +48,9 @@ pub struct SurfaceArgs {
 /// `--kernel`: sph-core's [`SurfaceKernel`].
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum KernelArg {
-    /// Stretched along each particle's neighbours; keeps spray and sheets (CPU).
+    /// Stretched along each particle's neighbours; keeps spray and sheets.
     Anisotropic,
-    /// One sphere of radius R per particle (CPU or GPU).
+    /// One sphere of radius R per particle.
     Isotropic,
 }
 
@@ -243,14 +241,7 @@ fn mesh_file(
     // The backend is set up after the first file reads, so a bad file fails before any GPU.
     let mesher = match mesher {
         Some(m) => m,
-        None => {
-            if args.surface.kernel.is_none() && args.backend == BackendKind::Gpu {
-                crate::warn!(
-                    "note: --backend gpu meshes with the isotropic kernel, the GPU mesher's one (--kernel anisotropic needs --backend cpu or auto)"
-                );
-            }
-            mesher.insert(Mesher::new(args.backend, params.kernel)?)
-        }
+        None => mesher.insert(Mesher::new(args.backend)?),
     };
     let t = Instant::now();
     let m = mesher
@@ -388,12 +379,7 @@ fn mesh_sequence(args: &MeshArgs, params: &SurfaceParams) -> Result<()> {
 }
 
 pub fn mesh(args: MeshArgs) -> Result<()> {
-    let mut params = args.surface.params()?;
-    if args.surface.kernel.is_none() && args.backend == BackendKind::Gpu {
-        // The default kernel has no GPU twin yet: asking for the GPU without naming a kernel
-        // takes the one it has rather than failing (said when the mesher starts).
-        params.kernel = sph_core::surface::SurfaceKernel::Isotropic;
-    }
+    let params = args.surface.params()?;
     // Refuse a bad output name before any work.
     let ext = args
         .output

@@ -44,13 +44,14 @@ use serde::{Deserialize, Serialize};
 pub enum SurfaceKernel {
     /// The same sphere of radius R for every particle (the original method): flying droplets
     /// and sheets thinner than about two spacings leave no surface. The library's default
-    /// while the GPU mesher (sph-wgpu), which the viewer runs every frame, has only this one;
-    /// `sph mesh` and `sph run --mesh` default to [`Self::Anisotropic`], on the CPU.
+    /// (the cheaper one, for the viewer's mesh of every frame); `sph mesh` and `sph run
+    /// --mesh` default to [`Self::Anisotropic`], on the CPU and the GPU alike.
     #[default]
     Isotropic,
     /// Each particle's sphere stretched along the spread of its neighbours (Yu & Turk 2013;
     /// [`AnisotropyParams`]): spray stays as small blobs, sheets stay closed, flat faces stay
-    /// flat. CPU only for now.
+    /// flat. On the CPU ([`ellipsoids`]) and the GPU mesher (sph-wgpu `surface`), whose
+    /// ellipsoids are these bit for bit.
     Anisotropic,
 }
 

@@ -50,21 +50,26 @@
 //!
 //! ## For a GPU twin
 //!
-//! Of the isotropic kernel (the GPU mesher's; the anisotropic one has no GPU twin yet).
 //! Everything needed to reproduce the mesh exactly up to float rounding: the grid of
-//! [`surface_grid`] (origin a multiple of the cell, padding R + one cell), the raw iso value
-//! [`SurfaceParams::raw_iso`], points with f ≥ iso inside, case bit i set when corner i of
-//! [`tables::CORNERS`] is outside, one vertex per crossed grid edge, vertices ordered by the
-//! key `3 · point index + axis` and triangles by cell index (z slowest), as listed in
-//! [`tables::TRIANGLES`]. Vertex and triangle counts then match exactly unless a field value
-//! lies within rounding of the iso value.
+//! [`surface_grid`] (origin a multiple of the cell, padding [`SurfaceParams::reach`] + one
+//! cell), the raw iso value [`SurfaceParams::raw_iso`], points with f ≥ iso inside, case bit
+//! i set when corner i of [`tables::CORNERS`] is outside, one vertex per crossed grid edge,
+//! vertices ordered by the key `3 · point index + axis` and triangles by cell index (z
+//! slowest), as listed in [`tables::TRIANGLES`]. Vertex and triangle counts then match
+//! exactly unless a field value lies within rounding of the iso value.
 //!
 //! The GPU mesher (sph-wgpu `surface`) works in stages whose CPU twins are here, each taking
 //! and returning the buffers of its GPU stage, so that a test holds the GPU to them stage by
-//! stage: [`bounds`] (the particles' box as order keys), [`bricks`] (the active bricks and
-//! their slots), [`field::brick_field`] (the field of the active bricks in fixed point) and
-//! [`cells`] (each point's case and crossed edges, the counts per group). Emission's twin is
-//! [`marching_cubes`] itself, which orders the vertices by point index instead.
+//! stage: [`bounds`] (the particles' box as order keys), for the anisotropic kernel
+//! [`NeighbourCells`] and [`ellipsoids`] (the same f32 arithmetic in the same order: the
+//! ellipsoids agree bit for bit), [`bricks`] (the active bricks and their slots),
+//! [`field::brick_field`] or [`brick_ellipsoid_field`] with [`brick_keep`] and
+//! [`add_brick_ellipsoids`] (the field of the active bricks in fixed point) and [`cells`]
+//! (each point's case and crossed edges, the counts per group). Emission's twin is
+//! [`marching_cubes`] itself, which orders the vertices by point index instead. The
+//! fixed-point field rounds each contribution, so the anisotropic kernel's keep step reads
+//! values a rounding apart from the f32 field's: its GPU mesh matches [`reconstruct`]'s in
+//! triangle count and volume within 0.5% (tested), not bit for bit.
 //!
 //! ```
 //! use glam::Vec3;

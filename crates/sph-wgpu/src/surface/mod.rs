@@ -5,16 +5,18 @@
 //! −∇f from central differences, the same 256-case table uploaded from
 //! [`sph_core::surface::tables`]. So the mesh is the CPU's up to float rounding: the same
 //! vertices and triangles (counts equal unless a field value lies within rounding of the iso
-//! value), in another order (see below). All WGSL, no CPU loop over cells, in five stages,
-//! each one name: `shaders/surface_<stage>.wgsl`, `surface/<stage>.rs` here (its pipelines,
-//! buffers, bindings and dispatch sizes) and a CPU twin in `sph_core::surface` that takes and
-//! returns the same buffers ([`GpuSurface::read_stages`] reads them for the tests):
+//! value), in another order (see below). All WGSL, no CPU loop over cells, in five stages
+//! (six with the anisotropic kernel), each one name: `shaders/surface_<stage>.wgsl`,
+//! `surface/<stage>.rs` here (its pipelines, buffers, bindings and dispatch sizes) and a CPU
+//! twin in `sph_core::surface` that takes and returns the same buffers
+//! ([`GpuSurface::read_stages`] reads them for the tests):
 //!
 //! | stage | shader | here | CPU twin | comes back |
 //! |---|---|---|---|---|
 //! | 1. bounds (particles in a GPU buffer only) | `surface_bounds.wgsl` | `bounds.rs` | `surface::bounds` | the box, 32 bytes |
+//! | 1a. anisotropic kernel only: neighbour cells, ellipsoids | `surface_neighbours.wgsl`, `surface_ellipsoids.wgsl` | `anisotropy.rs` | `surface::NeighbourCells`, `surface::ellipsoids` | nothing |
 //! | 2. active bricks | `surface_bricks.wgsl` | `bricks.rs` | `surface::bricks` | their count, 4 bytes |
-//! | 3. field | `surface_field.wgsl` | `field.rs` | `surface::brick_field` | (with 4) |
+//! | 3. field (anisotropic: ellipsoids, keep balls) | `surface_field.wgsl`, `surface_keep.wgsl` | `field.rs` | `surface::brick_field` (`brick_ellipsoid_field`, `brick_keep`) | (with 4) |
 //! | 4. cells: cases, counts, scans | `surface_cells.wgsl` | `cells.rs` | `surface::cells` | mesh size, overflow: 16 bytes |
 //! | 5. emission | `surface_emit.wgsl` | `emit.rs` | `surface::marching_cubes` | the mesh, or nothing |
 //!
