@@ -110,7 +110,8 @@ fn xyz_frames_hold_the_positions_of_the_ply_frames() {
 #[test]
 fn gpu_run_meshes_on_the_gpu_like_the_cpu_run() {
     let (c, g) = (scratch("run-cpu-mesh"), scratch("run-gpu-mesh"));
-    // The isotropic kernel, which the GPU mesher has (the default meshes on the CPU).
+    // The isotropic kernel (the default, anisotropic one: `mesh_subcommand_…` and
+    // dfsph_cli's backends test).
     run(&c, &["--mesh", "--kernel", "isotropic"]);
     let s = run(&g, &["--mesh", "--backend", "gpu", "--kernel", "isotropic"]);
     assert_eq!(s["backend"], "gpu");
@@ -164,32 +165,34 @@ fn mesh_subcommand_meshes_frames_and_foreign_files_on_both_backends() {
         "{out}"
     );
     closed(&read_obj_file(&aniso_obj).unwrap(), "anisotropic");
-    // Naming the anisotropic kernel on the GPU is refused; asking for the GPU without a
-    // kernel takes the isotropic one, with a note.
-    let e = fails(&sph(&[
-        "mesh",
-        frame,
-        aniso_obj.to_str().unwrap(),
-        "--backend",
-        "gpu",
-        "--kernel",
-        "anisotropic",
-    ]));
-    assert!(e.contains("--kernel isotropic"), "{e}");
+    // The GPU mesher has the default kernel too: the same measures, no note, the CPU's mesh
+    // within the fixed-point field's rounding.
+    let gpu_aniso = dir.join("gpu_default.obj");
     let o = sph(&[
         "mesh",
         frame,
-        dir.join("gpu_default.obj").to_str().unwrap(),
+        gpu_aniso.to_str().unwrap(),
         "--backend",
         "gpu",
     ]);
     let out = ok(&o);
-    assert!(out.contains("isotropic kernel"), "{out}");
     assert!(
-        String::from_utf8_lossy(&o.stderr)
-            .contains("note: --backend gpu meshes with the isotropic kernel"),
-        "{o:?}"
+        out.contains("anisotropic kernel") && out.contains("llvmpipe"),
+        "{out}"
     );
+    assert!(
+        out.contains(" particles outside the mesh (0.00%), 0 farther than Δx/2"),
+        "{out}"
+    );
+    assert!(o.stderr.is_empty(), "{o:?}");
+    let (ga, ca) = (
+        read_obj_file(&gpu_aniso).unwrap(),
+        read_obj_file(&aniso_obj).unwrap(),
+    );
+    closed(&ga, "anisotropic on the GPU");
+    let (tg, tc) = (ga.triangle_count() as f64, ca.triangle_count() as f64);
+    assert!((tg / tc - 1.0).abs() < 0.005, "{tg} vs {tc} triangles");
+    assert!((ga.volume() / ca.volume() - 1.0).abs() < 0.005);
     for backend in ["gpu", "auto"] {
         let gpu_obj = dir.join(format!("{backend}.obj"));
         ok(&sph(&[

@@ -16,13 +16,23 @@ use sph_wgpu::{GpuContext, Pipelines};
 use std::path::PathBuf;
 
 /// The surface settings, checked by the mesher (`ValueError` names the one out of range).
-pub fn surface_params(radius: f32, cell: f32, iso: f32) -> SurfaceParams {
-    SurfaceParams {
+pub fn surface_params(radius: f32, cell: f32, iso: f32, kernel: &str) -> PyResult<SurfaceParams> {
+    let kernel = match kernel {
+        "isotropic" => sph_core::surface::SurfaceKernel::Isotropic,
+        "anisotropic" => sph_core::surface::SurfaceKernel::Anisotropic,
+        other => {
+            return Err(value_error(format!(
+                "kernel {other:?} is not one of 'isotropic', 'anisotropic'"
+            )))
+        }
+    };
+    Ok(SurfaceParams {
         radius,
         cell,
         iso,
+        kernel,
         ..SurfaceParams::default()
-    }
+    })
 }
 
 /// A surface mesh: vertices, outward unit normals and counter-clockwise triangles.
@@ -193,19 +203,7 @@ pub fn reconstruct(
     kernel: &str,
 ) -> PyResult<PyMesh> {
     let pos = positions_of(&positions)?;
-    let kernel = match kernel {
-        "isotropic" => sph_core::surface::SurfaceKernel::Isotropic,
-        "anisotropic" => sph_core::surface::SurfaceKernel::Anisotropic,
-        other => {
-            return Err(value_error(format!(
-                "kernel {other:?} is not one of 'isotropic', 'anisotropic'"
-            )))
-        }
-    };
-    let params = SurfaceParams {
-        kernel,
-        ..surface_params(radius, cell, iso)
-    };
+    let params = surface_params(radius, cell, iso, kernel)?;
     let mesh = py
         .detach(|| reconstruct_cpu(&pos, spacing, &params))
         .map_err(value_error)?;
@@ -269,8 +267,9 @@ impl PyMesher {
     }
 
     /// The surface mesh of particles at `positions` (N, 3) \[m\] of lattice spacing `spacing`
-    /// \[m\] (see `sph.reconstruct` for the settings).
-    #[pyo3(signature = (positions, spacing, radius = 2.5, cell = 0.5, iso = 0.5))]
+    /// \[m\] (see `sph.reconstruct` for the settings; both kernels run on either backend).
+    #[pyo3(signature = (positions, spacing, radius = 2.5, cell = 0.5, iso = 0.5, kernel = "isotropic"))]
+    #[allow(clippy::too_many_arguments)]
     fn reconstruct(
         &mut self,
         py: Python<'_>,
@@ -279,9 +278,10 @@ impl PyMesher {
         radius: f32,
         cell: f32,
         iso: f32,
+        kernel: &str,
     ) -> PyResult<PyMesh> {
         let pos = positions_of(&positions)?;
-        let params = surface_params(radius, cell, iso);
+        let params = surface_params(radius, cell, iso, kernel)?;
         let mesh = py.detach(|| match &mut self.gpu {
             Some(g) => g
                 .surface

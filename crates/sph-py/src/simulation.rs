@@ -434,10 +434,18 @@ impl PySimulation {
 
     /// The fluid's surface now: on the GPU backend meshed on the GPU from the simulation's
     /// own particle buffer, on the CPU by the reference mesher. `radius` and `cell` are in
-    /// spacings, `iso` the level of the normalised field (see `sph.reconstruct`).
-    #[pyo3(signature = (radius = 2.5, cell = 0.5, iso = 0.5))]
-    fn mesh(&mut self, py: Python<'_>, radius: f32, cell: f32, iso: f32) -> PyResult<PyMesh> {
-        let params = surface_params(radius, cell, iso);
+    /// spacings, `iso` the level of the normalised field, `kernel` "isotropic" or
+    /// "anisotropic" (see `sph.reconstruct`).
+    #[pyo3(signature = (radius = 2.5, cell = 0.5, iso = 0.5, kernel = "isotropic"))]
+    fn mesh(
+        &mut self,
+        py: Python<'_>,
+        radius: f32,
+        cell: f32,
+        iso: f32,
+        kernel: &str,
+    ) -> PyResult<PyMesh> {
+        let params = surface_params(radius, cell, iso, kernel)?;
         let solver = &mut self.solver;
         let mesh = py.detach(|| solver.mesh(&params))?;
         let comments = vec![

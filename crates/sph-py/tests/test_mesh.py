@@ -125,3 +125,30 @@ def test_the_anisotropic_kernel_keeps_a_lone_droplet():
     assert aniso.euler_characteristic() == 4
     with pytest.raises(ValueError, match="'anisotropic'"):
         sph.reconstruct(pos, dx, kernel="round")
+
+
+def test_the_anisotropic_kernel_on_the_gpu_keeps_the_droplet_as_the_cpu_does(gpu_backend):
+    # A jittered 8 x 6 x 5 block and one droplet 5 spacings beside it.
+    dx = 0.01
+    rng = np.random.default_rng(9)
+    grid = np.stack(np.meshgrid(np.arange(8), np.arange(6), np.arange(5), indexing="ij"), -1)
+    block = grid.reshape(-1, 3) * dx + rng.uniform(-0.1, 0.1, (240, 3)) * dx
+    pos = np.vstack([block, [[0.121, 0.027, 0.021]]]).astype(np.float32)
+    mesher = sph.Mesher(backend=gpu_backend)
+    g = mesher.reconstruct(pos, dx, kernel="anisotropic")
+    c = sph.reconstruct(pos, dx, kernel="anisotropic")
+    assert_closed(g)
+    assert g.euler_characteristic() == c.euler_characteristic() == 4
+    assert abs(g.triangle_count - c.triangle_count) <= 0.005 * c.triangle_count
+    assert g.volume() == pytest.approx(c.volume(), rel=5e-3)
+    # The isotropic kernel loses the droplet on the GPU too.
+    assert mesher.reconstruct(pos, dx).euler_characteristic() == 2
+    with pytest.raises(ValueError, match="'anisotropic'"):
+        mesher.reconstruct(pos, dx, kernel="round")
+    # A simulation's own buffer, meshed on the GPU with either kernel.
+    sim = sph.Simulation(sph.Scene.builtin("dam_break", particles=1500), backend=gpu_backend)
+    sim.step(40)
+    a = sim.mesh(kernel="anisotropic")
+    assert_closed(a)
+    ref = sph.reconstruct(sim.positions(), sim.spacing, kernel="anisotropic")
+    assert a.volume() == pytest.approx(ref.volume(), rel=5e-3)

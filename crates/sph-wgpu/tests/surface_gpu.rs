@@ -362,6 +362,23 @@ fn simulation_buffer_meshes_like_its_read_back_particles() {
         "{} vs {fluid}",
         g.volume()
     );
+    // The anisotropic kernel from the simulation's buffer (48-byte particles, in cell
+    // order): the CPU's mesh of the read-back particles (in id order, so its neighbour sums
+    // round otherwise) within the stated bounds, every particle inside.
+    let aniso = SurfaceParams {
+        kernel: SurfaceKernel::Anisotropic,
+        ..params
+    };
+    let g = surf
+        .reconstruct_simulation(&ctx.device, &ctx.queue, &sim, &aniso)
+        .unwrap();
+    let cpu = reconstruct(&snap.pos, spacing, &aniso).unwrap();
+    assert_closed(&g, "dam break, anisotropic");
+    let (gt, ct) = (g.triangle_count() as f64, cpu.triangle_count() as f64);
+    assert!((gt / ct - 1.0).abs() < 0.005, "{gt} vs {ct} triangles");
+    assert!((g.volume() / cpu.volume() - 1.0).abs() < 0.005);
+    let inside = sph_core::surface::enclosure(&g, &snap.pos, 0.5 * spacing);
+    assert_eq!(inside.outside, 0, "{inside:?}");
 }
 
 #[test]

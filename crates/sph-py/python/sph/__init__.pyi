@@ -145,8 +145,10 @@ class Mesher:
         radius: float = 2.5,
         cell: float = 0.5,
         iso: float = 0.5,
+        kernel: Literal["isotropic", "anisotropic"] = "isotropic",
     ) -> Mesh:
-        """The surface of particles at `positions` (N, 3) [m] of lattice spacing `spacing` [m]."""
+        """The surface of particles at `positions` (N, 3) [m] of lattice spacing `spacing` [m]
+        (settings as `sph.reconstruct`; both kernels on either backend)."""
 
 def reconstruct(
     positions: npt.ArrayLike,
@@ -156,7 +158,7 @@ def reconstruct(
     iso: float = 0.5,
     kernel: Literal["isotropic", "anisotropic"] = "isotropic",
 ) -> Mesh:
-    """The surface of particles at `positions` (N, 3) [m] on the CPU. `radius` and `cell` in
+    """The surface of particles at `positions` (N, 3) [m] on the CPU (`Mesher` for the GPU). `radius` and `cell` in
     spacings, `iso` the level of the normalised field (0.5 encloses the fluid's volume);
     `kernel` "anisotropic" stretches each particle's metaball along its neighbours (keeps
     spray and thin sheets), "isotropic" is one sphere per particle. ValueError for another."""
@@ -186,8 +188,15 @@ class Simulation:
     def diagnostics(self) -> dict[str, object]:
         """time, steps, energies [J], momentum, v_max [m/s], density range, outside_box,
         on_wall, non_finite."""
-    def mesh(self, radius: float = 2.5, cell: float = 0.5, iso: float = 0.5) -> Mesh:
-        """The fluid's surface now (on the GPU from the simulation's own buffer)."""
+    def mesh(
+        self,
+        radius: float = 2.5,
+        cell: float = 0.5,
+        iso: float = 0.5,
+        kernel: Literal["isotropic", "anisotropic"] = "isotropic",
+    ) -> Mesh:
+        """The fluid's surface now (on the GPU from the simulation's own buffer), with either
+        kernel (see `sph.reconstruct`)."""
     def write_frame(self, path: _Path, format: Optional[Literal["ply", "vtk", "vtu", "xyz"]] = None) -> None:
         """Writes the particles now (see Particles.write)."""
     @property
