@@ -17,7 +17,9 @@
 //!
 //! Memory it adds: 132 bytes a particle (the ellipsoids and the keep balls, 64 bytes each,
 //! and the cell order, 4) and 8 bytes a neighbour cell (counts and starts, at most 256³
-//! cells), with the scan's scratch.
+//! cells), with the scan's scratch. These arrays are bound whole (not in windows): 64 bytes a
+//! particle under a 128 MiB binding limit is 2M particles, past which the frame gets
+//! [`GpuError::TooLarge`] naming the limit.
 
 use super::buffers::{bind, compile, groups, small, whole, Grown};
 use crate::error::GpuError;
