@@ -609,3 +609,65 @@ fn anisotropic_clouds_stay_closed_and_deterministic() {
         assert!(serial == m, "seed {seed}: one thread gives another mesh");
     }
 }
+
+/// The GPU's fixed-point twins of the anisotropic field (`brick_ellipsoid_field`,
+/// `brick_keep`, `add_brick_ellipsoids`) against the f32 reference of `reconstruct`: every
+/// point within the rounding of its contributions, the same particles kept (but for points
+/// within that rounding of the floor), the balls' amplitudes as close.
+#[test]
+fn fixed_point_twins_of_the_anisotropic_field_match_the_f32_field() {
+    let dx = 0.01;
+    let pos = sheet_and_droplet(dx);
+    let p = anisotropic();
+    let a = &p.anisotropy;
+    let radius = p.radius * dx;
+    let grid = surface_grid(&pos, dx, &p).unwrap().unwrap();
+    let e = ellipsoids(&pos, dx, radius, a);
+    let bricks = ActiveBricks::of(&pos, &grid, p.reach() * dx);
+    let (to_fixed, floor) = (p.to_fixed(), a.keep * p.raw_iso());
+    let from_fixed = 1.0 / to_fixed;
+    let mut fixed = brick_ellipsoid_field(&e, &grid, &bricks, to_fixed);
+    let mut f32_field = ellipsoid_field(&e, &grid);
+    // Each contribution rounds by at most half a unit of the fixed point.
+    let most = e.len() as f32 * 0.5 * from_fixed;
+    let worst = |fixed: &BrickField, f: &ScalarField| {
+        let mut worst = 0.0f32;
+        for (i, &v) in fixed.values.iter().enumerate() {
+            if let Some(g) = bricks.point(i, &grid) {
+                worst = worst.max((v as f32 * from_fixed - f.at(g.x, g.y, g.z)).abs());
+            }
+        }
+        worst
+    };
+    let w = worst(&fixed, &f32_field);
+    assert!(w > 0.0 && w <= most, "worst {w} vs {most}");
+    // Every non-zero point lies in an active brick: the bricks' reach covers the ellipsoids.
+    let covered: f32 = fixed.values.iter().map(|&v| v as f32 * from_fixed).sum();
+    let total: f32 = f32_field.values.iter().sum();
+    assert!((covered / total - 1.0).abs() < 1e-4, "{covered} vs {total}");
+
+    let keep = brick_keep(
+        &fixed,
+        &grid,
+        &bricks,
+        from_fixed,
+        &e,
+        floor,
+        a.isolated * radius,
+    );
+    assert_eq!(keep.len(), pos.len());
+    let reference = keep_particles(&f32_field, &pos, radius, floor, a);
+    let kept: Vec<&Ellipsoid> = keep.iter().filter(|k| k.amplitude > 0.0).collect();
+    assert!(!kept.is_empty(), "the sheet and the droplet need balls");
+    assert_eq!(kept.len(), reference.len());
+    for (k, r) in kept.iter().zip(&reference) {
+        assert_eq!(k.centre, r.centre);
+        assert_eq!((k.matrix, k.reach), (r.matrix, r.reach));
+        assert!((k.amplitude - r.amplitude).abs() <= most, "{k:?} vs {r:?}");
+    }
+    add_brick_ellipsoids(&mut fixed, &keep, &grid, &bricks, to_fixed);
+    add_ellipsoids(&mut f32_field, &reference);
+    let w = worst(&fixed, &f32_field);
+    assert!(w <= 3.0 * most, "after the keep balls: worst {w} vs {most}");
+    assert!(!fixed.overflow);
+}
