@@ -50,21 +50,26 @@
 //!
 //! ## For a GPU twin
 //!
-//! Of the isotropic kernel (the GPU mesher's; the anisotropic one has no GPU twin yet).
 //! Everything needed to reproduce the mesh exactly up to float rounding: the grid of
-//! [`surface_grid`] (origin a multiple of the cell, padding R + one cell), the raw iso value
-//! [`SurfaceParams::raw_iso`], points with f ≥ iso inside, case bit i set when corner i of
-//! [`tables::CORNERS`] is outside, one vertex per crossed grid edge, vertices ordered by the
-//! key `3 · point index + axis` and triangles by cell index (z slowest), as listed in
-//! [`tables::TRIANGLES`]. Vertex and triangle counts then match exactly unless a field value
-//! lies within rounding of the iso value.
+//! [`surface_grid`] (origin a multiple of the cell, padding [`SurfaceParams::reach`] + one
+//! cell), the raw iso value [`SurfaceParams::raw_iso`], points with f ≥ iso inside, case bit
+//! i set when corner i of [`tables::CORNERS`] is outside, one vertex per crossed grid edge,
+//! vertices ordered by the key `3 · point index + axis` and triangles by cell index (z
+//! slowest), as listed in [`tables::TRIANGLES`]. Vertex and triangle counts then match
+//! exactly unless a field value lies within rounding of the iso value.
 //!
 //! The GPU mesher (sph-wgpu `surface`) works in stages whose CPU twins are here, each taking
 //! and returning the buffers of its GPU stage, so that a test holds the GPU to them stage by
-//! stage: [`bounds`] (the particles' box as order keys), [`bricks`] (the active bricks and
-//! their slots), [`field::brick_field`] (the field of the active bricks in fixed point) and
-//! [`cells`] (each point's case and crossed edges, the counts per group). Emission's twin is
-//! [`marching_cubes`] itself, which orders the vertices by point index instead.
+//! stage: [`bounds`] (the particles' box as order keys), for the anisotropic kernel
+//! [`NeighbourCells`] and [`ellipsoids`] (the same f32 arithmetic in the same order: the
+//! ellipsoids agree bit for bit), [`bricks`] (the active bricks and their slots),
+//! [`field::brick_field`] or [`brick_ellipsoid_field`] with [`brick_keep`] and
+//! [`add_brick_ellipsoids`] (the field of the active bricks in fixed point) and [`cells`]
+//! (each point's case and crossed edges, the counts per group). Emission's twin is
+//! [`marching_cubes`] itself, which orders the vertices by point index instead. The
+//! fixed-point field rounds each contribution, so the anisotropic kernel's keep step reads
+//! values a rounding apart from the f32 field's: its GPU mesh matches [`reconstruct`]'s in
+//! triangle count and volume within 0.5% (tested), not bit for bit.
 //!
 //! ```
 //! use glam::Vec3;
@@ -94,12 +99,16 @@ pub mod tables;
 #[cfg(test)]
 mod tests;
 
-pub use anisotropy::{ellipsoids, keep_particles, AnisotropyParams, Ellipsoid, SurfaceKernel};
+pub use anisotropy::{
+    brick_keep, bulk_spread, ellipsoids, keep_particles, AnisotropyParams, Ellipsoid,
+    NeighbourCells, NeighbourGrid, SurfaceKernel,
+};
 pub use bricks::ActiveBricks;
 pub use enclosure::{enclosure, Enclosure};
 pub use field::{
-    add_ellipsoids, brick_field, ellipsoid_field, fixed_point_scale, lattice_plateau, metaball,
-    metaball_field, points_within, BrickField, SampleGrid, ScalarField, FIELD_HEADROOM,
+    add_brick_ellipsoids, add_ellipsoids, brick_ellipsoid_field, brick_field, ellipsoid_field,
+    fixed_point_scale, lattice_plateau, metaball, metaball_field, points_within, BrickField,
+    SampleGrid, ScalarField, FIELD_HEADROOM,
 };
 pub use marching::marching_cubes;
 pub use mesh::{Mesh, MeshDefect};
@@ -277,13 +286,34 @@ impl SurfaceParams {
         Ok(())
     }
 
-    /// The farthest a particle's metaball reaches from its centre, in particle spacings:
-    /// R, or R·σ_max for anisotropic kernels. The sampling grid is padded by it.
+    /// The farthest a particle's metaball reaches from the particle, in particle spacings:
+    /// R, or R·(σ_max + λ) for anisotropic kernels (an ellipsoid reaches R·σ_max from its
+    /// centre, which the smoothing moves less than λR). The sampling grid is padded by it,
+    /// so its outer layers read 0 and the mesh is closed; the GPU's active bricks are the
+    /// bricks within it of a particle.
     pub fn reach(&self) -> f32 {
         match self.kernel {
             SurfaceKernel::Isotropic => self.radius,
-            SurfaceKernel::Anisotropic => self.radius * self.anisotropy.max_stretch,
+            SurfaceKernel::Anisotropic => {
+                self.radius * (self.anisotropy.max_stretch + self.anisotropy.smoothing)
+            }
         }
+    }
+
+    /// The largest field value one particle's metaball can add, in raw units: 1, or
+    /// 1/k_n³ for anisotropic kernels (a lone particle's ball). The fixed-point field of the
+    /// GPU mesher leaves room for [`FIELD_HEADROOM`] times this or the plateau, the larger.
+    pub fn peak(&self) -> f32 {
+        match self.kernel {
+            SurfaceKernel::Isotropic => 1.0,
+            SurfaceKernel::Anisotropic => 1.0 / self.anisotropy.isolated.powi(3),
+        }
+    }
+
+    /// The fixed-point scale of the GPU mesher's field ([`fixed_point_scale`] of the
+    /// plateau or the [`peak`](Self::peak), the larger).
+    pub fn to_fixed(&self) -> f32 {
+        fixed_point_scale(self.plateau().max(self.peak()))
     }
 
     /// Plateau of the raw field, P = Σ f(|x_j|/R) over the lattice of spacing Δx.
