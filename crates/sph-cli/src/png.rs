@@ -23,8 +23,8 @@ pub fn png_name(k: u32) -> String {
 pub enum PngView {
     /// The particles as shaded spheres, coloured by speed.
     Particles,
-    /// The fluid's surface mesh (the --cell, --radius, --iso settings, the isotropic kernel
-    /// of the GPU mesher), shaded as water.
+    /// The fluid's surface mesh (the --cell, --radius, --iso settings, the isotropic kernel,
+    /// as the viewer draws it), shaded as water.
     Surface,
 }
 
@@ -52,8 +52,8 @@ impl PngFrames {
                     &gpu.device,
                     &SurfacePipelines::new(&gpu.device, &pipelines)?,
                 );
-                // Drawn from the GPU mesher, which has the isotropic kernel only (the mesh
-                // files of --mesh keep the kernel asked for).
+                // Drawn with the isotropic kernel, the cheaper one, as the viewer's surface
+                // view is (the mesh files of --mesh keep the kernel asked for).
                 let iso = SurfaceParams {
                     kernel: sph_core::surface::SurfaceKernel::Isotropic,
                     ..*surface
