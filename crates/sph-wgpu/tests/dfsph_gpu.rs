@@ -192,3 +192,37 @@ fn pair_slots_too_few_for_a_search_grow_and_the_steps_stay_the_cpus() {
     assert_eq!(a.pos, b.pos);
     assert_eq!(a.vel, b.vel);
 }
+
+/// The same steps in a room far larger than the fluid, whose grid is hashed (blocks of 8
+/// cells along z in shared buckets; `sparse_grid.rs` covers ranges split at the slabs): the
+/// one search of the GPU passes still finds the CPU's pairs in the CPU's order.
+#[test]
+fn gpu_dfsph_on_a_hashed_grid_matches_the_cpu_reference_bit_for_bit() {
+    let ctx = common::gpu();
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let pipelines = Pipelines::new(device).unwrap();
+    let dfsph = DfsphPipelines::new(device).unwrap();
+    let mut scene = scene(1200);
+    let extent = scene.params.box_max - scene.params.box_min;
+    scene.params.box_max = scene.params.box_min + extent * glam::Vec3::new(16.0, 12.0, 40.0);
+    let mut gpu = DfsphSimulation::new(device, &pipelines, &dfsph, &scene).unwrap();
+    let mut cpu = DfsphSolver::new(&scene).unwrap();
+    let grid = *gpu.grid();
+    assert!(grid.is_hashed() && grid.slab < grid.dims.z, "{grid:?}");
+    assert_eq!(*cpu.grid(), grid);
+    gpu.evaluate(device, queue).unwrap();
+    for step in 0..30 {
+        assert_eq!(
+            gpu.step(device, queue).unwrap(),
+            cpu.step().unwrap(),
+            "step {step}"
+        );
+    }
+    let (a, b) = (
+        gpu.simulation().read_particles(device, queue).unwrap(),
+        cpu.snapshot(),
+    );
+    assert_eq!(a.pos, b.pos);
+    assert_eq!(a.vel, b.vel);
+    assert_eq!(a.neighbours, b.neighbours);
+}
