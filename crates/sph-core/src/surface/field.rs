@@ -262,7 +262,7 @@ pub fn add_ellipsoids(field: &mut ScalarField, ellipsoids: &[Ellipsoid]) {
     }
     let d = grid.dims;
     let inv_cell = 1.0 / grid.cell;
-    let (o, c) = (grid.origin, grid.cell);
+    let o = grid.origin;
     let range =
         |e: &Ellipsoid, a: usize| points_within(e.centre[a], e.reach[a], o[a], d[a], inv_cell);
     let slab_planes = (d.z / (4 * rayon::current_num_threads() as u32)).clamp(1, SLAB);
@@ -285,36 +285,15 @@ pub fn add_ellipsoids(field: &mut ScalarField, ellipsoids: &[Ellipsoid]) {
             let zs = s as u32 * slab_planes;
             let ze = (zs + slab_planes).min(d.z) - 1;
             for &i in list {
-                let e = &ellipsoids[i as usize];
-                let (Some((y0, y1)), Some((z0, z1))) = (range(e, 1), range(e, 2)) else {
-                    continue;
-                };
-                let p = Vec3::from_array(e.centre);
-                for z in z0.max(zs)..=z1.min(ze) {
-                    let dz = o.z + z as f32 * c - p.z;
-                    for y in y0..=y1 {
-                        let dy = o.y + y as f32 * c - p.y;
-                        // Only the chord of the row inside the ellipsoid: the roots of
-                        // A dx² + 2 b dx + C = 1.
-                        let (qa, qb, qc) = e.row(dy, dz);
-                        let disc = qb * qb - qa * (qc - 1.0);
-                        if disc <= 0.0 {
-                            continue;
-                        }
-                        let (mid, half) = (p.x - qb / qa, disc.sqrt() / qa);
-                        let Some((xa, xb)) = points_within(mid, half, o.x, d.x, inv_cell) else {
-                            continue;
-                        };
-                        let row = (z - zs) as usize * plane + y as usize * d.x as usize;
-                        for x in xa..=xb {
-                            let dx = o.x + x as f32 * c - p.x;
-                            // s is clamped at 1, where f is exactly 0, so a point that
-                            // rounding lets in adds nothing.
-                            let s = ((qa * dx + 2.0 * qb) * dx + qc).max(0.0).sqrt().min(1.0);
-                            slab[row + x as usize] += e.amplitude * metaball_unclamped(s);
-                        }
-                    }
-                }
+                ellipsoid_points(
+                    &ellipsoids[i as usize],
+                    &grid,
+                    Some((zs, ze)),
+                    |x, y, z, w| {
+                        slab[(z - zs) as usize * plane + y as usize * d.x as usize + x as usize] +=
+                            w;
+                    },
+                );
             }
         });
 }
@@ -443,39 +422,58 @@ pub fn add_brick_ellipsoids(
     bricks: &ActiveBricks,
     to_fixed: f32,
 ) {
+    for e in ellipsoids.iter().filter(|e| e.amplitude != 0.0) {
+        ellipsoid_points(e, grid, None, |x, y, z, w| {
+            let q = (w * to_fixed).round_ties_even() as u32;
+            let Some(i) = bricks.index_of(UVec3::new(x, y, z)).filter(|_| q > 0) else {
+                return;
+            };
+            let (sum, wrapped) = field.values[i].overflowing_add(q);
+            field.values[i] = sum;
+            field.overflow |= wrapped;
+        });
+    }
+}
+
+/// Calls `f(x, y, z, a · f(s))` for every grid point of `e`'s bounding box (its z-range
+/// cut to `planes` where given) that lies on the chord of its row inside the ellipsoid,
+/// in z, y, x order: the one walk of both the f32 and the fixed-point splat.
+#[inline]
+fn ellipsoid_points(
+    e: &Ellipsoid,
+    grid: &SampleGrid,
+    planes: Option<(u32, u32)>,
+    mut f: impl FnMut(u32, u32, u32, f32),
+) {
     let (d, o, c) = (grid.dims, grid.origin, grid.cell);
     let inv_cell = 1.0 / c;
-    for e in ellipsoids.iter().filter(|e| e.amplitude != 0.0) {
-        let range = |a: usize| points_within(e.centre[a], e.reach[a], o[a], d[a], inv_cell);
-        let (Some((y0, y1)), Some((z0, z1))) = (range(1), range(2)) else {
-            continue;
-        };
-        let p = Vec3::from_array(e.centre);
-        for z in z0..=z1 {
-            let dz = o.z + z as f32 * c - p.z;
-            for y in y0..=y1 {
-                let dy = o.y + y as f32 * c - p.y;
-                let (qa, qb, qc) = e.row(dy, dz);
-                let disc = qb * qb - qa * (qc - 1.0);
-                if disc <= 0.0 {
-                    continue;
-                }
-                let (mid, half) = (p.x - qb / qa, disc.sqrt() / qa);
-                let Some((x0, x1)) = points_within(mid, half, o.x, d.x, inv_cell) else {
-                    continue;
-                };
-                for x in x0..=x1 {
-                    let dx = o.x + x as f32 * c - p.x;
-                    let s = ((qa * dx + 2.0 * qb) * dx + qc).max(0.0).sqrt().min(1.0);
-                    let q =
-                        (e.amplitude * metaball_unclamped(s) * to_fixed).round_ties_even() as u32;
-                    let Some(i) = bricks.index_of(UVec3::new(x, y, z)).filter(|_| q > 0) else {
-                        continue;
-                    };
-                    let (sum, wrapped) = field.values[i].overflowing_add(q);
-                    field.values[i] = sum;
-                    field.overflow |= wrapped;
-                }
+    let range = |a: usize| points_within(e.centre[a], e.reach[a], o[a], d[a], inv_cell);
+    let (Some((y0, y1)), Some((z0, z1))) = (range(1), range(2)) else {
+        return;
+    };
+    let (z0, z1) = planes.map_or((z0, z1), |(zs, ze)| (z0.max(zs), z1.min(ze)));
+    let p = Vec3::from_array(e.centre);
+    for z in z0..=z1 {
+        let dz = o.z + z as f32 * c - p.z;
+        for y in y0..=y1 {
+            let dy = o.y + y as f32 * c - p.y;
+            // Only the chord of the row inside the ellipsoid: the roots of
+            // A dx² + 2 b dx + C = 1.
+            let (qa, qb, qc) = e.row(dy, dz);
+            let disc = qb * qb - qa * (qc - 1.0);
+            if disc <= 0.0 {
+                continue;
+            }
+            let (mid, half) = (p.x - qb / qa, disc.sqrt() / qa);
+            let Some((xa, xb)) = points_within(mid, half, o.x, d.x, inv_cell) else {
+                continue;
+            };
+            for x in xa..=xb {
+                let dx = o.x + x as f32 * c - p.x;
+                // s is clamped at 1, where f is exactly 0, so a point that rounding lets in
+                // adds nothing.
+                let s = ((qa * dx + 2.0 * qb) * dx + qc).max(0.0).sqrt().min(1.0);
+                f(x, y, z, e.amplitude * metaball_unclamped(s));
             }
         }
     }
