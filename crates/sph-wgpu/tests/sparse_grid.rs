@@ -11,6 +11,22 @@ use sph_core::reference::{CpuSolver, ParticleSnapshot};
 use sph_core::scene::Scene;
 use sph_wgpu::{ParticleBuffer, Pipelines, Simulation};
 
+/// Asserts that two runs agree: positions by id within 1e-3 h, the same neighbour counts.
+fn assert_agree(a: &ParticleSnapshot, b: &ParticleSnapshot, h: f32, what: &str) {
+    let dx = max_dx(a, b);
+    assert!(dx <= 1e-3 * h, "{what}: positions differ by {dx} m");
+    assert_eq!(a.neighbours, b.neighbours, "{what}: neighbour counts");
+}
+
+/// The particle ids in the GPU's storage (sorted) order.
+fn sorted_ids(ctx: &sph_wgpu::GpuContext, sim: &Simulation) -> Vec<u32> {
+    sim.read_raw(&ctx.device, &ctx.queue, ParticleBuffer::State)
+        .unwrap()
+        .iter()
+        .map(|q| q.id)
+        .collect()
+}
+
 /// Largest position difference by particle id [m].
 fn max_dx(a: &ParticleSnapshot, b: &ParticleSnapshot) -> f32 {
     a.pos
@@ -78,22 +94,15 @@ fn a_puddle_in_a_room_hashes_its_grid_and_keeps_the_fitted_box_results() {
         let (c, f) = (cpu_room.snapshot(), cpu_fitted.snapshot());
         // The GPU on the hashed grid: the CPU reference's sums in the CPU's order (bitwise on
         // lavapipe's Vulkan; the tolerance is the other adapters' of `runs.rs`).
-        let dx = max_dx(&g, &c);
-        assert!(
-            dx <= 1e-3 * h,
-            "step {}: GPU and CPU differ by {dx} m",
-            100 * block
-        );
-        assert_eq!(g.neighbours, c.neighbours, "step {}", 100 * block);
+        assert_agree(&g, &c, h, &format!("step {}, GPU and CPU", 100 * block));
         // The hashed grid against the fitted one: the same neighbours summed in another order,
         // so only rounding apart.
-        let df = max_dx(&c, &f);
-        assert!(
-            df <= 1e-3 * h,
-            "step {}: room and fitted box differ by {df} m",
-            100 * block
+        assert_agree(
+            &c,
+            &f,
+            h,
+            &format!("step {}, room and fitted box", 100 * block),
         );
-        assert_eq!(c.neighbours, f.neighbours, "step {}", 100 * block);
     }
     let moved = cpu_room
         .snapshot()
@@ -103,12 +112,7 @@ fn a_puddle_in_a_room_hashes_its_grid_and_keeps_the_fitted_box_results() {
         .map(|(p, q)| (*p - q.pos).length())
         .fold(0.0, f32::max);
     assert!(moved > 0.5 * h, "the fluid moved only {moved} m");
-    let ids: Vec<u32> = sim_room
-        .read_raw(&ctx.device, &ctx.queue, ParticleBuffer::State)
-        .unwrap()
-        .iter()
-        .map(|q| q.id)
-        .collect();
+    let ids = sorted_ids(&ctx, &sim_room);
     assert_eq!(ids, cpu_room.raw().id, "sorted order on the hashed grid");
 }
 
@@ -141,13 +145,7 @@ fn a_pool_spreading_in_a_hashed_room_runs_as_on_the_cpu() {
             sim.read_particles(&ctx.device, &ctx.queue).unwrap(),
             cpu.snapshot(),
         );
-        let dx = max_dx(&g, &c);
-        assert!(
-            dx <= 1e-3 * h,
-            "step {}: GPU and CPU differ by {dx} m",
-            100 * block
-        );
-        assert_eq!(g.neighbours, c.neighbours, "step {}", 100 * block);
+        assert_agree(&g, &c, h, &format!("step {}, GPU and CPU", 100 * block));
     }
     // The fluid fills z-cells on both sides of a slab boundary, so the parts were exercised.
     let z_cells: std::collections::BTreeSet<u32> = cpu
@@ -161,11 +159,6 @@ fn a_pool_spreading_in_a_hashed_room_runs_as_on_the_cpu() {
         "{z_cells:?} (slab {})",
         grid.slab
     );
-    let ids: Vec<u32> = sim
-        .read_raw(&ctx.device, &ctx.queue, ParticleBuffer::State)
-        .unwrap()
-        .iter()
-        .map(|q| q.id)
-        .collect();
+    let ids = sorted_ids(&ctx, &sim);
     assert_eq!(ids, cpu.raw().id, "sorted order on the hashed grid");
 }
