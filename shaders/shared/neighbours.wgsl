@@ -9,8 +9,8 @@
 @group(0) @binding(3) var<storage, read> cell_end: array<u32>;
 
 // The 27 cells around a cell: the box of their (x, y) rows, the slab parts of its z-range,
-// and each segment's bucket block (segment = row · parts + part; EMPTY_SEGMENT for one whose
-// (block, part) an earlier segment has), computed once for the box.
+// and, on a hashed grid, each segment's bucket block (segment = row · parts + part;
+// EMPTY_SEGMENT for one whose (block, part) an earlier segment has), computed once for the box.
 struct CellBox {
     lo: vec3<u32>,
     hi: vec3<u32>,
@@ -26,20 +26,22 @@ fn cell_box(p: Params, c: vec3<u32>) -> CellBox {
     let first_slab = lo.z / p.grid_slab;
     let parts = hi.z / p.grid_slab - first_slab + 1u;
     var b = CellBox(lo, hi, parts, array<u32, 18>());
+    // A dense grid has no repeats: its segments' blocks are computed where they are read,
+    // so the original grid's loop does no more work than before hashing existed.
+    if !grid_is_hashed(p) {
+        return b;
+    }
     var keys = array<u32, 18>();
     let ny = hi.y - lo.y + 1u;
     let segments = (hi.x - lo.x + 1u) * ny * parts;
-    let hashed = grid_is_hashed(p);
     for (var seg = 0u; seg < segments; seg++) {
         let row = seg / parts;
         let part = seg % parts;
         var block = grid_block(p, lo.x + row / ny, lo.y + row % ny, first_slab + part);
         keys[seg] = 2u * block + part;
-        if hashed {
-            for (var earlier = 0u; earlier < seg; earlier++) {
-                if keys[earlier] == keys[seg] {
-                    block = EMPTY_SEGMENT;
-                }
+        for (var earlier = 0u; earlier < seg; earlier++) {
+            if keys[earlier] == keys[seg] {
+                block = EMPTY_SEGMENT;
             }
         }
         b.blocks[seg] = block;
@@ -58,9 +60,16 @@ fn segment_count(b: CellBox) -> u32 {
 
 // The sorted slots [start, end) of segment `seg` of the box; empty for a repeated one.
 fn segment_slots(p: Params, b: CellBox, seg: u32) -> vec2<u32> {
-    let block = b.blocks[seg];
-    if block == EMPTY_SEGMENT {
-        return vec2<u32>(0u, 0u);
+    var block = 0u;
+    if grid_is_hashed(p) {
+        block = b.blocks[seg];
+        if block == EMPTY_SEGMENT {
+            return vec2<u32>(0u, 0u);
+        }
+    } else {
+        // One part a row: the row's column, as the original hash.
+        let ny = b.hi.y - b.lo.y + 1u;
+        block = grid_block(p, b.lo.x + seg / ny, b.lo.y + seg % ny, 0u);
     }
     let s = b.lo.z / p.grid_slab + seg % b.parts;
     let z0 = max(b.lo.z, s * p.grid_slab);
