@@ -68,14 +68,18 @@ fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32) -> 
         return out;
     }
     // The quad is perpendicular to the line of sight to the centre, so the silhouette on it is
-    // a circle; its radius there is r d / sqrt(d^2 - r^2) (the tangent cone), not r.
+    // a circle; at distance t from the eye its radius is t r / sqrt(d^2 - r^2) (the tangent
+    // cone), not r. It stands at the sphere's nearest point, t = d - r, so that every depth
+    // the fragment stage writes lies behind the quad's own: the depth test can then run
+    // before the fragment stage (`EARLY_DEPTH`, conservative depth "greater or equal").
     let dir = c / d;
     let up = select(vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(1.0, 0.0, 0.0), abs(dir.y) > 0.9);
     let u = normalize(cross(dir, up));
     let w = cross(u, dir);
-    let half = r * d / sqrt(d * d - r * r);
+    let t = d - r;
+    let half = t * r / sqrt(d * d - r * r);
     let k = corners[vi];
-    let q = c + (k.x * u + k.y * w) * half;
+    let q = dir * t + (k.x * u + k.y * w) * half;
     out.clip = v.proj * vec4<f32>(q, 1.0);
     out.on_quad = q;
     return out;

@@ -3,8 +3,9 @@
 
 use crate::camera::OrbitCamera;
 use crate::image::Image;
+use crate::obstacles::ObstacleMeshes;
 use crate::offscreen::{render_image, FORMAT};
-use crate::renderer::{Content, RenderError, Renderer};
+use crate::renderer::{Content, ObstacleBinding, RenderError, Renderer};
 use crate::style::Style;
 use crate::view::ViewUniforms;
 use sph_core::reference::ParticleSnapshot;
@@ -24,6 +25,8 @@ pub struct FrameWriter {
     params: SimParams,
     width: u32,
     height: u32,
+    /// The scene's mesh obstacles, drawn with every frame.
+    obstacles: Option<(ObstacleMeshes, ObstacleBinding)>,
 }
 
 impl std::fmt::Debug for FrameWriter {
@@ -48,6 +51,23 @@ impl FrameWriter {
             params: *params,
             width,
             height,
+            obstacles: None,
+        }
+    }
+
+    /// Draws `meshes` (a scene's obstacles, [`ObstacleMeshes::of_geometry`]) with every frame
+    /// from now on, at the time [`FrameWriter::set_time`] last gave.
+    pub fn set_obstacles(&mut self, device: &wgpu::Device, meshes: Option<ObstacleMeshes>) {
+        self.obstacles = meshes.map(|m| {
+            let b = self.renderer.bind_obstacles(device, &m);
+            (m, b)
+        });
+    }
+
+    /// Puts the moving obstacles at their pose at time `t` \[s\] for the next frames.
+    pub fn set_time(&self, queue: &wgpu::Queue, t: f64) {
+        if let Some((m, _)) = &self.obstacles {
+            m.set_time(queue, t);
         }
     }
 
@@ -79,11 +99,12 @@ impl FrameWriter {
         content: impl Into<Content<'a>>,
     ) -> Result<Image, RenderError> {
         let u = self.uniforms();
+        let obstacles = self.obstacles.as_ref().map(|(_, b)| b);
         render_image(
             device,
             queue,
             &self.renderer,
-            content,
+            content.into().with_obstacles(obstacles),
             &u,
             self.width,
             self.height,

@@ -14,7 +14,11 @@
 //! - [`camera`]: orbit, pan and zoom, with a default framing of the box.
 //! - [`offscreen`]: one frame into a texture and read back (`--screenshot`, [`snapshot`] and
 //!   [`snapshot_surface`]).
+//! - [`frame_bench`]: the frame loop without a window, timed (`--bench-frames`): steps and
+//!   drawing, drawing alone, steps alone.
 //! - [`frames`]: [`FrameWriter`], a picture per frame of a batch run, from any solver.
+//! - [`obstacles`]: a scene's mesh obstacles on the GPU, uploaded once, drawn at their pose
+//!   each frame, opaque or see-through.
 //! - [`image`]: the picture read back ([`Image`]), saved as PNG.
 //! - [`export`]: the `o` key's numbered surface meshes.
 //! - `app` (feature `window`, on by default): the live window (winit).
@@ -41,8 +45,10 @@
 pub mod app;
 pub mod camera;
 pub mod export;
+pub mod frame_bench;
 pub mod frames;
 pub mod image;
+pub mod obstacles;
 pub mod offscreen;
 pub mod renderer;
 pub mod shaders;
@@ -52,7 +58,10 @@ pub mod view;
 pub use camera::OrbitCamera;
 pub use frames::FrameWriter;
 pub use image::{parse_size, Image};
+pub use obstacles::{ObstacleMeshes, Opacity};
 pub use offscreen::{render_image, snapshot, snapshot_surface};
-pub use renderer::{Content, ParticleBinding, RenderError, Renderer, SurfaceBinding};
+pub use renderer::{
+    Content, Drawn, ObstacleBinding, ParticleBinding, RenderError, Renderer, SurfaceBinding,
+};
 pub use style::{ColorMode, Style};
 pub use view::ViewUniforms;

@@ -4,6 +4,7 @@ use anyhow::{anyhow, bail, Context as _, Result};
 use clap::Parser;
 use sph_core::surface::SurfaceParams;
 use sph_viewer::app::{load_scene, run_window, WindowOptions};
+use sph_viewer::frame_bench::{frame_loop, FrameView};
 use sph_viewer::offscreen::{snapshot, snapshot_surface};
 use sph_viewer::{ColorMode, Image, Renderer, Style};
 use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
@@ -21,7 +22,8 @@ use std::time::Instant;
                   m surface / particles, r reset, 1-5 built-in scenes, +/- substeps per frame, \
                   c colour by speed/density, \
                   Esc quit. Mouse: left drag orbit, right drag (or shift + left) pan, wheel zoom.\n\
-                  Without a display: --steps N --screenshot FILE.png renders one frame headless."
+                  Without a display: --steps N --screenshot FILE.png renders one frame headless; \
+                  --bench-frames N times the frame loop headless."
 )]
 struct Cli {
     /// A built-in scene (dam_break, still_water, drop, original) or a scene TOML file.
@@ -58,6 +60,11 @@ struct Cli {
     /// (`m` toggles in the window).
     #[arg(long)]
     surface: bool,
+    /// Headless: time this many frames of the viewer's loop (--substeps steps, then the
+    /// picture, into an offscreen target of --size), then drawing alone and steps alone, and
+    /// print frames a second.
+    #[arg(long, conflicts_with_all = ["screenshot", "frames"])]
+    bench_frames: Option<u64>,
 }
 
 fn parse_color(s: &str) -> Result<ColorMode, String> {
@@ -155,9 +162,75 @@ fn surface_picture(
     Ok(image)
 }
 
+/// `--bench-frames`: the frame loop headless, timed three ways.
+fn bench_frames(cli: &Cli, frames: u64) -> Result<()> {
+    if frames == 0 {
+        bail!("--bench-frames must be at least 1");
+    }
+    let scene = load_scene(&cli.scene, cli.particles)?;
+    let gpu = context::create_headless()?;
+    Renderer::check_adapter(&gpu.adapter)?;
+    let pipelines = Pipelines::new(&gpu.device)?;
+    let mut sim = Simulation::new(&gpu.device, &pipelines, &scene)
+        .with_context(|| format!("scene {}", scene.name))?;
+    let mut mesher = cli
+        .surface
+        .then(|| SurfacePipelines::new(&gpu.device, &pipelines))
+        .transpose()?
+        .map(|p| GpuSurface::new(&gpu.device, &p));
+    let view = if cli.surface {
+        FrameView::Surface
+    } else {
+        FrameView::Particles
+    };
+    let t = frame_loop(
+        &gpu.device,
+        &gpu.queue,
+        &mut sim,
+        mesher.as_mut(),
+        view,
+        frames,
+        (frames / 10).clamp(1, 10),
+        cli.substeps,
+        cli.size,
+    )?;
+    let (w, h) = cli.size;
+    println!("sph-viewer: adapter {}", context::describe(&gpu.info));
+    println!(
+        "sph-viewer: {} of {}, {} particles, {w}x{h}, {} steps a frame, early depth {}{}",
+        if cli.surface { "surface" } else { "particles" },
+        scene.name,
+        sim.len(),
+        t.substeps,
+        if t.early_depth { "on" } else { "off" },
+        if cli.surface {
+            format!(", {} triangles", t.triangles)
+        } else {
+            String::new()
+        }
+    );
+    println!("loop            frames   ms/frame       fps");
+    for (name, l) in [
+        ("steps + draw", t.live),
+        ("draw alone", t.draw),
+        ("steps alone", t.step),
+    ] {
+        println!(
+            "{name:<14} {:>7} {:>10.3} {:>9.1}",
+            l.frames,
+            l.ms(),
+            l.fps()
+        );
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<()> {
     if cli.substeps == 0 {
         bail!("--substeps must be at least 1");
+    }
+    if let Some(frames) = cli.bench_frames {
+        return bench_frames(&cli, frames);
     }
     if let Some(path) = &cli.screenshot {
         return screenshot(&cli, path);

@@ -3,7 +3,7 @@
 
 use crate::camera::OrbitCamera;
 use crate::image::Image;
-use crate::renderer::{depth_view, Content, RenderError, Renderer};
+use crate::renderer::{depth_view, Content, Drawn, RenderError, Renderer};
 use crate::style::Style;
 use crate::view::ViewUniforms;
 use sph_core::surface::SurfaceParams;
@@ -18,7 +18,7 @@ pub fn render_image<'a>(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     renderer: &Renderer,
-    content: impl Into<Content<'a>>,
+    content: impl Into<Drawn<'a>>,
     uniforms: &ViewUniforms,
     width: u32,
     height: u32,

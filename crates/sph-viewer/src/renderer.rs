@@ -7,6 +7,7 @@
 //! frame's camera, box and colours reach all three shaders in one uniform block
 //! ([`ViewUniforms`]).
 
+use crate::obstacles::{BodyDraw, ObstacleMeshes};
 use crate::shaders;
 use crate::view::ViewUniforms;
 use encase::ShaderType;
@@ -85,18 +86,55 @@ impl<'a> From<&'a SurfaceBinding> for Content<'a> {
     }
 }
 
+impl<'a> Content<'a> {
+    /// This content with the scene's mesh obstacles around it.
+    pub fn with_obstacles(self, obstacles: Option<&'a ObstacleBinding>) -> Drawn<'a> {
+        Drawn {
+            content: self,
+            obstacles,
+        }
+    }
+}
+
+/// Everything a frame draws in the box: its content and, where the scene has them, the mesh
+/// obstacles (at the pose their [`ObstacleMeshes`] holds).
+#[derive(Clone, Copy, Debug)]
+pub struct Drawn<'a> {
+    pub content: Content<'a>,
+    pub obstacles: Option<&'a ObstacleBinding>,
+}
+
+impl<'a, T: Into<Content<'a>>> From<T> for Drawn<'a> {
+    fn from(content: T) -> Self {
+        content.into().with_obstacles(None)
+    }
+}
+
+/// A scene's [`ObstacleMeshes`] bound for drawing.
+#[derive(Debug)]
+pub struct ObstacleBinding {
+    bind_group: wgpu::BindGroup,
+    /// Per body: first corner, corner count, opaque.
+    ranges: Vec<(u32, u32, bool)>,
+}
+
 /// The compiled render pipelines and the uniform buffer; one per target format.
 #[derive(Debug)]
 pub struct Renderer {
     particles: wgpu::RenderPipeline,
     surface: wgpu::RenderPipeline,
     wireframe: wgpu::RenderPipeline,
+    /// Mesh obstacles: opaque, and see-through (blended, no depth write, drawn last).
+    obstacles: wgpu::RenderPipeline,
+    obstacles_see_through: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
     surface_layout: wgpu::BindGroupLayout,
+    obstacle_layout: wgpu::BindGroupLayout,
     /// The box's bind group: the uniforms alone.
     box_bind: wgpu::BindGroup,
     uniforms: wgpu::Buffer,
     format: wgpu::TextureFormat,
+    early_depth: bool,
 }
 
 /// What the renderer needs that not every adapter has.
@@ -140,12 +178,46 @@ impl Renderer {
         Ok(())
     }
 
-    /// Pipelines drawing into colour targets of `format` with [`DEPTH_FORMAT`] depth.
+    /// Pipelines drawing into colour targets of `format` with [`DEPTH_FORMAT`] depth; the
+    /// particles' depth is tested before their fragment stage where the device has
+    /// [`wgpu::Features::SHADER_EARLY_DEPTH_TEST`] (see [`Renderer::early_depth`]).
     pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
+        let early = device
+            .features()
+            .contains(wgpu::Features::SHADER_EARLY_DEPTH_TEST);
+        Self::with_early_depth(device, format, early)
+    }
+
+    /// [`Renderer::new`], with the particles' early depth test on or off (on needs the
+    /// device feature [`wgpu::Features::SHADER_EARLY_DEPTH_TEST`]). Both draw the same
+    /// picture; on, a particle hidden behind nearer ones costs no fragment shading.
+    pub fn with_early_depth(
+        device: &wgpu::Device,
+        format: wgpu::TextureFormat,
+        early: bool,
+    ) -> Self {
+        use wgpu::PrimitiveTopology::{LineList, TriangleList};
         let layouts = BindLayouts::new(device);
         let pipeline = |label: &str, layout: &wgpu::BindGroupLayout, shader: &str, topology| {
-            let module = shader_module(device, shader);
-            render_pipeline(device, format, label, layout, &module, topology)
+            let module = if early && shader == "render_particles" {
+                module_from(device, shader, &early_depth_source(shaders::source(shader)))
+            } else {
+                shader_module(device, shader)
+            };
+            render_pipeline(device, format, label, layout, &module, topology, None)
+        };
+        let obstacle_module = shader_module(device, "render_obstacles");
+        let obstacle_pipeline = |label: &str, blend| {
+            let l = &layouts.obstacles;
+            render_pipeline(
+                device,
+                format,
+                label,
+                l,
+                &obstacle_module,
+                TriangleList,
+                blend,
+            )
         };
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("sph.viewer.uniforms"),
@@ -161,7 +233,6 @@ impl Renderer {
                 resource: uniforms.as_entire_binding(),
             }],
         });
-        use wgpu::PrimitiveTopology::{LineList, TriangleList};
         Self {
             particles: pipeline(
                 "sph.viewer.particles",
@@ -176,12 +247,24 @@ impl Renderer {
                 TriangleList,
             ),
             wireframe: pipeline("sph.viewer.box", &layouts.wireframe, "render_box", LineList),
+            obstacles: obstacle_pipeline("sph.viewer.obstacles", None),
+            obstacles_see_through: obstacle_pipeline(
+                "sph.viewer.obstacles.see_through",
+                Some(wgpu::BlendState::ALPHA_BLENDING),
+            ),
             layout: layouts.particles,
             surface_layout: layouts.surface,
+            obstacle_layout: layouts.obstacles,
             box_bind,
             uniforms,
             format,
+            early_depth: early,
         }
+    }
+
+    /// Whether the particles' depth test runs before their fragment stage.
+    pub fn early_depth(&self) -> bool {
+        self.early_depth
     }
 
     /// The colour format this renderer draws into.
@@ -276,22 +359,53 @@ impl Renderer {
         })
     }
 
+    /// Binds a scene's mesh obstacles (drawn at the pose [`ObstacleMeshes::set_time`] last
+    /// wrote).
+    pub fn bind_obstacles(
+        &self,
+        device: &wgpu::Device,
+        meshes: &ObstacleMeshes,
+    ) -> ObstacleBinding {
+        fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+            wgpu::BindGroupEntry {
+                binding,
+                resource: buffer.as_entire_binding(),
+            }
+        }
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sph.viewer.obstacle_bind"),
+            layout: &self.obstacle_layout,
+            entries: &[
+                entry(0, &self.uniforms),
+                entry(1, &meshes.positions),
+                entry(2, &meshes.indices),
+                entry(3, &meshes.poses),
+            ],
+        });
+        ObstacleBinding {
+            bind_group,
+            ranges: meshes.ranges.clone(),
+        }
+    }
+
     /// Records a frame: clears `color` and `depth`, draws `content` (the particles of a
-    /// [`ParticleBinding`], or a [`SurfaceBinding`]'s mesh) and the box. The uniforms are
-    /// written through `queue`, so submit this encoder before recording the next frame with
-    /// this renderer.
+    /// [`ParticleBinding`], or a [`SurfaceBinding`]'s mesh; with [`Content::with_obstacles`],
+    /// the mesh obstacles too: opaque ones, then see-through ones) and the box. The uniforms
+    /// are written through `queue`, so submit this encoder before recording the next frame
+    /// with this renderer.
     pub fn draw<'a>(
         &self,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         color: &wgpu::TextureView,
         depth: &wgpu::TextureView,
-        content: impl Into<Content<'a>>,
+        content: impl Into<Drawn<'a>>,
         uniforms: &ViewUniforms,
     ) {
         queue.write_buffer(&self.uniforms, 0, &uniforms.to_bytes());
         let mut pass = begin_frame(encoder, color, depth);
-        match content.into() {
+        let Drawn { content, obstacles } = content.into();
+        match content {
             Content::Particles(b) if b.count > 0 => {
                 pass.set_bind_group(0, &b.bind_group, &[]);
                 pass.set_pipeline(&self.particles);
@@ -303,6 +417,23 @@ impl Renderer {
                 pass.draw(0..3 * b.triangles, 0..1);
             }
             _ => {}
+        }
+        if let Some(o) = obstacles {
+            pass.set_bind_group(0, &o.bind_group, &[]);
+            // See-through bodies last: they blend over whatever is behind them, and write
+            // no depth, so the water inside a container stays visible through both its walls.
+            for (opaque, pipeline) in [
+                (true, &self.obstacles),
+                (false, &self.obstacles_see_through),
+            ] {
+                pass.set_pipeline(pipeline);
+                for (body, &(first, corners, o)) in o.ranges.iter().enumerate() {
+                    if o == opaque {
+                        let b = body as u32;
+                        pass.draw(first..first + corners, b..b + 1);
+                    }
+                }
+            }
         }
         pass.set_bind_group(0, &self.box_bind, &[]);
         pass.set_pipeline(&self.wireframe);
@@ -319,6 +450,8 @@ struct BindLayouts {
     surface: wgpu::BindGroupLayout,
     /// The box: the uniforms alone.
     wireframe: wgpu::BindGroupLayout,
+    /// The obstacles' positions, triangles and poses (the poses read by both stages).
+    obstacles: wgpu::BindGroupLayout,
 }
 
 impl BindLayouts {
@@ -345,6 +478,18 @@ impl BindLayouts {
                 ],
             ),
             wireframe: layout("sph.viewer.box_layout", &[uniform_entry()]),
+            obstacles: layout(
+                "sph.viewer.obstacle_layout",
+                &[
+                    uniform_entry(),
+                    storage_entry(1, 12),
+                    storage_entry(2, 12),
+                    wgpu::BindGroupLayoutEntry {
+                        visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+                        ..storage_entry(3, std::mem::size_of::<BodyDraw>() as u64)
+                    },
+                ],
+            ),
         }
     }
 }
@@ -378,14 +523,33 @@ fn storage_entry(binding: u32, min: u64) -> wgpu::BindGroupLayoutEntry {
 }
 
 fn shader_module(device: &wgpu::Device, name: &str) -> wgpu::ShaderModule {
+    module_from(device, name, shaders::source(name))
+}
+
+fn module_from(device: &wgpu::Device, name: &str, source: &str) -> wgpu::ShaderModule {
     device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(&format!("sph.viewer.shader.{name}")),
-        source: wgpu::ShaderSource::Wgsl(shaders::source(name).into()),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
     })
 }
 
-/// A pipeline of `module`'s `vs_main` and `fs_main`, drawing opaque `topology` into a `format`
-/// target, depth-tested and written.
+/// The particle shader with its fragment entry marked for an early depth test with
+/// conservative depth: the ray-cast sphere's depth is never nearer than the quad's
+/// (`render_particles.wgsl` puts the quad at the sphere's nearest point), so a fragment that
+/// fails the test before shading would fail it after. The attribute needs a device feature,
+/// so the file holds the plain entry and this adds the mark.
+pub fn early_depth_source(source: &str) -> String {
+    const ENTRY: &str = "@fragment\nfn fs_main(";
+    assert_eq!(
+        source.matches(ENTRY).count(),
+        1,
+        "render_particles.wgsl has one fragment entry, fs_main"
+    );
+    source.replace(ENTRY, &format!("@early_depth_test(greater_equal)\n{ENTRY}"))
+}
+
+/// A pipeline of `module`'s `vs_main` and `fs_main`, drawing `topology` into a `format`
+/// target, depth-tested; opaque and writing depth, or blended by `blend` without writing it.
 fn render_pipeline(
     device: &wgpu::Device,
     format: wgpu::TextureFormat,
@@ -393,6 +557,7 @@ fn render_pipeline(
     layout: &wgpu::BindGroupLayout,
     module: &wgpu::ShaderModule,
     topology: wgpu::PrimitiveTopology,
+    blend: Option<wgpu::BlendState>,
 ) -> wgpu::RenderPipeline {
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some("sph.viewer.pipeline_layout"),
@@ -414,7 +579,8 @@ fn render_pipeline(
         },
         depth_stencil: Some(wgpu::DepthStencilState {
             format: DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
+            // A blended (see-through) surface lets what lies behind it show, drawn or not yet.
+            depth_write_enabled: Some(blend.is_none()),
             depth_compare: Some(wgpu::CompareFunction::Less),
             stencil: Default::default(),
             bias: Default::default(),
@@ -426,7 +592,7 @@ fn render_pipeline(
             compilation_options: Default::default(),
             targets: &[Some(wgpu::ColorTargetState {
                 format,
-                blend: None,
+                blend,
                 write_mask: wgpu::ColorWrites::ALL,
             })],
         }),

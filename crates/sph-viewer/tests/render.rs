@@ -193,6 +193,54 @@ fn hit(origin: Vec3, dir: Vec3, center: Vec3, r: f32) -> Option<f32> {
 }
 
 #[test]
+fn the_early_depth_test_draws_the_same_picture_as_the_late_one() {
+    // Piled spheres, most hidden behind nearer ones: the early test may skip their shading
+    // only because the depth each writes lies behind its quad; were that not so, a hidden
+    // sphere's pixels would show through or a visible one's be lost.
+    let ctx = gpu();
+    assert!(
+        ctx.device
+            .features()
+            .contains(wgpu::Features::SHADER_EARLY_DEPTH_TEST),
+        "the headless device asks for early depth tests where the adapter has them (Vulkan does)"
+    );
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
+    let sim = still_water(&ctx, &pipelines, 3000, 40, 2);
+    let (w, h) = (320, 200);
+    let early = Renderer::new(&ctx.device, FORMAT);
+    assert!(early.early_depth());
+    let late = Renderer::with_early_depth(&ctx.device, FORMAT, false);
+    assert!(!late.early_depth());
+    let style = Style::for_simulation(&sim);
+    let p = sim.params();
+    let mut camera = OrbitCamera::framing(p.box_min, p.box_max, w as f32 / h as f32);
+    let mut fluid = 0;
+    for (yaw, zoom) in [(0.0, 1.0), (0.9, 0.6), (2.4, 0.35)] {
+        camera.yaw = yaw;
+        camera.distance *= zoom;
+        let uniforms = ViewUniforms::for_simulation(&camera, w as f32 / h as f32, &sim, &style);
+        let draw = |r: &Renderer| {
+            let b = r.bind_simulation(&ctx.device, &sim).unwrap();
+            render_image(&ctx.device, &ctx.queue, r, &b, &uniforms, w, h).unwrap()
+        };
+        let (a, b) = (draw(&early), draw(&late));
+        let differ = a
+            .rgba
+            .chunks(4)
+            .zip(b.rgba.chunks(4))
+            .filter(|(x, y)| x != y)
+            .count();
+        assert_eq!(differ, 0, "yaw {yaw}: {differ} pixels differ");
+        fluid += a
+            .rgba
+            .chunks(4)
+            .filter(|p| is_fluid([p[0], p[1], p[2], p[3]]))
+            .count();
+    }
+    assert!(fluid > 20_000, "{fluid} fluid pixels over the three views");
+}
+
+#[test]
 fn overlapping_spheres_cut_each_other_where_their_surfaces_meet() {
     // A still (blue) sphere and a fast (red) one a little behind it and to the right. A flat
     // sprite depth would put the blue one in front wherever the two overlap; the true sphere
@@ -533,5 +581,167 @@ fn a_surface_past_the_binding_limit_is_refused_before_binding() {
             .unwrap()
             .triangles(),
         1
+    );
+}
+
+#[test]
+fn the_headless_frame_loop_steps_and_draws_every_frame() {
+    use sph_viewer::frame_bench::{frame_loop, FrameView};
+    let ctx = gpu();
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
+    let mut mesher = gpu_mesher(&ctx, &pipelines);
+    for view in [FrameView::Particles, FrameView::Surface] {
+        let mut sim = still_water(&ctx, &pipelines, 1500, 1, 1);
+        let (t0, dt) = (sim.time(), sim.derived().dt as f64);
+        let (frames, warmup, substeps) = (4, 1, 3);
+        let m = (view == FrameView::Surface).then_some(&mut mesher);
+        let t = frame_loop(
+            &ctx.device,
+            &ctx.queue,
+            &mut sim,
+            m,
+            view,
+            frames,
+            warmup,
+            substeps,
+            (160, 90),
+        )
+        .unwrap();
+        // The live loop and the steps-alone loop step; the paused one does not.
+        let steps = 2 * (frames + warmup) * substeps as u64;
+        assert!(
+            (sim.time() - t0 - steps as f64 * dt).abs() < 1e-3 * dt * steps as f64,
+            "{view:?}: {} s simulated, {steps} steps of {dt} s expected",
+            sim.time() - t0
+        );
+        for l in [t.live, t.draw, t.step] {
+            assert_eq!(l.frames, frames);
+            assert!(l.seconds > 0.0 && l.fps() > 0.0 && (l.ms() * l.fps() - 1e3).abs() < 1e-6);
+        }
+        assert_eq!(t.substeps, substeps);
+        assert!(t.early_depth);
+        match view {
+            FrameView::Particles => assert_eq!(t.triangles, 0),
+            FrameView::Surface => assert!(t.triangles > 500, "{} triangles", t.triangles),
+        }
+    }
+}
+
+/// Pixels of `a` and `b` that differ, as (x, y).
+fn differing(a: &Image, b: &Image) -> Vec<(u32, u32)> {
+    (0..a.height)
+        .flat_map(|y| (0..a.width).map(move |x| (x, y)))
+        .filter(|&(x, y)| a.pixel(x, y) != b.pixel(x, y))
+        .collect()
+}
+
+/// Where `p` lands in a `w` × `h` picture through `view_proj`.
+fn project(view_proj: Mat4, w: u32, h: u32, p: Vec3) -> (f32, f32) {
+    let c = view_proj * p.extend(1.0);
+    let ndc = c.xy() / c.w;
+    (
+        (ndc.x + 1.0) * 0.5 * w as f32,
+        (1.0 - ndc.y) * 0.5 * h as f32,
+    )
+}
+
+#[test]
+fn obstacles_are_drawn_where_they_stand_and_follow_their_motion() {
+    use sph_viewer::obstacles::{Body, ObstacleMeshes, Opacity};
+    use sph_wgpu::sph_core::geometry::{Motion, TriMesh};
+    use sph_wgpu::sph_core::scene::FluidSide;
+    let ctx = gpu();
+    let pipelines = Pipelines::new(&ctx.device).unwrap();
+    let sim = still_water(&ctx, &pipelines, 1500, 1, 1);
+    let snap = sim.read_particles(&ctx.device, &ctx.queue).unwrap();
+    let p = *sim.params();
+    let (w, h) = (320, 200);
+    let mut frames = sph_viewer::FrameWriter::new(&ctx.device, &p, w, h);
+    let bare = frames
+        .render_snapshot(&ctx.device, &ctx.queue, &snap)
+        .unwrap();
+    // A block standing in the upper half of the box (above the pool, so nothing hides it),
+    // sliding along +x at 0.2 box lengths a second.
+    let size = p.box_max - p.box_min;
+    let lo = p.box_min + size * Vec3::new(0.15, 0.62, 0.3);
+    let hi = p.box_min + size * Vec3::new(0.35, 0.85, 0.6);
+    let block = TriMesh::cuboid(lo, hi);
+    let motion = Motion::Velocity {
+        velocity: Vec3::new(0.2 * size.x, 0.0, 0.0),
+    };
+    let body = Body {
+        mesh: &block,
+        motion: Some(motion),
+        side: FluidSide::Outside,
+    };
+    let meshes = ObstacleMeshes::new(&ctx.device, &[body], Opacity::Auto).unwrap();
+    assert_eq!((meshes.len(), meshes.triangles()), (1, 12));
+    assert_eq!(meshes.color(0).w, 1.0, "an obstacle is opaque");
+    frames.set_obstacles(&ctx.device, Some(meshes));
+    let camera = OrbitCamera::framing(p.box_min, p.box_max, w as f32 / h as f32);
+    let vp = camera.proj(w as f32 / h as f32) * camera.view();
+    let mut centres = vec![];
+    for t in [0.0, 2.0] {
+        frames.set_time(&ctx.queue, t);
+        let img = frames
+            .render_snapshot(&ctx.device, &ctx.queue, &snap)
+            .unwrap();
+        let changed = differing(&bare, &img);
+        // The block's corners at t, projected: every changed pixel lies inside their box.
+        let shift = Vec3::new(0.2 * size.x * t as f32, 0.0, 0.0);
+        let corners: Vec<(f32, f32)> = (0..8)
+            .map(|k| {
+                let c = Vec3::new(
+                    if k & 1 == 0 { lo.x } else { hi.x },
+                    if k & 2 == 0 { lo.y } else { hi.y },
+                    if k & 4 == 0 { lo.z } else { hi.z },
+                );
+                project(vp, w, h, c + shift)
+            })
+            .collect();
+        let (x0, x1) = corners
+            .iter()
+            .fold((f32::MAX, f32::MIN), |a, c| (a.0.min(c.0), a.1.max(c.0)));
+        let (y0, y1) = corners
+            .iter()
+            .fold((f32::MAX, f32::MIN), |a, c| (a.0.min(c.1), a.1.max(c.1)));
+        let outside = changed
+            .iter()
+            .filter(|&&(x, y)| {
+                let (x, y) = (x as f32 + 0.5, y as f32 + 0.5);
+                x < x0 - 1.5 || x > x1 + 1.5 || y < y0 - 1.5 || y > y1 + 1.5
+            })
+            .count();
+        let area = (x1 - x0) * (y1 - y0);
+        assert_eq!(
+            outside, 0,
+            "t = {t}: {outside} changed pixels outside the block's place"
+        );
+        assert!(
+            changed.len() as f32 > 0.4 * area,
+            "t = {t}: {} pixels changed for a block covering up to {area}",
+            changed.len()
+        );
+        // Shaded, in the body's warm grey: red above blue, unlike the water and background.
+        let warm = changed.iter().filter(|&&(x, y)| {
+            let q = img.pixel(x, y);
+            q[0] > q[2] && q[0] > 40
+        });
+        assert!(warm.count() as f32 > 0.9 * changed.len() as f32);
+        let n = changed.len() as f32;
+        let cx = changed.iter().map(|c| c.0 as f32).sum::<f32>() / n;
+        centres.push(cx);
+    }
+    let expect = project(
+        vp,
+        w,
+        h,
+        Vec3::new(0.5 * (lo.x + hi.x) + 0.4 * size.x, lo.y, lo.z),
+    )
+    .0 - project(vp, w, h, Vec3::new(0.5 * (lo.x + hi.x), lo.y, lo.z)).0;
+    let moved = centres[1] - centres[0];
+    assert!(
+        expect > 20.0 && (moved / expect - 1.0).abs() < 0.25,
+        "the block moved {moved} px on the picture, its path {expect} px"
     );
 }

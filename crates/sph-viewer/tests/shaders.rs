@@ -113,3 +113,43 @@ fn the_particle_shader_reads_the_simulation_layout() {
         fields!(GpuParticle: pos, id, vel, density, acc, pressure),
     );
 }
+
+#[test]
+fn the_obstacle_shader_reads_the_body_layout() {
+    use sph_viewer::obstacles::BodyDraw;
+    check(
+        "render_obstacles",
+        "Body",
+        size_of::<BodyDraw>(),
+        fields!(BodyDraw: model, color),
+    );
+}
+
+#[test]
+fn the_early_depth_particle_shader_validates_with_conservative_depth() {
+    let src = sph_viewer::renderer::early_depth_source(shaders::source("render_particles"));
+    let m =
+        naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
+    // Without the capability the mark is refused: the plain file stays the portable one.
+    assert!(naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::default()
+    )
+    .validate(&m)
+    .is_err());
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::EARLY_DEPTH_TEST,
+    )
+    .validate(&m)
+    .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
+    let fs = m.entry_points.iter().find(|e| e.name == "fs_main").unwrap();
+    assert_eq!(
+        fs.early_depth_test,
+        Some(naga::EarlyDepthTest::Allow {
+            conservative: naga::ConservativeDepth::GreaterEqual
+        })
+    );
+    let vs = m.entry_points.iter().find(|e| e.name == "vs_main").unwrap();
+    assert_eq!(vs.early_depth_test, None);
+}

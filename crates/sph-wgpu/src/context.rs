@@ -164,7 +164,9 @@ pub fn create_headless_with(opts: &ContextOptions) -> Result<GpuContext, GpuErro
     } else {
         log::info!("sph-wgpu: using adapter {}", describe(&info));
     }
-    let features = chosen.features() & wgpu::Features::TIMESTAMP_QUERY;
+    // Timestamps for `sph bench`; early depth tests for the viewer's sphere impostors.
+    let features = chosen.features()
+        & (wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::SHADER_EARLY_DEPTH_TEST);
     let (device, queue) = pollster::block_on(chosen.request_device(&wgpu::DeviceDescriptor {
         label: Some("sph.device"),
         required_features: features,

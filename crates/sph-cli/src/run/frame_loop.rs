@@ -273,7 +273,8 @@ impl<'a> FrameLoop<'a> {
             (path, m.at(self.solver.time()))
         });
         if let Some(pngs) = self.pngs.as_mut() {
-            pngs.write(&self.set.out.join(crate::png::png_name(k)), &snap)
+            let path = self.set.out.join(crate::png::png_name(k));
+            pngs.write(&path, &snap, self.solver.time())
                 .with_context(|| format!("cannot render frame {k}"))?;
         }
         let d = self.solver.diagnostics()?;

@@ -313,6 +313,7 @@ fn print_plan(
 fn png_frames(
     args: &RunArgs,
     solver: &dyn Solver,
+    geometry: &sph_core::scene::SceneGeometry,
     surface: &SurfaceParams,
 ) -> Result<Option<PngFrames>> {
     if !args.png {
@@ -329,7 +330,13 @@ fn png_frames(
             PngView::Surface => "surface",
         }
     );
-    let pngs = PngFrames::new(solver.params(), args.png_size, args.png_view, surface)?;
+    let pngs = PngFrames::new(
+        solver.params(),
+        geometry,
+        args.png_size,
+        args.png_view,
+        surface,
+    )?;
     Ok(Some(pngs))
 }
 
@@ -407,7 +414,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     // The solver's own clock (the same derivation, for the same particles) sets the frames.
     let plan = Plan::new(&args, solver.clock())?;
     print_plan(&args, &scene, solver.as_ref(), &plan, &out, &surface);
-    let pngs = png_frames(&args, solver.as_ref(), &surface)?;
+    let pngs = png_frames(&args, solver.as_ref(), &geometry, &surface)?;
     // Every check has passed and the solver runs: the earlier run's files go now, so that
     // the folder holds this run's only.
     output::remove_earlier(&out)?;

@@ -25,7 +25,7 @@ impl Gpu {
         Renderer::check_adapter(&adapter)?;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("sph.viewer.device"),
-            required_features: wgpu::Features::empty(),
+            required_features: adapter.features() & wgpu::Features::SHADER_EARLY_DEPTH_TEST,
             // The adapter's own limits, so large scenes fit as they do headless.
             required_limits: adapter.limits(),
             ..Default::default()
