@@ -32,11 +32,11 @@ print("|---|---:|---:|---:|" + "---:|" * len(passes))
 for w in ("before", "after"):
     for r, j in enumerate(runs[w], 1):
         un = j.get("ms_per_step_untimed")
-        un = f"{un:.2f}" if un is not None else "–"
-        print(f"| {w} | {r} | {j['ms_per_step']:.2f} | {un} | "
-              + " | ".join(f"{j['passes'][p]:.2f}" if p in j["passes"] else "–" for p in passes) + " |")
+        un = f"{un:.3f}" if un is not None else "–"
+        print(f"| {w} | {r} | {j['ms_per_step']:.3f} | {un} | "
+              + " | ".join(f"{j['passes'][p]:.3f}" if p in j["passes"] else "–" for p in passes) + " |")
 for w in ("before", "after"):
     best = min(j["ms_per_step"] for j in runs[w])
-    print(f"fastest {w}: {best:.2f} ms/step timed")
+    print(f"fastest {w}: {best:.3f} ms/step timed")
 PY
 rm -rf "$out"

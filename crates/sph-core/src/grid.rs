@@ -97,6 +97,17 @@ impl Grid {
         self.slab != self.dims.z || self.columns != self.dims.x.saturating_mul(self.dims.y)
     }
 
+    /// Whether two blocks of one 27-cell box can share a bucket block, so that a search must
+    /// skip the repeat ([`for_each_candidate`] always checks; the GPU checks only where this
+    /// holds). The blocks of a box lie within `dims.x·dims.y + 2·dims.y + 2` of each other
+    /// in original index (two columns apart in x and y, one slab in z), and two original
+    /// indices share a bucket block only when they differ by a multiple of
+    /// [`Grid::columns`]: with more bucket blocks than that span, none repeats.
+    pub fn may_repeat(&self) -> bool {
+        let plane = self.dims.x as u64 * self.dims.y as u64;
+        self.is_hashed() && (self.columns as u64) <= plane + 2 * self.dims.y as u64 + 2
+    }
+
     /// Cells of the box, `dims.x·dims.y·dims.z`, whatever the buckets.
     pub fn dense_cells(&self) -> u64 {
         self.dims.as_u64vec3().element_product()
@@ -272,6 +283,63 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Where [`Grid::may_repeat`] is false, no 27-cell box holds two segments of one bucket
+    /// block and part (the GPU then skips the check); on the grids where it is true, some do.
+    #[test]
+    fn repeats_happen_only_where_the_grid_says_they_may() {
+        let boxes = |grid: &Grid| {
+            let mut repeats = 0;
+            for x in 0..grid.dims.x {
+                for y in 0..grid.dims.y {
+                    for z in 0..grid.dims.z {
+                        let c = UVec3::new(x, y, z);
+                        let lo = c.saturating_sub(UVec3::ONE);
+                        let hi = (c + UVec3::ONE).min(grid.dims - UVec3::ONE);
+                        let first = lo.z / grid.slab;
+                        let parts = hi.z / grid.slab - first + 1;
+                        let mut keys = vec![];
+                        for x in lo.x..=hi.x {
+                            for y in lo.y..=hi.y {
+                                for part in 0..parts {
+                                    keys.push(2 * grid.block(x, y, first + part) + part);
+                                }
+                            }
+                        }
+                        let n = keys.len();
+                        keys.sort_unstable();
+                        keys.dedup();
+                        repeats += n - keys.len();
+                    }
+                }
+            }
+            repeats
+        };
+        let dense = Grid::new(Vec3::ZERO, Vec3::new(2.3, 0.7, 3.1), 0.1);
+        assert!(!dense.may_repeat());
+        let plane = dense.dims.x * dense.dims.y;
+        let mut seen = [false; 2];
+        for blocks in [
+            1,
+            7,
+            31,
+            plane - 3,
+            plane + 2 * dense.dims.y + 1,
+            plane + 2 * dense.dims.y + 3,
+            3 * plane,
+        ] {
+            let g = dense.hashed(blocks);
+            let r = boxes(&g);
+            if !g.may_repeat() {
+                assert_eq!(r, 0, "{} bucket blocks", g.columns);
+            }
+            seen[g.may_repeat() as usize] = true;
+            if g.columns == 1 {
+                assert!(g.may_repeat() && r > 0, "one bucket block: {r} repeats");
+            }
+        }
+        assert_eq!(seen, [true, true]);
     }
 
     /// A puddle in a room gets buckets in proportion to its particles; a fitted box keeps the
