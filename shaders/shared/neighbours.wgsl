@@ -16,13 +16,15 @@ struct CellBox {
     lo: vec3<u32>,
     hi: vec3<u32>,
     parts: u32,
+    // The slab of lo.z (0 on a dense grid).
+    first_slab: u32,
 }
 
 fn cell_box(p: Params, c: vec3<u32>) -> CellBox {
     let lo = select(c - vec3<u32>(1u), vec3<u32>(0u), c == vec3<u32>(0u));
     let hi = min(c + vec3<u32>(1u), p.grid_dims - vec3<u32>(1u));
-    let parts = hi.z / p.grid_slab - lo.z / p.grid_slab + 1u;
-    return CellBox(lo, hi, parts);
+    let first_slab = lo.z / p.grid_slab;
+    return CellBox(lo, hi, hi.z / p.grid_slab - first_slab + 1u, first_slab);
 }
 
 // The box around the cell of position x.
@@ -41,30 +43,67 @@ fn grid_may_repeat(p: Params) -> bool {
     return grid_is_hashed(p) && p.grid_columns <= plane + 2u * p.grid_dims.y + 2u;
 }
 
-// Segment `seg`'s bucket block, and its key 2 block + part (what a repeat shares).
-fn segment_block(p: Params, b: CellBox, seg: u32) -> vec2<u32> {
-    let ny = b.hi.y - b.lo.y + 1u;
-    let row = seg / b.parts;
-    let part = seg % b.parts;
-    let block = grid_block(p, b.lo.x + row / ny, b.lo.y + row % ny, b.lo.z / p.grid_slab + part);
-    return vec2<u32>(block, 2u * block + part);
+// seg / d for the small divisors of a box (d = 1, 2, 3, seg < 18): a multiply and a shift,
+// exact there, where an integer division costs a GPU tens of instructions per segment.
+fn div_small(seg: u32, d: u32) -> u32 {
+    return (seg * (65536u / d + 1u)) >> 16u;
 }
 
-// The sorted slots [start, end) of segment `seg` of the box; empty for a segment whose
-// (bucket block, part) an earlier one of the box has (only possible where grid_may_repeat,
-// a small table in a large box, so the earlier keys are recomputed there, not stored).
-fn segment_slots(p: Params, b: CellBox, seg: u32) -> vec2<u32> {
-    let bk = segment_block(p, b, seg);
+// Segment `seg`'s row (x, y), its slab and its key 2 block + part (what a repeat shares),
+// and its bucket block.
+struct Segment {
+    x: u32,
+    y: u32,
+    slab: u32,
+    block: u32,
+    key: u32,
+}
+
+fn segment_of(p: Params, b: CellBox, seg: u32) -> Segment {
+    let ny = b.hi.y - b.lo.y + 1u;
+    let row = div_small(seg, b.parts);
+    let part = seg - row * b.parts;
+    let dx = div_small(row, ny);
+    let x = b.lo.x + dx;
+    let y = b.lo.y + row - dx * ny;
+    let slab = b.first_slab + part;
+    let block = grid_block(p, x, y, slab);
+    return Segment(x, y, slab, block, 2u * block + part);
+}
+
+// The first and last bucket of segment `seg` of the box, and 1 (0 for a segment whose
+// (bucket block, part) an earlier one of the box has, which has none): what segment_slots
+// reads the ranges of, and what another particle set sorted over the same grid reads its own
+// ranges by. A repeat is only possible where grid_may_repeat (a small table in a large box),
+// so the earlier keys are recomputed there, not stored.
+fn segment_buckets(p: Params, b: CellBox, seg: u32) -> vec3<u32> {
+    if !grid_is_hashed(p) {
+        // The original grid: one part a row, the cells z lo..hi of column y + x dimY.
+        let ny = b.hi.y - b.lo.y + 1u;
+        let dx = div_small(seg, ny);
+        let column = b.lo.y + seg - dx * ny + (b.lo.x + dx) * p.grid_dims.y;
+        let base = column * p.grid_dims.z;
+        return vec3<u32>(base + b.lo.z, base + b.hi.z, 1u);
+    }
+    let sg = segment_of(p, b, seg);
     if grid_may_repeat(p) {
         for (var earlier = 0u; earlier < seg; earlier++) {
-            if segment_block(p, b, earlier).y == bk.y {
-                return vec2<u32>(0u, 0u);
+            if segment_of(p, b, earlier).key == sg.key {
+                return vec3<u32>(0u, 0u, 0u);
             }
         }
     }
-    let s = b.lo.z / p.grid_slab + seg % b.parts;
-    let z0 = max(b.lo.z, s * p.grid_slab);
-    let z1 = min(b.hi.z, (s + 1u) * p.grid_slab - 1u);
-    let base = p.grid_slab * bk.x;
-    return vec2<u32>(cell_start[base + z0 % p.grid_slab], cell_end[base + z1 % p.grid_slab]);
+    let z0 = max(b.lo.z, sg.slab * p.grid_slab);
+    let z1 = min(b.hi.z, (sg.slab + 1u) * p.grid_slab - 1u);
+    let base = p.grid_slab * sg.block;
+    return vec3<u32>(base + z0 - sg.slab * p.grid_slab, base + z1 - sg.slab * p.grid_slab, 1u);
+}
+
+// The sorted slots [start, end) of segment `seg` of the box; empty for a repeated one.
+fn segment_slots(p: Params, b: CellBox, seg: u32) -> vec2<u32> {
+    let buckets = segment_buckets(p, b, seg);
+    if buckets.z == 0u {
+        return vec2<u32>(0u, 0u);
+    }
+    return vec2<u32>(cell_start[buckets.x], cell_end[buckets.y]);
 }
