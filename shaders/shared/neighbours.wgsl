@@ -60,11 +60,22 @@ fn segment_count(b: CellBox) -> u32 {
 
 // The sorted slots [start, end) of segment `seg` of the box; empty for a repeated one.
 fn segment_slots(p: Params, b: CellBox, seg: u32) -> vec2<u32> {
+    let buckets = segment_buckets(p, b, seg);
+    if buckets.z == 0u {
+        return vec2<u32>(0u, 0u);
+    }
+    return vec2<u32>(cell_start[buckets.x], cell_end[buckets.y]);
+}
+
+// The first and last bucket of segment `seg` of the box, and 1 (0 for a repeated segment,
+// which has none): what segment_slots reads the ranges of, and what another particle set
+// sorted over the same grid (the obstacles' boundary particles) reads its own ranges by.
+fn segment_buckets(p: Params, b: CellBox, seg: u32) -> vec3<u32> {
     var block = 0u;
     if grid_is_hashed(p) {
         block = b.blocks[seg];
         if block == EMPTY_SEGMENT {
-            return vec2<u32>(0u, 0u);
+            return vec3<u32>(0u, 0u, 0u);
         }
     } else {
         // One part a row: the row's column, as the original hash.
@@ -75,5 +86,5 @@ fn segment_slots(p: Params, b: CellBox, seg: u32) -> vec2<u32> {
     let z0 = max(b.lo.z, s * p.grid_slab);
     let z1 = min(b.hi.z, (s + 1u) * p.grid_slab - 1u);
     let base = p.grid_slab * block;
-    return vec2<u32>(cell_start[base + z0 % p.grid_slab], cell_end[base + z1 % p.grid_slab]);
+    return vec3<u32>(base + z0 % p.grid_slab, base + z1 % p.grid_slab, 1u);
 }

@@ -72,15 +72,19 @@ pub enum GpuError {
     /// A DFSPH step that cannot be taken (its CFL step fell below `dfsph.dt_min`).
     #[error(transparent)]
     Dfsph(#[from] sph_core::reference::DfsphError),
-    /// The scene has mesh obstacles, which only the CPU reference simulates so far.
+    /// The scene has mesh obstacles that this GPU solver cannot run (the DFSPH one runs none;
+    /// the weakly compressible one at most [`crate::layout::MAX_GPU_BODIES`], and no moving
+    /// body beside another).
     #[error(
-        "scene '{scene}' has {count} mesh obstacle(s): the GPU simulation has no boundary stages yet (issue 13); run it on the CPU (`sph run --backend cpu`)"
+        "scene '{scene}' has {count} mesh obstacle(s) that the GPU cannot simulate: {why}; run it on the CPU (`sph run --backend cpu`)"
     )]
     ObstaclesUnsupported {
         /// The scene's name.
         scene: String,
         /// How many obstacles it has.
         count: usize,
+        /// What is missing.
+        why: String,
     },
     /// Mapping a buffer for reading failed.
     #[error("reading back {what} failed: {message}")]

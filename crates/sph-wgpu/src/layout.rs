@@ -210,3 +210,92 @@ impl GpuLen {
         Self { len, _pad: [0; 3] }
     }
 }
+
+/// Most mesh obstacles a GPU scene may have: their poses share one uniform block
+/// ([`GpuBoundaryParams`], WGSL `MAX_BODIES`).
+pub const MAX_GPU_BODIES: usize = 16;
+
+/// One boundary particle of a mesh obstacle as the GPU stores it (WGSL `BoundaryParticle`),
+/// 80 bytes: the fields of `sph_core::reference::Boundary` at one index, so the sort moves
+/// them together.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuBoundaryParticle {
+    /// Position \[m\].
+    pub pos: [f32; 3],
+    /// Ψ_b \[kg\].
+    pub psi: f32,
+    /// Velocity \[m/s\] (zero for a static body).
+    pub vel: [f32; 3],
+    /// The static part of its density \[kg/m³\].
+    pub static_density: f32,
+    /// Position at t = 0 \[m\] (what a moving body's particle is placed from).
+    pub rest: [f32; 3],
+    /// Density at the last evaluation \[kg/m³\].
+    pub density: f32,
+    /// The fluid's pressure force on it at the last evaluation \[N\].
+    pub pressure_force: [f32; 3],
+    /// Pressure at the last evaluation \[Pa\].
+    pub pressure: f32,
+    /// The fluid's friction force on it at the last evaluation \[N\].
+    pub friction_force: [f32; 3],
+    /// The obstacle it samples (its index in the scene).
+    pub body: u32,
+}
+
+/// One obstacle in the boundary's uniform block (WGSL `Body`): its pose x ↦ R x + T at the
+/// step's time in f32 (from `Motion::pose(t)` in f64), its velocity field
+/// v(x) = `linear` + `omega` × (x − `center`), its rest bounds and its triangles.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuBody {
+    /// Rows of R (w unused).
+    pub rotation: [[f32; 4]; 3],
+    /// T \[m\] (w unused).
+    pub translation: [f32; 4],
+    /// The velocity's translation part \[m/s\] (w: 1 for a moving body, else 0).
+    pub linear: [f32; 4],
+    /// The rotation rate \[rad/s\] (w unused).
+    pub omega: [f32; 4],
+    /// A point on the rotation's axis \[m\] (w unused).
+    pub center: [f32; 4],
+    /// Lower corner of the mesh at t = 0 \[m\] (w: 1 when the fluid is inside, a container).
+    pub lo: [f32; 4],
+    /// Upper corner of the mesh at t = 0 \[m\] (w: the length of its diagonal).
+    pub hi: [f32; 4],
+    /// First triangle, triangle count, unused, unused.
+    pub triangles: [u32; 4],
+}
+
+/// The boundary stages' uniform block (WGSL `BoundaryParams`): counts and the bodies at one
+/// step's time.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct GpuBoundaryParams {
+    /// Boundary particles.
+    pub count: u32,
+    /// Obstacles.
+    pub bodies: u32,
+    /// Time of the poses \[s\] (informative).
+    pub time: f32,
+    /// Ψ_b's scale m Σ_plane \[kg\] (for a recomputation of the volumes).
+    pub volume_scale: f32,
+    /// Every obstacle; the first `bodies` are used.
+    pub body: [GpuBody; MAX_GPU_BODIES],
+}
+
+/// One triangle of an obstacle's mesh at t = 0 for the GPU keep-out (WGSL `Triangle`): its
+/// corners, and the angle-weighted pseudo-normals (Bærentzen & Aanæs 2005) of its face, its
+/// edges (ab, bc, ca) and its corners, for the inside test of the closest point's feature.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuTriangle {
+    /// Corners a, b, c (w unused).
+    pub corner: [[f32; 4]; 3],
+    /// The face's outward normal (w unused).
+    pub face: [f32; 4],
+    /// Pseudo-normals of edges ab, bc, ca (w unused).
+    pub edge: [[f32; 4]; 3],
+    /// Pseudo-normals of corners a, b, c (w unused).
+    pub vertex: [[f32; 4]; 3],
+}

@@ -110,10 +110,10 @@ pub use context::{create_headless, create_headless_with, ContextOptions, GpuCont
 pub use dfsph::{DfsphPipelines, DfsphSimulation};
 pub use error::GpuError;
 pub use glam;
-pub use layout::{GpuDiagnostics, GpuParams, GpuParticle};
+pub use layout::{GpuBoundaryParticle, GpuDiagnostics, GpuParams, GpuParticle};
 pub use pipelines::Pipelines;
 pub use requirements::{dfsph_limits, required_features, required_limits, solver_limits};
-pub use simulation::{GpuStageTimes, IndexBuffer, ParticleBuffer, Simulation, Stage};
+pub use simulation::{BoundaryStage, GpuStageTimes, IndexBuffer, ParticleBuffer, Simulation, Stage};
 pub use sph_core;
 pub use surface::{GpuMesh, GpuSurface, GpuSurfaceError, SurfacePipelines};
 /// The wgpu this crate is built on (30.x), for callers that need its types.

@@ -2,7 +2,7 @@
 //! [`crate::Simulation`] made on it, and the helpers that compile and dispatch them.
 
 use crate::error::GpuError;
-use crate::passes::{Diagnostics, GpuStage, Positions, StagePipelines};
+use crate::passes::{BoundaryPipelines, Diagnostics, GpuStage, Positions, StagePipelines};
 use crate::{requirements, shaders};
 
 /// Invocations per workgroup of the particle and cell passes (WGSL `WG`).
@@ -15,6 +15,7 @@ pub struct Pipelines {
     pub(crate) stages: StagePipelines,
     pub(crate) diagnostics: <Diagnostics as GpuStage>::Pipelines,
     pub(crate) positions: <Positions as GpuStage>::Pipelines,
+    pub(crate) boundary: BoundaryPipelines,
 }
 
 impl Pipelines {
@@ -28,6 +29,7 @@ impl Pipelines {
             stages: StagePipelines::compile(device),
             diagnostics: Diagnostics::compile(device),
             positions: Positions::compile(device),
+            boundary: BoundaryPipelines::compile(device),
         })
     }
 

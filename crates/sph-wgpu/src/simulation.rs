@@ -6,11 +6,13 @@
 //! density → forces. The state buffer ([`Simulation::particle_buffer`]) holds the particles in
 //! cell-sorted order between steps, like the CPU solver's storage order.
 
+mod boundary;
 mod buffers;
 mod limits;
 mod readout;
 mod timer;
 
+pub(crate) use boundary::BoundaryBuffers;
 pub(crate) use buffers::Buffers;
 pub(crate) use limits::Dispatches;
 pub use readout::{to_diagnostics, IndexBuffer, ParticleBuffer};
@@ -18,11 +20,15 @@ pub use timer::GpuStageTimes;
 
 use crate::error::GpuError;
 use crate::layout::GpuParams;
-pub use crate::passes::Stage;
-use crate::passes::{Bind, Diagnostics, GpuStage, Positions, StageBindings};
+pub use crate::passes::{BoundaryStage, Stage};
+use crate::passes::{
+    Bind, BoundaryBind, BoundaryBindings, Diagnostics, GpuStage, Positions, StageBindings,
+};
+use boundary::GpuBoundary;
 use crate::pipelines::Pipelines;
 use sph_core::grid::Grid;
-use sph_core::scene::{InitialParticle, Scene};
+use sph_core::reference::{Boundary, Constants};
+use sph_core::scene::{InitialParticle, Scene, SceneGeometry};
 use sph_core::{Derived, SimParams, Solver};
 use std::sync::atomic::{AtomicBool, Ordering};
 use timer::Timer;
@@ -43,6 +49,25 @@ pub struct Simulation {
     primed: AtomicBool,
     steps: u64,
     timer: Option<Timer>,
+    /// The mesh obstacles' boundary particles and stages; `None` without obstacles (then no
+    /// boundary stage is recorded: the step is the fluid's alone, as before).
+    boundary: Option<GpuBoundary>,
+}
+
+/// One dispatch group of a step: a fluid stage or a boundary stage.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Item {
+    Fluid(Stage),
+    Boundary(BoundaryStage),
+}
+
+impl Item {
+    fn name(self) -> &'static str {
+        match self {
+            Item::Fluid(s) => s.name(),
+            Item::Boundary(s) => s.name(),
+        }
+    }
 }
 
 impl std::fmt::Debug for Simulation {
@@ -56,10 +81,12 @@ impl std::fmt::Debug for Simulation {
 }
 
 impl Simulation {
-    /// The GPU state of a scene: its particles, sorted and evaluated at the first step. A
-    /// device below the pipelines' limits gets [`GpuError::LimitTooLow`], a scene too large
-    /// for its buffer or dispatch limits [`GpuError::TooLarge`], both naming the limit; a
-    /// scene with mesh obstacles [`GpuError::ObstaclesUnsupported`] (CPU only, so far).
+    /// The GPU state of a scene: its particles, sorted and evaluated at the first step, and its
+    /// mesh obstacles' boundary particles (as the CPU reference makes them). A device below
+    /// the pipelines' limits gets [`GpuError::LimitTooLow`], a scene too large for its buffer
+    /// or dispatch limits [`GpuError::TooLarge`], both naming the limit; obstacles the GPU
+    /// cannot run (more than [`crate::layout::MAX_GPU_BODIES`], or a moving one beside
+    /// another) [`GpuError::ObstaclesUnsupported`].
     pub fn new(
         device: &wgpu::Device,
         pipelines: &Pipelines,
@@ -68,15 +95,75 @@ impl Simulation {
         scene
             .params
             .check_solver(Solver::Wcsph, "the GPU simulation")?;
-        if !scene.obstacles.is_empty() {
-            return Err(GpuError::ObstaclesUnsupported {
-                scene: scene.name.clone(),
-                count: scene.obstacles.len(),
-            });
+        if scene.obstacles.is_empty() {
+            let particles = scene.particles()?;
+            let derived = scene.derive(&particles)?;
+            return Self::with_derived(device, pipelines, scene.params, derived, &particles);
         }
-        let particles = scene.particles()?;
+        let geometry = scene.geometry()?;
+        let particles = scene.particles_in(&geometry)?;
         let derived = scene.derive(&particles)?;
-        Self::with_derived(device, pipelines, scene.params, derived, &particles)
+        Self::with_geometry(
+            device,
+            pipelines,
+            scene.params,
+            derived,
+            &particles,
+            &geometry,
+            &scene.name,
+        )
+    }
+
+    /// The GPU state of given particles among the obstacles of `geometry` (from
+    /// `Scene::geometry`), as `CpuSolver::with_geometry` makes them; `name` is the scene's,
+    /// for messages.
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_geometry(
+        device: &wgpu::Device,
+        pipelines: &Pipelines,
+        params: SimParams,
+        derived: Derived,
+        particles: &[InitialParticle],
+        geometry: &SceneGeometry,
+        name: &str,
+    ) -> Result<Self, GpuError> {
+        let mut sim = Self::with_derived(device, pipelines, params, derived, particles)?;
+        if geometry.no_obstacles() {
+            return Ok(sim);
+        }
+        let c = Constants::new(&params, derived.mass);
+        let limit = params.max_particles as usize;
+        let boundary = Boundary::new(&c, &sim.grid, geometry, params.spacing, limit).map_err(
+            |e| sph_core::ParamError::TooManyParticles {
+                count: e.count as u64,
+                max: e.limit as u64,
+            },
+        )?;
+        let (host, triangles) = boundary::host_of(&c, params.spacing, geometry, &boundary, name)?;
+        let buffers = BoundaryBuffers::new(
+            device,
+            &sim.gpu_params,
+            &boundary,
+            &host,
+            &triangles,
+            &sim.sizes,
+            &sim.grid,
+        )?;
+        let bind = BoundaryBind {
+            device,
+            fluid: &sim.buffers,
+            sizes: &sim.sizes,
+            boundary: &buffers,
+        };
+        let bindings =
+            BoundaryBindings::bind(&bind, &pipelines.boundary, &pipelines.stages)?;
+        sim.boundary = Some(GpuBoundary {
+            device: device.clone(),
+            buffers,
+            bindings,
+            host,
+        });
+        Ok(sim)
     }
 
     /// The GPU state of given particles (checked as `CpuSolver::from_particles` checks them).
@@ -127,6 +214,7 @@ impl Simulation {
             primed: AtomicBool::new(false),
             steps: 0,
             timer: None,
+            boundary: None,
         })
     }
 
@@ -139,7 +227,7 @@ impl Simulation {
         queue: &wgpu::Queue,
         max_substeps: u32,
     ) -> bool {
-        self.timer = Timer::new(device, queue, max_substeps);
+        self.timer = Timer::new(device, queue, max_substeps, self.step_items().len() as u32);
         self.timer.is_some()
     }
 
@@ -169,27 +257,49 @@ impl Simulation {
     /// dominates small scenes. Both run the same dispatches, so the results are the same.
     pub fn step(&mut self, encoder: &mut wgpu::CommandEncoder, substeps: u32) {
         self.prime(encoder);
-        let mut timed: Vec<Stage> = Vec::new();
-        let mut untimed = substeps;
+        if let Some(b) = &mut self.boundary {
+            let fluid = (&self.buffers, &self.sizes);
+            b.write_poses(
+                encoder,
+                fluid,
+                &self.pipelines,
+                self.steps,
+                substeps,
+                self.derived.dt,
+            );
+        }
+        let items = self.step_items();
+        let mut timed: Vec<&'static str> = Vec::new();
+        let mut done = 0;
         if let Some(t) = &self.timer {
             let timed_steps = t.timed_steps(substeps);
             for _ in 0..timed_steps {
-                for stage in Stage::STEP {
+                for &item in &items {
                     let ts = Some((&t.set, 2 * timed.len() as u32));
-                    timed.push(stage);
-                    self.record_stage_timed(encoder, stage, ts);
+                    timed.push(item.name());
+                    self.record_item_timed(encoder, item, self.slot(done), ts);
                 }
+                done += 1;
             }
-            untimed -= timed_steps;
         }
-        if untimed > 0 {
+        if done < substeps {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("sph.steps"),
                 timestamp_writes: None,
             });
-            for _ in 0..untimed {
-                for stage in Stage::STEP {
-                    self.stages.record(&self.pipelines.stages, stage, &mut pass);
+            for k in done..substeps {
+                match &self.boundary {
+                    // Exactly the fluid's stages, as before boundaries existed.
+                    None => {
+                        for stage in Stage::STEP {
+                            self.stages.record(&self.pipelines.stages, stage, &mut pass);
+                        }
+                    }
+                    Some(_) => {
+                        for &item in &items {
+                            self.record_item(item, self.slot(k), &mut pass);
+                        }
+                    }
                 }
             }
         }
@@ -199,14 +309,92 @@ impl Simulation {
         self.steps += substeps as u64;
     }
 
+    /// The uniform slot of substep `k` of a recorded step: its own for moving bodies, the
+    /// one slot of a static scene.
+    fn slot(&self, k: u32) -> u32 {
+        match &self.boundary {
+            Some(b) if b.host.is_moving() => k,
+            _ => 0,
+        }
+    }
+
+    /// The dispatch groups of one step, in order: [`Stage::STEP`], and with obstacles the
+    /// boundary stages where the CPU reference runs their twins (`CpuSolver::step`): the
+    /// moving bodies placed and the keep-out after the drift, the boundary's densities after
+    /// the fluid's, its forces after the fluid's.
+    fn step_items(&self) -> Vec<Item> {
+        let Some(b) = &self.boundary else {
+            return Stage::STEP.map(Item::Fluid).to_vec();
+        };
+        let mut out = Vec::new();
+        for stage in Stage::STEP {
+            if stage == Stage::Hash {
+                if b.host.is_moving() {
+                    out.push(Item::Boundary(BoundaryStage::Place));
+                }
+                out.push(Item::Boundary(BoundaryStage::KeepOut));
+            }
+            out.push(Item::Fluid(stage));
+            match stage {
+                Stage::Density => out.extend([
+                    Item::Boundary(BoundaryStage::Density),
+                    Item::Boundary(BoundaryStage::ParticleDensity),
+                ]),
+                Stage::Forces => out.extend([
+                    Item::Boundary(BoundaryStage::Forces),
+                    Item::Boundary(BoundaryStage::Reaction),
+                ]),
+                _ => {}
+            }
+        }
+        out
+    }
+
+    fn record_item(&self, item: Item, slot: u32, pass: &mut wgpu::ComputePass<'_>) {
+        match (item, &self.boundary) {
+            (Item::Fluid(stage), _) => self.stages.record(&self.pipelines.stages, stage, pass),
+            (Item::Boundary(stage), Some(b)) => b.bindings.record(
+                &self.pipelines.boundary,
+                &self.pipelines.stages,
+                stage,
+                slot,
+                pass,
+            ),
+            (Item::Boundary(_), None) => {}
+        }
+    }
+
+    fn record_item_timed(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        item: Item,
+        slot: u32,
+        ts: Option<(&wgpu::QuerySet, u32)>,
+    ) {
+        let label = format!("sph.{}", item.name());
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(&label),
+            timestamp_writes: ts.map(|(set, k)| wgpu::ComputePassTimestampWrites {
+                query_set: set,
+                beginning_of_pass_write_index: Some(k),
+                end_of_pass_write_index: Some(k + 1),
+            }),
+        });
+        self.record_item(item, slot, &mut pass);
+    }
+
     /// Records the first evaluation if it has not been: sort, density, forces at the initial
-    /// positions, then v^{−½} = v⁰ − ½ a⁰ Δt (as `CpuSolver::new`).
+    /// positions (with the boundary's terms), then v^{−½} = v⁰ − ½ a⁰ Δt (as `CpuSolver::new`).
     fn prime(&self, encoder: &mut wgpu::CommandEncoder) {
         if self.primed.swap(true, Ordering::SeqCst) {
             return;
         }
-        for stage in &Stage::STEP[1..] {
-            self.record_stage(encoder, *stage);
+        for item in self.step_items() {
+            match item {
+                Item::Fluid(Stage::Integrate)
+                | Item::Boundary(BoundaryStage::Place | BoundaryStage::KeepOut) => {}
+                _ => self.record_item_timed(encoder, item, 0, None),
+            }
         }
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("sph.start"),
@@ -214,6 +402,14 @@ impl Simulation {
         });
         let integrate = &self.pipelines.stages.integrate;
         self.stages.integrate.record_start(integrate, &mut pass);
+    }
+
+    /// Records one boundary stage alone (for tests; nothing without obstacles), reading
+    /// uniform slot 0 (the start's poses, or the first substep's of the last step).
+    pub fn record_boundary_stage(&self, encoder: &mut wgpu::CommandEncoder, stage: BoundaryStage) {
+        if self.boundary.is_some() {
+            self.record_item_timed(encoder, Item::Boundary(stage), 0, None);
+        }
     }
 
     /// Marks the first evaluation as recorded: for a solver (DFSPH) that runs the stages its
@@ -295,7 +491,10 @@ impl Simulation {
     /// diagnostics, the positions' read-back), not counting the pipelines, which every scene
     /// on the device shares.
     pub fn gpu_bytes(&self) -> u64 {
-        self.buffers.bytes() + self.stages.scan.0.scratch_bytes() + self.diagnostics.bytes()
+        self.buffers.bytes()
+            + self.stages.scan.0.scratch_bytes()
+            + self.diagnostics.bytes()
+            + self.boundary.as_ref().map_or(0, |b| b.buffers.bytes())
     }
     /// Steps recorded.
     pub fn steps(&self) -> u64 {

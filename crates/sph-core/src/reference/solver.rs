@@ -415,6 +415,11 @@ impl CpuSolver {
             .as_ref()
             .map_or_else(Vec::new, Boundary::body_forces)
     }
+    /// Per storage slot, whether a boundary particle was within h at the last density
+    /// evaluation (what [`keep_out`] reads; empty without obstacles).
+    pub fn near_boundary(&self) -> &[bool] {
+        &self.near_boundary
+    }
     /// How many times a step carried a particle into an obstacle (or out of a container) and
     /// the guard put it back on the surface, since the start.
     pub fn kept_out(&self) -> u64 {

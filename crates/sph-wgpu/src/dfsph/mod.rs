@@ -153,6 +153,7 @@ impl DfsphSimulation {
             return Err(GpuError::ObstaclesUnsupported {
                 scene: scene.name.clone(),
                 count: scene.obstacles.len(),
+                why: "the DFSPH solver has no boundary stages (issue 13)".to_owned(),
             });
         }
         let particles = scene.particles()?;

@@ -5,17 +5,27 @@
 //! bind groups of a [`crate::Simulation`] are generated from it. Adding a stage is its shader,
 //! its module here, its CPU twin and one registry line.
 
+mod boundary;
+mod boundary_density;
+mod boundary_forces;
+mod boundary_gather;
+mod boundary_particle_density;
+mod boundary_place;
+mod boundary_reaction;
 mod density;
 mod diagnostics;
 mod forces;
 mod hash;
 mod integrate;
+mod keep_out;
 mod positions;
 mod ranges;
 mod reorder;
 mod scan;
 mod scatter;
 
+pub use boundary::BoundaryStage;
+pub(crate) use boundary::{BoundaryBind, BoundaryBindings, BoundaryPipelines};
 pub(crate) use diagnostics::Diagnostics;
 pub(crate) use positions::Positions;
 

@@ -52,7 +52,7 @@ impl Dispatches {
     }
 }
 
-fn check_binding(limits: &wgpu::Limits, what: &str, bytes: u64) -> Result<(), GpuError> {
+pub(crate) fn check_binding(limits: &wgpu::Limits, what: &str, bytes: u64) -> Result<(), GpuError> {
     for (limit, name) in [
         (
             limits.max_storage_buffer_binding_size,

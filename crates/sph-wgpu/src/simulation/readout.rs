@@ -138,7 +138,7 @@ impl Simulation {
         }
     }
 
-    fn prime_now(&self, device: &wgpu::Device, queue: &wgpu::Queue) {
+    pub(crate) fn prime_now(&self, device: &wgpu::Device, queue: &wgpu::Queue) {
         if self.primed.load(Ordering::SeqCst) {
             return;
         }

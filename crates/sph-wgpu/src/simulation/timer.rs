@@ -2,7 +2,6 @@
 //! compute pass between two timestamps.
 
 use crate::error::GpuError;
-use crate::passes::Stage;
 use crate::readback::map_and_read;
 use std::sync::Mutex;
 
@@ -28,17 +27,25 @@ pub(crate) struct Timer {
     resolve: wgpu::Buffer,
     readback: wgpu::Buffer,
     period_ns: f64,
+    /// Stages a step records (the fluid's, and the boundary's with obstacles).
+    per_step: u32,
     /// The stage of each query pair written by the last step.
-    last: Mutex<Option<Vec<Stage>>>,
+    last: Mutex<Option<Vec<&'static str>>>,
 }
 
 impl Timer {
-    /// A timer for steps of up to `max_substeps` substeps; `None` without `TIMESTAMP_QUERY`.
-    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, max_substeps: u32) -> Option<Self> {
+    /// A timer for steps of `stages` stages and up to `max_substeps` substeps; `None` without
+    /// `TIMESTAMP_QUERY`.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        max_substeps: u32,
+        stages: u32,
+    ) -> Option<Self> {
         if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
             return None;
         }
-        let per_step = 2 * Stage::STEP.len() as u32;
+        let per_step = 2 * stages;
         let capacity =
             (per_step * max_substeps.max(1)).min(wgpu::QUERY_SET_MAX_QUERIES / per_step * per_step);
         let bytes = capacity as u64 * 8;
@@ -61,17 +68,18 @@ impl Timer {
             resolve: buffer("sph.timestamps.resolve", U::QUERY_RESOLVE | U::COPY_SRC),
             readback: buffer("sph.timestamps.readback", U::MAP_READ | U::COPY_DST),
             period_ns: queue.get_timestamp_period() as f64,
+            per_step: stages,
             last: Mutex::new(None),
         })
     }
 
     /// How many of `substeps` steps fit the query set.
     pub fn timed_steps(&self, substeps: u32) -> u32 {
-        (self.capacity / (2 * Stage::STEP.len() as u32)).min(substeps)
+        (self.capacity / (2 * self.per_step)).min(substeps)
     }
 
     /// Records the resolve and copy of the queries of `timed` (one pair per stage, in order).
-    pub fn finish(&self, encoder: &mut wgpu::CommandEncoder, timed: Vec<Stage>) {
+    pub fn finish(&self, encoder: &mut wgpu::CommandEncoder, timed: Vec<&'static str>) {
         if timed.is_empty() {
             return;
         }
@@ -89,14 +97,17 @@ impl Timer {
         };
         let raw: Vec<u64> =
             map_and_read(device, &self.readback, self.readback.size(), "timestamps")?;
-        let mut ms = Stage::STEP.map(|s| (s.name(), 0.0f64));
+        // Per stage name, in step order (the order of the first step's queries).
+        let mut ms: Vec<(&'static str, f64)> = Vec::new();
         for (k, stage) in stages.iter().enumerate() {
             let (a, b) = (raw[2 * k], raw[2 * k + 1]);
             let dt = b.saturating_sub(a) as f64 * self.period_ns * 1e-6;
-            let i = Stage::STEP.iter().position(|s| s == stage).unwrap();
-            ms[i].1 += dt;
+            match ms.iter_mut().find(|(n, _)| n == stage) {
+                Some(m) => m.1 += dt,
+                None => ms.push((stage, dt)),
+            }
         }
-        let timed_steps = (stages.len() / Stage::STEP.len()).max(1) as u32;
+        let timed_steps = (stages.len() / self.per_step as usize).max(1) as u32;
         Ok(Some(GpuStageTimes {
             per_step_ms: ms
                 .iter()
