@@ -219,17 +219,27 @@ pub fn create(kind: BackendKind, scene: &Scene) -> Result<Box<dyn Solver>> {
             sph_wgpu::create_headless()?,
             scene,
         )?)),
-        BackendKind::Auto if !scene.obstacles.is_empty() => {
-            crate::warn!(
-                "note: the GPU has no boundary stages for mesh obstacles yet; solving on the CPU"
-            );
-            cpu()
-        }
         BackendKind::Auto => match auto_context("solving") {
-            Some(ctx) => Ok(Box::new(crate::gpu::Gpu::new(ctx, scene)?)),
+            Some(ctx) => match crate::gpu::Gpu::new(ctx, scene) {
+                Ok(gpu) => Ok(Box::new(gpu)),
+                // Obstacles the GPU cannot run (a moving one beside another, too many).
+                Err(e) if unsupported_obstacles(&e) => {
+                    crate::warn!("note: {e}; solving on the CPU");
+                    cpu()
+                }
+                Err(e) => Err(e),
+            },
             None => cpu(),
         },
     }
+}
+
+/// Whether `e` is the GPU's refusal of a scene's mesh obstacles.
+fn unsupported_obstacles(e: &anyhow::Error) -> bool {
+    matches!(
+        e.downcast_ref::<sph_wgpu::GpuError>(),
+        Some(sph_wgpu::GpuError::ObstaclesUnsupported { .. })
+    )
 }
 
 /// The device `--backend auto` uses for `what`: a hardware adapter, or one named in

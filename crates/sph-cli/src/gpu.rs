@@ -4,11 +4,11 @@
 use crate::backend::{fixed_steps, Advanced, BackendKind, Solver, SolverInfo};
 use anyhow::Result;
 use sph_core::diagnostics::Diagnostics;
-use sph_core::reference::ParticleSnapshot;
+use sph_core::reference::{BodyForce, ParticleSnapshot};
 use sph_core::scene::Scene;
 use sph_core::surface::{Mesh, SurfaceParams};
 use sph_wgpu::surface::{GpuSurface, SurfacePipelines};
-use sph_wgpu::{context, GpuContext, Pipelines, Simulation, Stage};
+use sph_wgpu::{context, GpuContext, Pipelines, Simulation};
 use std::time::Duration;
 
 /// Substeps per submission: what one query set can time (4096 queries, 16 per step).
@@ -38,6 +38,11 @@ impl Gpu {
             derived: *sim.derived(),
             grid: *sim.grid(),
         };
+        let times = sim
+            .stage_names()
+            .into_iter()
+            .map(|s| (s.to_owned(), Duration::ZERO))
+            .collect();
         Ok(Self {
             info,
             ctx,
@@ -45,10 +50,7 @@ impl Gpu {
             pipelines,
             surface: None,
             timed,
-            times: Stage::STEP
-                .iter()
-                .map(|s| (s.name().to_owned(), Duration::ZERO))
-                .collect(),
+            times,
         })
     }
 }
@@ -66,8 +68,10 @@ impl Gpu {
             // caller timing `step` times the work.
             match self.sim.read_pass_times(&self.ctx.device)? {
                 Some(t) if self.timed => {
-                    for ((_, total), (_, ms)) in self.times.iter_mut().zip(&t.per_step_ms) {
-                        *total += Duration::from_secs_f64(ms * 1e-3 * t.steps as f64);
+                    for (name, ms) in &t.per_step_ms {
+                        if let Some((_, total)) = self.times.iter_mut().find(|(n, _)| n == name) {
+                            *total += Duration::from_secs_f64(ms * 1e-3 * t.steps as f64);
+                        }
                     }
                 }
                 _ => {
@@ -94,6 +98,26 @@ impl Solver for Gpu {
     }
     fn steps(&self) -> u64 {
         self.sim.steps()
+    }
+    fn obstacle_forces(&self) -> Vec<BodyForce> {
+        // Read back only here (once a frame): 80 bytes a boundary particle.
+        self.sim
+            .obstacle_forces(&self.ctx.device, &self.ctx.queue)
+            .unwrap_or_else(|e| {
+                crate::warn!("warning: {e}; the obstacles' forces are left out of this frame");
+                Vec::new()
+            })
+    }
+    fn boundary_counts(&self) -> Vec<usize> {
+        self.sim.boundary_counts()
+    }
+    fn kept_out(&self) -> u64 {
+        self.sim
+            .kept_out(&self.ctx.device, &self.ctx.queue)
+            .unwrap_or_else(|e| {
+                crate::warn!("warning: {e}; the keep-out count is left out");
+                0
+            })
     }
     fn gpu_bytes(&self) -> Option<u64> {
         Some(self.sim.gpu_bytes())

@@ -309,6 +309,12 @@ impl Simulation {
         self.steps += substeps as u64;
     }
 
+    /// The names of the stages a step records, in order (the fluid's [`Stage::STEP`], and with
+    /// obstacles the [`BoundaryStage`]s among them): what [`GpuStageTimes`] names.
+    pub fn stage_names(&self) -> Vec<&'static str> {
+        self.step_items().into_iter().map(Item::name).collect()
+    }
+
     /// The uniform slot of substep `k` of a recorded step: its own for moving bodies, the
     /// one slot of a static scene.
     fn slot(&self, k: u32) -> u32 {

@@ -2,7 +2,10 @@
 //! WGSL has the shader's size and member offsets (naga's layouter, as the GPU will see them).
 
 use sph_wgpu::dfsph::{GpuDfsphControl, GpuDfsphParams, SOLVE_DENSITY, SOLVE_DIVERGENCE};
-use sph_wgpu::layout::{GpuLen, FORMULATION_CLASSIC, FORMULATION_CONSISTENT};
+use sph_wgpu::layout::{
+    GpuBody, GpuBoundaryParams, GpuBoundaryParticle, GpuLen, GpuTriangle, FORMULATION_CLASSIC,
+    FORMULATION_CONSISTENT, MAX_GPU_BODIES,
+};
 use sph_wgpu::pipelines::WORKGROUP;
 use sph_wgpu::{shaders, GpuDiagnostics, GpuParams, GpuParticle};
 use std::mem::size_of;
@@ -18,8 +21,10 @@ fn module(name: &str) -> naga::Module {
 #[test]
 fn every_shader_validates_and_imports_the_shared_file_once() {
     // hash, scan, scatter, reorder, ranges, density, forces, integrate, diagnostics, the
-    // positions' read-back, and the kernel probe of the GPU kernel test.
-    assert_eq!(shaders::SOLVER.len(), 11);
+    // positions' read-back, the kernel probe of the GPU kernel test, and the boundary stages
+    // (boundary_density, boundary_particle_density, boundary_forces, boundary_reaction,
+    // keep_out, boundary_place, boundary_gather).
+    assert_eq!(shaders::SOLVER.len(), 18);
     for (name, src) in shaders::SOLVER {
         module(name);
         assert!(!src.contains("#import"), "{name}: unresolved import");
@@ -108,6 +113,46 @@ fn shared_structs_match_the_shaders() {
         "DiagParams",
         size_of::<GpuLen>(),
         fields!(GpuLen: len),
+    );
+}
+
+#[test]
+fn boundary_structs_and_constants_match_the_shaders() {
+    for shader in ["boundary_density", "boundary_reaction", "boundary_place"] {
+        check(
+            shader,
+            "BoundaryParticle",
+            size_of::<GpuBoundaryParticle>(),
+            fields!(GpuBoundaryParticle: pos, psi, vel, static_density, rest, density,
+                pressure_force, pressure, friction_force, body),
+        );
+    }
+    assert_eq!(size_of::<GpuBoundaryParticle>(), 80);
+    for shader in ["keep_out", "boundary_place"] {
+        check(
+            shader,
+            "Body",
+            size_of::<GpuBody>(),
+            fields!(GpuBody: rotation, translation, linear, omega, center, lo, hi, triangles),
+        );
+        check(
+            shader,
+            "BoundaryParams",
+            size_of::<GpuBoundaryParams>(),
+            fields!(GpuBoundaryParams: count, bodies, time, volume_scale, body),
+        );
+        layout_check::check_u32_constant(
+            shader,
+            &module(shader),
+            "MAX_BODIES",
+            MAX_GPU_BODIES as u32,
+        );
+    }
+    check(
+        "keep_out",
+        "Triangle",
+        size_of::<GpuTriangle>(),
+        fields!(GpuTriangle: corner, face, edge, vertex),
     );
 }
 
