@@ -113,7 +113,9 @@ pub use glam;
 pub use layout::{GpuBoundaryParticle, GpuDiagnostics, GpuParams, GpuParticle};
 pub use pipelines::Pipelines;
 pub use requirements::{dfsph_limits, required_features, required_limits, solver_limits};
-pub use simulation::{BoundaryStage, GpuStageTimes, IndexBuffer, ParticleBuffer, Simulation, Stage};
+pub use simulation::{
+    BoundaryStage, GpuStageTimes, IndexBuffer, ParticleBuffer, Simulation, Stage,
+};
 pub use sph_core;
 pub use surface::{GpuMesh, GpuSurface, GpuSurfaceError, SurfacePipelines};
 /// The wgpu this crate is built on (30.x), for callers that need its types.

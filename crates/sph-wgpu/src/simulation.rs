@@ -20,12 +20,12 @@ pub use timer::GpuStageTimes;
 
 use crate::error::GpuError;
 use crate::layout::GpuParams;
-pub use crate::passes::{BoundaryStage, Stage};
 use crate::passes::{
     Bind, BoundaryBind, BoundaryBindings, Diagnostics, GpuStage, Positions, StageBindings,
 };
-use boundary::GpuBoundary;
+pub use crate::passes::{BoundaryStage, Stage};
 use crate::pipelines::Pipelines;
+use boundary::GpuBoundary;
 use sph_core::grid::Grid;
 use sph_core::reference::{Boundary, Constants};
 use sph_core::scene::{InitialParticle, Scene, SceneGeometry};
@@ -133,12 +133,13 @@ impl Simulation {
         }
         let c = Constants::new(&params, derived.mass);
         let limit = params.max_particles as usize;
-        let boundary = Boundary::new(&c, &sim.grid, geometry, params.spacing, limit).map_err(
-            |e| sph_core::ParamError::TooManyParticles {
-                count: e.count as u64,
-                max: e.limit as u64,
-            },
-        )?;
+        let boundary =
+            Boundary::new(&c, &sim.grid, geometry, params.spacing, limit).map_err(|e| {
+                sph_core::ParamError::TooManyParticles {
+                    count: e.count as u64,
+                    max: e.limit as u64,
+                }
+            })?;
         let (host, triangles) = boundary::host_of(&c, params.spacing, geometry, &boundary, name)?;
         let buffers = BoundaryBuffers::new(
             device,
@@ -155,8 +156,7 @@ impl Simulation {
             sizes: &sim.sizes,
             boundary: &buffers,
         };
-        let bindings =
-            BoundaryBindings::bind(&bind, &pipelines.boundary, &pipelines.stages)?;
+        let bindings = BoundaryBindings::bind(&bind, &pipelines.boundary, &pipelines.stages)?;
         sim.boundary = Some(GpuBoundary {
             device: device.clone(),
             buffers,

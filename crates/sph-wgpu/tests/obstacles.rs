@@ -69,21 +69,35 @@ fn assert_boundary_state_equal(ctx: &GpuContext, sim: &Simulation, cpu: &CpuSolv
     );
     let cells = sim.read_boundary_cells(d, q).unwrap();
     let (start, end): (Vec<u32>, Vec<u32>) = cells.iter().map(|c| (c[0], c[1])).unzip();
-    assert_same(&format!("{what}: boundary cell starts"), &start, &b.index.cell_start);
-    assert_same(&format!("{what}: boundary cell ends"), &end, &b.index.cell_end);
+    assert_same(
+        &format!("{what}: boundary cell starts"),
+        &start,
+        &b.index.cell_start,
+    );
+    assert_same(
+        &format!("{what}: boundary cell ends"),
+        &end,
+        &b.index.cell_end,
+    );
     let psi: Vec<f32> = gb.iter().map(|p| p.psi).collect();
     assert_same(&format!("{what}: Ψ_b"), &bits(&psi), &bits(&b.psi));
     let body: Vec<u32> = gb.iter().map(|p| p.body).collect();
     assert_same(&format!("{what}: bodies"), &body, &b.body);
     // boundary_density: the fluid's density and pressure with the boundary's share, `near`.
     let raw = cpu.raw();
-    let state = sim
-        .read_raw(d, q, sph_wgpu::ParticleBuffer::State)
-        .unwrap();
+    let state = sim.read_raw(d, q, sph_wgpu::ParticleBuffer::State).unwrap();
     let g_rho: Vec<f32> = state.iter().map(|p| p.density).collect();
     let g_p: Vec<f32> = state.iter().map(|p| p.pressure).collect();
-    assert_same(&format!("{what}: fluid density"), &bits(&g_rho), &bits(raw.density));
-    assert_same(&format!("{what}: fluid pressure"), &bits(&g_p), &bits(raw.pressure));
+    assert_same(
+        &format!("{what}: fluid density"),
+        &bits(&g_rho),
+        &bits(raw.density),
+    );
+    assert_same(
+        &format!("{what}: fluid pressure"),
+        &bits(&g_p),
+        &bits(raw.pressure),
+    );
     let near: Vec<bool> = sim
         .read_near_boundary(d, q)
         .unwrap()
@@ -94,8 +108,16 @@ fn assert_boundary_state_equal(ctx: &GpuContext, sim: &Simulation, cpu: &CpuSolv
     // boundary_particle_density.
     let rho: Vec<f32> = gb.iter().map(|p| p.density).collect();
     let p: Vec<f32> = gb.iter().map(|p| p.pressure).collect();
-    assert_same(&format!("{what}: boundary density"), &bits(&rho), &bits(&b.density));
-    assert_same(&format!("{what}: boundary pressure"), &bits(&p), &bits(&b.pressure));
+    assert_same(
+        &format!("{what}: boundary density"),
+        &bits(&rho),
+        &bits(&b.density),
+    );
+    assert_same(
+        &format!("{what}: boundary pressure"),
+        &bits(&p),
+        &bits(&b.pressure),
+    );
     // forces + boundary_forces: the fluid's accelerations.
     assert_same(
         &format!("{what}: fluid accelerations"),
@@ -218,9 +240,11 @@ fn a_moving_obstacle_runs_on_the_gpu_within_rounding_of_the_cpu() {
         worst_x = worst_x.max((Vec3A::from(g.pos) - b.pos[k]).length());
         worst_v = worst_v.max((Vec3A::from(g.vel) - b.vel[k]).length());
     }
-    // 60 steps of the blade turning at 120°/s, about 0.1 m from its axis (0.25 m/s).
+    println!("moving: boundary within {worst_x} m, {worst_v} m/s");
+    // 60 steps of the blade turning at 120°/s, up to 0.12 m from its axis (0.25 m/s): a few
+    // f32 roundings of a 0.3 m position (seen: 3.3e-8 m, 8.1e-8 m/s).
     assert!(worst_x < 2e-7, "boundary positions within {worst_x} m");
-    assert!(worst_v < 2e-6, "boundary velocities within {worst_v} m/s");
+    assert!(worst_v < 5e-7, "boundary velocities within {worst_v} m/s");
     let g = sim.read_particles(d, q).unwrap();
     let c = cpu.snapshot();
     let dx = g
@@ -236,15 +260,27 @@ fn a_moving_obstacle_runs_on_the_gpu_within_rounding_of_the_cpu() {
         .map(|(a, b)| (*a - *b).length())
         .fold(0.0f32, f32::max);
     let v_max = c.vel.iter().map(|v| v.length()).fold(0.0f32, f32::max);
-    assert!(dx < 1e-5, "fluid positions within {dx} m after {steps} steps");
+    println!("moving: fluid within {dx} m, {dv} m/s (v_max {v_max})");
+    // Seen: positions equal, velocities within 2.1e-7 m/s, the force within 9e-8 of itself.
     assert!(
-        dv < 1e-3 * v_max.max(0.1),
+        dx < 1e-6,
+        "fluid positions within {dx} m after {steps} steps"
+    );
+    assert!(
+        dv < 1e-5 * v_max.max(0.1),
         "fluid velocities within {dv} m/s (v_max {v_max}) after {steps} steps"
     );
-    let (fg, fc) = (sim.obstacle_forces(d, q).unwrap()[0], cpu.obstacle_forces()[0]);
+    let (fg, fc) = (
+        sim.obstacle_forces(d, q).unwrap()[0],
+        cpu.obstacle_forces()[0],
+    );
     let err = (fg.total() - fc.total()).length() / fc.total().length();
+    println!("moving: force {fg:?} against {fc:?} ({err})");
     assert!(fc.total().length() > 0.1, "{fc:?}");
-    assert!(err < 1e-3, "force on the blade {fg:?} against {fc:?} ({err})");
+    assert!(
+        err < 1e-5,
+        "force on the blade {fg:?} against {fc:?} ({err})"
+    );
 }
 
 /// Particles pushed into the box at random depths (near the floor too, where the exit is along
@@ -259,9 +295,7 @@ fn the_gpu_keep_out_puts_particles_where_the_cpu_does() {
     let scene = pool_around_box(3000);
     let cpu = CpuSolver::new(&scene).unwrap();
     let sim = Simulation::new(d, &pipelines, &scene).unwrap();
-    let mut state = sim
-        .read_raw(d, q, sph_wgpu::ParticleBuffer::State)
-        .unwrap();
+    let mut state = sim.read_raw(d, q, sph_wgpu::ParticleBuffer::State).unwrap();
     let near = cpu.near_boundary().to_vec();
     let geometry = scene.geometry().unwrap();
     let (lo, hi) = geometry.obstacles[0].0.query.bounds();
@@ -285,15 +319,17 @@ fn the_gpu_keep_out_puts_particles_where_the_cpu_does() {
     let mut enc = d.create_command_encoder(&Default::default());
     sim.record_boundary_stage(&mut enc, BoundaryStage::KeepOut);
     q.submit([enc.finish()]);
-    let out = sim
-        .read_raw(d, q, sph_wgpu::ParticleBuffer::State)
-        .unwrap();
+    let out = sim.read_raw(d, q, sph_wgpu::ParticleBuffer::State).unwrap();
     let c = Constants::new(cpu.params(), cpu.derived().mass);
     let mut pos: Vec<Vec3A> = state.iter().map(|p| Vec3A::from(p.pos)).collect();
     let mut vel: Vec<Vec3A> = state.iter().map(|p| Vec3A::from(p.vel)).collect();
     let moved = keep_out(&c, cpu.boundary().unwrap(), &near, &mut pos, &mut vel);
     assert_eq!(moved, pushed, "the CPU moves every pushed particle");
-    assert_eq!(sim.kept_out(d, q).unwrap(), moved as u64, "GPU keep-out count");
+    assert_eq!(
+        sim.kept_out(d, q).unwrap(),
+        moved as u64,
+        "GPU keep-out count"
+    );
     let mesh = &geometry.obstacles[0].0.mesh;
     for (k, g) in out.iter().enumerate() {
         let (gx, gv) = (Vec3A::from(g.pos), Vec3A::from(g.vel));
@@ -305,7 +341,10 @@ fn the_gpu_keep_out_puts_particles_where_the_cpu_does() {
             pos[k],
             vel[k]
         );
-        assert!(winding_number(mesh, gx.into()) < 0.5, "slot {k} still inside");
+        assert!(
+            winding_number(mesh, gx.into()) < 0.5,
+            "slot {k} still inside"
+        );
     }
 }
 
@@ -369,12 +408,18 @@ fn no_particle_enters_the_box_in_a_gpu_dam_break() {
         assert_eq!(out, 0, "t = {:.3} s: outside the tank", sim.time());
         let f = sim.obstacle_forces(d, q).unwrap()[0].total();
         if sim.time() < 0.3 {
-            assert!(f.length() < 1.0, "t = {:.3}: {f:?} before the surge", sim.time());
+            assert!(
+                f.length() < 1.0,
+                "t = {:.3}: {f:?} before the surge",
+                sim.time()
+            );
         }
         peak = peak.max(-f.x);
         checks += 1;
     }
     assert!(checks > 10, "{checks} checks");
-    assert!(peak > 10.0, "the surge pushes the box along −x: peak {peak} N");
+    assert!(
+        peak > 10.0,
+        "the surge pushes the box along −x: peak {peak} N"
+    );
 }
-

@@ -19,11 +19,7 @@ impl BoundaryDispatch for BoundaryGather {
     const ENTRY: &'static str = "gather";
 
     fn bindings<'a>(f: &'a Buffers, b: &'a BoundaryBuffers) -> Vec<(u32, &'a wgpu::Buffer)> {
-        vec![
-            (1, &sort(f, b).order),
-            (6, &b.particles),
-            (8, &b.next),
-        ]
+        vec![(1, &sort(f, b).order), (6, &b.particles), (8, &b.next)]
     }
 
     fn groups(_: &Dispatches, b: &BoundaryBuffers) -> [u32; 3] {

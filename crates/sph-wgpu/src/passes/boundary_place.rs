@@ -14,11 +14,7 @@ impl BoundaryDispatch for BoundaryPlace {
 
     fn bindings<'a>(f: &'a Buffers, b: &'a BoundaryBuffers) -> Vec<(u32, &'a wgpu::Buffer)> {
         let proxy = b.sort.as_ref().map_or(&f.particles, |s| &s.particles);
-        vec![
-            (1, proxy),
-            (6, &b.particles),
-            (8, &b.next),
-        ]
+        vec![(1, proxy), (6, &b.particles), (8, &b.next)]
     }
 
     fn groups(_: &Dispatches, b: &BoundaryBuffers) -> [u32; 3] {

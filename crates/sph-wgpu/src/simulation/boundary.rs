@@ -80,7 +80,11 @@ impl BoundaryHost {
 /// `body` with its pose and velocity field at `t`, from the motion in f64.
 fn pose_at(mut body: GpuBody, motion: Option<&Motion>, t: f64) -> GpuBody {
     let Some(m) = motion else {
-        body.rotation = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]];
+        body.rotation = [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+        ];
         return body;
     };
     let pose = m.pose(t);
@@ -308,7 +312,7 @@ impl BoundaryBuffers {
             }),
             triangles: init(
                 "sph.boundary.triangles",
-                bytemuck::cast_slice(&triangles[..]),
+                bytemuck::cast_slice(triangles),
                 storage,
             ),
             kept: init("sph.boundary.kept", &[0; 4], storage),
@@ -437,7 +441,14 @@ impl Simulation {
         };
         self.prime_now(device, queue);
         let n = b.buffers.sizes.len as usize;
-        read_buffer(device, queue, &b.buffers.particles, 0, n, "boundary particles")
+        read_buffer(
+            device,
+            queue,
+            &b.buffers.particles,
+            0,
+            n,
+            "boundary particles",
+        )
     }
 
     /// Each bucket's (start, end) over the boundary particles (empty without obstacles).
