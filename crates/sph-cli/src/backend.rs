@@ -222,7 +222,7 @@ pub fn create(kind: BackendKind, scene: &Scene) -> Result<Box<dyn Solver>> {
         BackendKind::Auto => match auto_context("solving") {
             Some(ctx) => match crate::gpu::Gpu::new(ctx, scene) {
                 Ok(gpu) => Ok(Box::new(gpu)),
-                // Obstacles the GPU cannot run (a moving one beside another, too many).
+                // Obstacles the GPU cannot run (more than its uniform block holds).
                 Err(e) if unsupported_obstacles(&e) => {
                     crate::warn!("note: {e}; solving on the CPU");
                     cpu()

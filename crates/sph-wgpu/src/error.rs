@@ -73,8 +73,7 @@ pub enum GpuError {
     #[error(transparent)]
     Dfsph(#[from] sph_core::reference::DfsphError),
     /// The scene has mesh obstacles that this GPU solver cannot run (the DFSPH one runs none;
-    /// the weakly compressible one at most [`crate::layout::MAX_GPU_BODIES`], and no moving
-    /// body beside another).
+    /// the weakly compressible one at most [`crate::layout::MAX_GPU_BODIES`]).
     #[error(
         "scene '{scene}' has {count} mesh obstacle(s) that the GPU cannot simulate: {why}; run it on the CPU (`sph run --backend cpu`)"
     )]

@@ -85,8 +85,8 @@ impl Simulation {
     /// mesh obstacles' boundary particles (as the CPU reference makes them). A device below
     /// the pipelines' limits gets [`GpuError::LimitTooLow`], a scene too large for its buffer
     /// or dispatch limits [`GpuError::TooLarge`], both naming the limit; obstacles the GPU
-    /// cannot run (more than [`crate::layout::MAX_GPU_BODIES`], or a moving one beside
-    /// another) [`GpuError::ObstaclesUnsupported`].
+    /// cannot run (more than [`crate::layout::MAX_GPU_BODIES`])
+    /// [`GpuError::ObstaclesUnsupported`].
     pub fn new(
         device: &wgpu::Device,
         pipelines: &Pipelines,

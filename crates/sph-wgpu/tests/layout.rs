@@ -23,8 +23,8 @@ fn every_shader_validates_and_imports_the_shared_file_once() {
     // hash, scan, scatter, reorder, ranges, density, forces, integrate, diagnostics, the
     // positions' read-back, the kernel probe of the GPU kernel test, and the boundary stages
     // (boundary_density, boundary_particle_density, boundary_forces, boundary_reaction,
-    // keep_out, boundary_place, boundary_gather).
-    assert_eq!(shaders::SOLVER.len(), 18);
+    // keep_out, boundary_place, boundary_gather, boundary_volume).
+    assert_eq!(shaders::SOLVER.len(), 19);
     for (name, src) in shaders::SOLVER {
         module(name);
         assert!(!src.contains("#import"), "{name}: unresolved import");

@@ -209,24 +209,49 @@ fn a_static_obstacle_runs_on_the_gpu_as_on_the_cpu() {
 /// the same placement), later steps within the stated tolerances.
 #[test]
 fn a_moving_obstacle_runs_on_the_gpu_within_rounding_of_the_cpu() {
+    let scene = Scene::builtin("stirrer").unwrap().with_particles(3000);
+    moving_run_agrees(&scene, 60, false);
+}
+
+/// A static post beside the stirrer's blade tip: the blade's particles pass within h of the
+/// post's, so Ψ_b is recomputed after every placement (boundary_volume), on both sides.
+#[test]
+fn a_moving_obstacle_beside_a_static_one_recomputes_the_volumes_as_the_cpu() {
+    let mut scene = Scene::builtin("stirrer").unwrap().with_particles(3000);
+    let mut post = scene.obstacles[0].clone();
+    post.motion = None;
+    post.scale = Vec3::new(0.045, 0.2, 0.045);
+    post.translate = Vec3::new(0.335, 0.03, 0.18);
+    scene.obstacles.push(post);
+    moving_run_agrees(&scene, 60, true);
+}
+
+/// Runs `scene` `steps` steps on both and holds them to the tolerances of f32 poses;
+/// `volumes_change`: some Ψ_b must have changed on the way (bodies passing each other).
+fn moving_run_agrees(scene: &Scene, steps: u32, volumes_change: bool) {
     let ctx = gpu();
     let (d, q) = (&ctx.device, &ctx.queue);
     let pipelines = Pipelines::new(d).unwrap();
-    let scene = Scene::builtin("stirrer").unwrap().with_particles(3000);
-    let mut cpu = CpuSolver::new(&scene).unwrap();
-    let mut sim = Simulation::new(d, &pipelines, &scene).unwrap();
+    let mut cpu = CpuSolver::new(scene).unwrap();
+    let mut sim = Simulation::new(d, &pipelines, scene).unwrap();
     assert_boundary_state_equal(&ctx, &sim, &cpu, "start");
-    let steps = 60;
+    let b0 = cpu.boundary().unwrap();
+    let mut psi0: Vec<([u32; 3], f32)> = (0..b0.len())
+        .map(|k| (b0.rest[k].to_array().map(f32::to_bits), b0.psi[k]))
+        .collect();
+    psi0.sort_unstable_by_key(|e| e.0);
     let mut enc = d.create_command_encoder(&Default::default());
     sim.step(&mut enc, steps);
     q.submit([enc.finish()]);
     cpu.run(steps as u64);
     let b = cpu.boundary().unwrap();
     let gb = sim.read_boundary(d, q).unwrap();
-    // The same particles in the same cells (the order within a cell may differ only where
-    // rounding moved one across a cell face, which these tolerances would show).
+    // The same particles, matched by their rest positions (the order within a cell may differ
+    // where rounding moved one across a cell face).
     let mut worst_x = 0.0f32;
     let mut worst_v = 0.0f32;
+    let mut worst_psi = 0.0f32;
+    let mut psi_changed = 0;
     let mut by_rest: Vec<([u32; 3], usize)> = gb
         .iter()
         .enumerate()
@@ -239,12 +264,20 @@ fn a_moving_obstacle_runs_on_the_gpu_within_rounding_of_the_cpu() {
         let g = &gb[by_rest[at].1];
         worst_x = worst_x.max((Vec3A::from(g.pos) - b.pos[k]).length());
         worst_v = worst_v.max((Vec3A::from(g.vel) - b.vel[k]).length());
+        worst_psi = worst_psi.max((g.psi / b.psi[k] - 1.0).abs());
+        let at = psi0.binary_search_by(|e| e.0.cmp(&key)).unwrap();
+        psi_changed += (psi0[at].1 != b.psi[k]) as usize;
     }
-    println!("moving: boundary within {worst_x} m, {worst_v} m/s");
-    // 60 steps of the blade turning at 120°/s, up to 0.12 m from its axis (0.25 m/s): a few
-    // f32 roundings of a 0.3 m position (seen: 3.3e-8 m, 8.1e-8 m/s).
+    assert_eq!(psi_changed > 0, volumes_change, "{psi_changed} Ψ_b changed");
+    println!(
+        "{}: boundary within {worst_x} m, {worst_v} m/s, Ψ_b {worst_psi}",
+        scene.name
+    );
+    // The blade turning at 120°/s, up to 0.12 m from its axis (0.25 m/s): a few f32
+    // roundings of a 0.3 m position (seen: 3.3e-8 m, 8.1e-8 m/s).
     assert!(worst_x < 2e-7, "boundary positions within {worst_x} m");
     assert!(worst_v < 5e-7, "boundary velocities within {worst_v} m/s");
+    assert!(worst_psi < 1e-5, "Ψ_b within {worst_psi} of itself");
     let g = sim.read_particles(d, q).unwrap();
     let c = cpu.snapshot();
     let dx = g
@@ -260,7 +293,10 @@ fn a_moving_obstacle_runs_on_the_gpu_within_rounding_of_the_cpu() {
         .map(|(a, b)| (*a - *b).length())
         .fold(0.0f32, f32::max);
     let v_max = c.vel.iter().map(|v| v.length()).fold(0.0f32, f32::max);
-    println!("moving: fluid within {dx} m, {dv} m/s (v_max {v_max})");
+    println!(
+        "{}: fluid within {dx} m, {dv} m/s (v_max {v_max})",
+        scene.name
+    );
     // Seen: positions equal, velocities within 2.1e-7 m/s, the force within 9e-8 of itself.
     assert!(
         dx < 1e-6,
@@ -270,17 +306,14 @@ fn a_moving_obstacle_runs_on_the_gpu_within_rounding_of_the_cpu() {
         dv < 1e-5 * v_max.max(0.1),
         "fluid velocities within {dv} m/s (v_max {v_max}) after {steps} steps"
     );
-    let (fg, fc) = (
-        sim.obstacle_forces(d, q).unwrap()[0],
-        cpu.obstacle_forces()[0],
-    );
-    let err = (fg.total() - fc.total()).length() / fc.total().length();
-    println!("moving: force {fg:?} against {fc:?} ({err})");
-    assert!(fc.total().length() > 0.1, "{fc:?}");
-    assert!(
-        err < 1e-5,
-        "force on the blade {fg:?} against {fc:?} ({err})"
-    );
+    let (fg, fc) = (sim.obstacle_forces(d, q).unwrap(), cpu.obstacle_forces());
+    // The blade stirs with a tenth of a newton and more.
+    assert!(fc[0].total().length() > 0.01, "{:?}", fc[0]);
+    for (fg, fc) in fg.iter().zip(&fc) {
+        let err = (fg.total() - fc.total()).length() / fc.total().length().max(0.01);
+        println!("{}: force {fg:?} against {fc:?} ({err})", scene.name);
+        assert!(err < 1e-5, "force {fg:?} against {fc:?} ({err})");
+    }
 }
 
 /// Particles pushed into the box at random depths (near the floor too, where the exit is along

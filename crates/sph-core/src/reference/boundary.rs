@@ -274,22 +274,7 @@ impl Boundary {
     /// Ψ_b = m Σ_plane / Σ_b' W(x_b − x_b').
     fn compute_volumes(&mut self, c: &Constants, grid: &Grid, spacing: f32) {
         let scale = c.mass * plane_sum(c, spacing);
-        let (pos, index) = (&self.pos, &self.index);
-        self.psi
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(MIN_CHUNK)
-            .for_each(|(b, psi)| {
-                let xb = pos[b];
-                let mut sum = 0.0f32;
-                for_each_candidate(grid, index, grid.cell_of(xb.into()), |k| {
-                    let r2 = (xb - pos[k]).length_squared();
-                    if r2 < c.kernels.h2 {
-                        sum += c.kernels.density(r2);
-                    }
-                });
-                *psi = scale / sum;
-            });
+        boundary_volume(c, grid, &self.index, &self.pos, scale, &mut self.psi);
         // The static part: at rest on a flat wall the fluid's first row is Δx in front of a
         // boundary particle (farther rows are past h = 2Δx), and its density is then ρ0.
         let row = c.mass * row_sum(c, spacing);
@@ -369,6 +354,33 @@ pub fn row_sum(c: &Constants, spacing: f32) -> f32 {
         }
     }
     sum
+}
+
+/// Each boundary particle's Ψ_b = `scale` / Σ_b' W(x_b − x_b') over the boundary particles at
+/// `pos` (`index` their cell ranges, itself included), `scale` = m Σ_plane: at the start, and
+/// after each move where a moving body shares the scene with another.
+pub fn boundary_volume(
+    c: &Constants,
+    grid: &Grid,
+    index: &CellIndex,
+    pos: &[Vec3A],
+    scale: f32,
+    psi: &mut [f32],
+) {
+    psi.par_iter_mut()
+        .enumerate()
+        .with_min_len(MIN_CHUNK)
+        .for_each(|(b, psi)| {
+            let xb = pos[b];
+            let mut sum = 0.0f32;
+            for_each_candidate(grid, index, grid.cell_of(xb.into()), |k| {
+                let r2 = (xb - pos[k]).length_squared();
+                if r2 < c.kernels.h2 {
+                    sum += c.kernels.density(r2);
+                }
+            });
+            *psi = scale / sum;
+        });
 }
 
 /// Each boundary particle's density (its static part and Σ_i m W_bi over the fluid, `index`

@@ -11,6 +11,7 @@ use super::boundary_gather::{BoundaryCells, BoundaryGather};
 use super::boundary_particle_density::BoundaryParticleDensity;
 use super::boundary_place::BoundaryPlace;
 use super::boundary_reaction::BoundaryReaction;
+use super::boundary_volume::BoundaryVolume;
 use super::keep_out::KeepOut;
 use super::{entry_pipeline, Bind, GpuStage, SinglePass, StagePipelines};
 use super::{hash::Hash, scan::Scan, scatter::Scatter};
@@ -38,7 +39,8 @@ pub(crate) trait BoundaryDispatch {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum BoundaryStage {
     /// Moving bodies placed at the substep's pose, sorted and gathered (`boundary_place.wgsl`,
-    /// the fluid's sort stages, `boundary_gather.wgsl`); after integrate.
+    /// the fluid's sort stages, `boundary_gather.wgsl`), and where a moving body shares the
+    /// scene with another their Ψ_b recomputed (`boundary_volume.wgsl`); after integrate.
     Place,
     /// Particles the drift carried into a body put back out (`keep_out.wgsl`); after Place.
     KeepOut,
@@ -72,6 +74,7 @@ pub(crate) struct BoundaryPipelines {
     place: wgpu::ComputePipeline,
     gather: wgpu::ComputePipeline,
     cells: wgpu::ComputePipeline,
+    volume: wgpu::ComputePipeline,
     keep_out: wgpu::ComputePipeline,
     density: wgpu::ComputePipeline,
     particle_density: wgpu::ComputePipeline,
@@ -89,6 +92,7 @@ impl BoundaryPipelines {
             place: compile::<BoundaryPlace>(device),
             gather: compile::<BoundaryGather>(device),
             cells: compile::<BoundaryCells>(device),
+            volume: compile::<BoundaryVolume>(device),
             keep_out: compile::<KeepOut>(device),
             density: compile::<BoundaryDensity>(device),
             particle_density: compile::<BoundaryParticleDensity>(device),
@@ -111,6 +115,8 @@ pub(crate) struct BoundaryBindings {
     sort: Option<ProxySort>,
     gather: SinglePass,
     cells: SinglePass,
+    /// Ψ_b recomputed after each placement (only where a moving body has company).
+    volume: Option<SinglePass>,
     keep_out: Vec<SinglePass>,
     density: SinglePass,
     particle_density: SinglePass,
@@ -189,6 +195,10 @@ impl BoundaryBindings {
             sort,
             gather: s.one::<BoundaryGather>(&p.gather, 0),
             cells: s.one::<BoundaryCells>(&p.cells, 0),
+            volume: s
+                .boundary
+                .volumes_move
+                .then(|| s.one::<BoundaryVolume>(&p.volume, 0)),
             keep_out: s.slots::<KeepOut>(&p.keep_out),
             density: s.one::<BoundaryDensity>(&p.density, 0),
             particle_density: s.one::<BoundaryParticleDensity>(&p.particle_density, 0),
@@ -201,6 +211,9 @@ impl BoundaryBindings {
     pub fn rebind_slots(&mut self, s: &BoundaryBind<'_>, p: &BoundaryPipelines) {
         self.place = s.slots::<BoundaryPlace>(&p.place);
         self.keep_out = s.slots::<KeepOut>(&p.keep_out);
+        if self.volume.is_some() {
+            self.volume = Some(s.one::<BoundaryVolume>(&p.volume, 0));
+        }
     }
 
     /// Records one stage into an open compute pass; posed stages read uniform slot `slot`.
@@ -223,6 +236,9 @@ impl BoundaryBindings {
                 sort.scatter.record(&fluid.scatter, pass);
                 self.gather.record(&p.gather, pass);
                 self.cells.record(&p.cells, pass);
+                if let Some(volume) = &self.volume {
+                    volume.record(&p.volume, pass);
+                }
             }
             BoundaryStage::KeepOut => self.keep_out[slot].record(&p.keep_out, pass),
             BoundaryStage::Density => self.density.record(&p.density, pass),

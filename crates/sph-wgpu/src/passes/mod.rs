@@ -12,6 +12,7 @@ mod boundary_gather;
 mod boundary_particle_density;
 mod boundary_place;
 mod boundary_reaction;
+mod boundary_volume;
 mod density;
 mod diagnostics;
 mod forces;

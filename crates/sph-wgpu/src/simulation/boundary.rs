@@ -41,6 +41,8 @@ pub(crate) struct BoundaryBuffers {
     pub stride: u64,
     /// Slots in `poses`.
     pub slots: u32,
+    /// Whether Ψ_b is recomputed after each placement (a moving body and another one).
+    pub volumes_move: bool,
 }
 
 /// The host's side of the boundary: what the poses are made from, and the counts.
@@ -203,22 +205,6 @@ pub(crate) fn host_of(
             why: format!("at most {MAX_GPU_BODIES} obstacles fit the GPU's boundary block"),
         });
     }
-    let moving = geometry
-        .obstacles
-        .iter()
-        .filter(|(m, _)| m.motion.is_some())
-        .count();
-    if moving > 0 && geometry.obstacles.len() > 1 {
-        // Ψ_b would have to be recomputed each step (a moving body near another), which the
-        // GPU has no stage for yet.
-        return Err(GpuError::ObstaclesUnsupported {
-            scene: scene.to_owned(),
-            count: geometry.obstacles.len(),
-            why: "a moving obstacle shares the scene with another one (their volumes change as \
-                  they pass; the GPU recomputes none yet)"
-                .to_owned(),
-        });
-    }
     let mut triangles = Vec::new();
     let mut bodies = Vec::new();
     for (m, side) in &geometry.obstacles {
@@ -325,6 +311,7 @@ impl BoundaryBuffers {
             sizes: Dispatches { len, ..sizes },
             stride,
             slots: 1,
+            volumes_move: moving && host.bodies.len() > 1,
         })
     }
 
