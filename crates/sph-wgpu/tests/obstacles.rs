@@ -396,63 +396,92 @@ fn winding_number(mesh: &TriMesh, p: Vec3) -> f64 {
     sum / (4.0 * std::f64::consts::PI)
 }
 
-/// `dam_break_obstacle` at 3000 particles on the GPU through its surge onto the box (0.4 s)
-/// and past it: at every check no particle is inside the box or outside the tank, and the
-/// force on the box rises from nothing before the surge to a push along −x after it.
-#[test]
-fn no_particle_enters_the_box_in_a_gpu_dam_break() {
+/// Runs `scene` on the GPU to `end` \[s\], checking every `every` steps that no particle is on
+/// the wrong side of a mesh (at its pose then) or outside the box; returns the largest −F_x on
+/// obstacle 0 seen and the number of checks. `quiet_until`: the force on every body stays under
+/// 1 N before that time.
+fn gpu_run_keeps_out(scene: &Scene, end: f64, every: u32, quiet_until: f64) -> (f64, usize) {
     let ctx = gpu();
     let (d, q) = (&ctx.device, &ctx.queue);
     let pipelines = Pipelines::new(d).unwrap();
-    let scene = Scene::builtin("dam_break_obstacle")
-        .unwrap()
-        .with_particles(3000);
     let geometry = scene.geometry().unwrap();
-    let (placed, side) = &geometry.obstacles[0];
-    assert_eq!(*side, FluidSide::Outside);
-    let mut sim = Simulation::new(d, &pipelines, &scene).unwrap();
+    let mut sim = Simulation::new(d, &pipelines, scene).unwrap();
     let p = *sim.params();
-    let every = 25u32;
-    let end = 0.6;
     let mut peak = 0.0f64;
     let mut checks = 0;
     while sim.time() < end {
         let mut enc = d.create_command_encoder(&Default::default());
         sim.step(&mut enc, every);
         q.submit([enc.finish()]);
+        let t = sim.time();
         let pos = sim.read_positions(d, q).unwrap();
-        let inside: Vec<usize> = pos
-            .iter()
-            .enumerate()
-            .filter(|(_, x)| winding_number(&placed.mesh, **x) > 0.5)
-            .map(|(i, _)| i)
-            .collect();
-        assert!(
-            inside.is_empty(),
-            "t = {:.3} s: {} particles inside the box, e.g. {:?}",
-            sim.time(),
-            inside.len(),
-            pos[inside[0]]
-        );
+        for (placed, side) in &geometry.obstacles {
+            let mesh = match placed.motion {
+                Some(m) => {
+                    let pose = m.pose(t);
+                    let v = placed.mesh.vertices.iter().map(|&v| pose.apply(v));
+                    TriMesh::new(v.collect(), placed.mesh.triangles.clone())
+                }
+                None => placed.mesh.clone(),
+            };
+            let wrong: Vec<usize> = (0..pos.len())
+                .filter(|&i| {
+                    let inside = winding_number(&mesh, pos[i]) > 0.5;
+                    inside == (*side == FluidSide::Outside)
+                })
+                .collect();
+            assert!(
+                wrong.is_empty(),
+                "{}: t = {t:.3} s: {} particles on the wrong side of {}, e.g. {:?}",
+                scene.name,
+                wrong.len(),
+                placed.label,
+                pos[wrong[0]]
+            );
+        }
         let out = pos
             .iter()
             .filter(|x| !(x.cmpge(p.box_min).all() && x.cmple(p.box_max).all()))
             .count();
-        assert_eq!(out, 0, "t = {:.3} s: outside the tank", sim.time());
-        let f = sim.obstacle_forces(d, q).unwrap()[0].total();
-        if sim.time() < 0.3 {
-            assert!(
-                f.length() < 1.0,
-                "t = {:.3}: {f:?} before the surge",
-                sim.time()
-            );
+        assert_eq!(out, 0, "{}: t = {t:.3} s: outside the box", scene.name);
+        let forces = sim.obstacle_forces(d, q).unwrap();
+        if t < quiet_until {
+            for f in &forces {
+                assert!(
+                    f.total().length() < 1.0,
+                    "t = {t:.3}: {f:?} before the surge"
+                );
+            }
         }
-        peak = peak.max(-f.x);
+        peak = peak.max(-forces[0].total().x);
         checks += 1;
     }
+    (peak, checks)
+}
+
+/// `dam_break_obstacle` at 3000 particles on the GPU through its surge onto the box (0.4 s)
+/// and past it: at every check no particle is inside the box or outside the tank, and the
+/// force on the box rises from nothing before the surge to a push along −x after it.
+#[test]
+fn no_particle_enters_the_box_in_a_gpu_dam_break() {
+    let scene = Scene::builtin("dam_break_obstacle")
+        .unwrap()
+        .with_particles(3000);
+    let (peak, checks) = gpu_run_keeps_out(&scene, 0.6, 25, 0.3);
     assert!(checks > 10, "{checks} checks");
     assert!(
         peak > 10.0,
         "the surge pushes the box along −x: peak {peak} N"
     );
+}
+
+/// The stirrer's turning blade and the wave tank's paddle on the GPU: no particle enters the
+/// moving bodies or leaves the box.
+#[test]
+fn no_particle_enters_a_moving_body_on_the_gpu() {
+    for (name, end) in [("stirrer", 0.15), ("wave_tank", 0.3)] {
+        let scene = Scene::builtin(name).unwrap().with_particles(2500);
+        let (_, checks) = gpu_run_keeps_out(&scene, end, 25, 0.0);
+        assert!(checks > 5, "{name}: {checks} checks");
+    }
 }
