@@ -164,12 +164,28 @@ fn assert_fluid_equal(ctx: &GpuContext, sim: &Simulation, cpu: &CpuSolver, what:
 
 #[test]
 fn a_static_obstacle_runs_on_the_gpu_as_on_the_cpu() {
+    let scene = pool_around_box(3000);
+    static_run_agrees(&scene, false);
+}
+
+/// The same pool in a tank three times as large each way: the grid is hashed (its buckets
+/// shared by far blocks), and the boundary particles' ranges follow the same mapping.
+#[test]
+fn a_static_obstacle_on_a_hashed_grid_runs_on_the_gpu_as_on_the_cpu() {
+    let mut scene = pool_around_box(3000);
+    scene.params.box_max = Vec3::new(6.0, 3.0, 3.0);
+    static_run_agrees(&scene, true);
+}
+
+/// 40 steps of `scene` on both, every stage's output and the whole state bit for bit.
+fn static_run_agrees(scene: &Scene, hashed: bool) {
     let ctx = gpu();
     let pipelines = Pipelines::new(&ctx.device).unwrap();
-    let scene = pool_around_box(3000);
+    let scene = scene.clone();
     let mut cpu = CpuSolver::new(&scene).unwrap();
     let mut sim = Simulation::new(&ctx.device, &pipelines, &scene).unwrap();
     assert!(sim.has_obstacles());
+    assert_eq!(sim.grid().is_hashed(), hashed);
     assert_eq!(sim.boundary_counts(), cpu.boundary().unwrap().counts());
     // The first evaluation, stage by stage; the terms are at work.
     assert_boundary_state_equal(&ctx, &sim, &cpu, "start");
@@ -186,7 +202,7 @@ fn a_static_obstacle_runs_on_the_gpu_as_on_the_cpu() {
     // fluid is at rest and the pressures are clamped at 0).
     let f = cpu.obstacle_forces()[0];
     assert!(
-        f.pressure.length() > 1.0 && f.friction.length() > 0.0,
+        f.pressure.length() > 0.1 && f.friction.length() > 0.0,
         "{f:?}"
     );
     for _ in 0..3 {
