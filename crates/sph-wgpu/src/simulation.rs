@@ -4,7 +4,10 @@
 //! One step records, as the CPU reference runs them ([`sph_core::reference`]), the stages of
 //! [`Stage::STEP`]: integrate → hash (+ histogram) → scan → scatter → reorder → ranges →
 //! density → forces. The state buffer ([`Simulation::particle_buffer`]) holds the particles in
-//! cell-sorted order between steps, like the CPU solver's storage order.
+//! cell-sorted order between steps, like the CPU solver's storage order. A scene with mesh
+//! obstacles adds the [`BoundaryStage`]s where `CpuSolver::step` calls their twins (placement
+//! of moving bodies and keep-out after integrate, the boundary's densities after density, its
+//! forces after forces; `simulation/boundary.rs`); a scene without records the fluid's alone.
 
 mod boundary;
 mod buffers;
