@@ -256,9 +256,13 @@ fn moving_run_agrees(scene: &Scene, steps: u32, volumes_change: bool) {
         .map(|k| (b0.rest[k].to_array().map(f32::to_bits), b0.psi[k]))
         .collect();
     psi0.sort_unstable_by_key(|e| e.0);
-    let mut enc = d.create_command_encoder(&Default::default());
-    sim.step(&mut enc, steps);
-    q.submit([enc.finish()]);
+    // One step alone (the uniform block's first slot), then the rest in one submission (its
+    // slots grown to one per substep).
+    for n in [1, steps - 1] {
+        let mut enc = d.create_command_encoder(&Default::default());
+        sim.step(&mut enc, n);
+        q.submit([enc.finish()]);
+    }
     cpu.run(steps as u64);
     let b = cpu.boundary().unwrap();
     let gb = sim.read_boundary(d, q).unwrap();

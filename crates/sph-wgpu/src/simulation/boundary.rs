@@ -276,7 +276,9 @@ impl BoundaryBuffers {
                 .collect();
             Buffers::new(device, &params, &proxies, fluid_sizes.num_cells)
         });
-        let first = host.params_at(len, 0.0);
+        // Slot 0 at t = 0, padded to the stride every slot takes.
+        let mut first = bytemuck::bytes_of(&host.params_at(len, 0.0)).to_vec();
+        first.resize(stride as usize, 0);
         Ok(Self {
             particles: init(
                 "sph.boundary.particles",
@@ -302,11 +304,7 @@ impl BoundaryBuffers {
                 storage,
             ),
             kept: init("sph.boundary.kept", &[0; 4], storage),
-            poses: init(
-                "sph.boundary.params",
-                bytemuck::bytes_of(&first),
-                U::UNIFORM | U::COPY_DST,
-            ),
+            poses: init("sph.boundary.params", &first, U::UNIFORM | U::COPY_DST),
             sort,
             sizes: Dispatches { len, ..sizes },
             stride,
