@@ -6,7 +6,10 @@ use super::gpu::Gpu;
 use super::{console, load_scene, no_display_help, WindowOptions, MAX_SUBSTEPS};
 use crate::camera::OrbitCamera;
 use crate::export::export_surface;
-use crate::renderer::{depth_view, Content, ParticleBinding, Renderer, SurfaceBinding};
+use crate::obstacles::{ObstacleMeshes, Opacity};
+use crate::renderer::{
+    depth_view, Content, ObstacleBinding, ParticleBinding, Renderer, SurfaceBinding,
+};
 use crate::style::Style;
 use crate::view::ViewUniforms;
 use anyhow::{anyhow, bail, Context as _, Result};
@@ -88,6 +91,8 @@ pub(super) struct State {
     scene: Scene,
     sim: Simulation,
     binding: ParticleBinding,
+    /// The scene's mesh obstacles, drawn at their pose at the simulation's time.
+    obstacles: Option<(ObstacleMeshes, ObstacleBinding)>,
     style: Style,
     camera: OrbitCamera,
     mouse: Mouse,
@@ -111,6 +116,21 @@ fn mesher<'a>(
         ));
     }
     Ok(slot.as_mut().expect("made above"))
+}
+
+/// The scene's mesh obstacles on the device, bound for `renderer` (none without any).
+fn scene_obstacles(
+    gpu: &Gpu,
+    renderer: &Renderer,
+    scene: &Scene,
+) -> Result<Option<(ObstacleMeshes, ObstacleBinding)>> {
+    let geometry = scene.geometry()?;
+    Ok(
+        ObstacleMeshes::of_geometry(&gpu.device, &geometry, Opacity::Auto).map(|m| {
+            let b = renderer.bind_obstacles(&gpu.device, &m);
+            (m, b)
+        }),
+    )
 }
 
 fn new_simulation(gpu: &Gpu, pipelines: &Pipelines, scene: &Scene) -> Result<Simulation> {
@@ -174,6 +194,7 @@ impl State {
         ));
         let sim = new_simulation(&gpu, &pipelines, scene)?;
         let binding = renderer.bind_simulation(&gpu.device, &sim)?;
+        let obstacles = scene_obstacles(&gpu, &renderer, scene)?;
         let mut style = Style::for_simulation(&sim);
         style.color_mode = opts.color_mode;
         let camera = framing(&sim, &config);
@@ -195,6 +216,7 @@ impl State {
             scene: scene.clone(),
             sim,
             binding,
+            obstacles,
             style,
             camera,
             mouse: Mouse::default(),
@@ -229,6 +251,7 @@ impl State {
     fn switch_scene(&mut self, scene: &Scene, reframe: bool) -> Result<()> {
         let sim = new_simulation(&self.gpu, &self.pipelines, scene)?;
         self.binding = self.renderer.bind_simulation(&self.gpu.device, &sim)?;
+        self.obstacles = scene_obstacles(&self.gpu, &self.renderer, scene)?;
         let mode = self.style.color_mode;
         self.style = Style::for_simulation(&sim);
         self.style.color_mode = mode;
@@ -352,12 +375,16 @@ impl State {
             Some(None) if self.show_surface => Content::Nothing,
             _ => Content::Particles(&self.binding),
         };
+        let obstacles = self.obstacles.as_ref().map(|(m, b)| {
+            m.set_time(&self.gpu.queue, self.sim.time());
+            b
+        });
         self.renderer.draw(
             &self.gpu.queue,
             encoder,
             &view,
             &self.depth,
-            content,
+            content.with_obstacles(obstacles),
             &uniforms,
         );
     }
@@ -445,8 +472,9 @@ impl State {
                     .and_then(|k| k.checked_sub(1))
                     .and_then(|k| BUILTIN_NAMES.get(k));
                 if let Some(name) = pick {
-                    // A scene the GPU cannot run (mesh obstacles, so far) is said and the
-                    // current one stays, rather than closing the window.
+                    // A scene the GPU cannot run (more mesh bodies than its boundary stages
+                    // take, a DFSPH scene) is said and the current one stays, rather than
+                    // closing the window.
                     let switched = load_scene(name, opts.particles)
                         .and_then(|scene| self.switch_scene(&scene, true));
                     if let Err(e) = switched {
