@@ -389,3 +389,57 @@ fn dfsph_standing_wave_keeps_its_period_and_its_energy_drift_is_bounded() {
         100.0 * lost
     );
 }
+
+#[test]
+fn dfsph_dt_shrinks_where_the_density_solve_needs_too_many_iterations() {
+    // The dam break at 20 000 particles with Δt up to 8 ms and the CFL factor 1, and an
+    // iteration budget of 16 where its solves need up to about 21: without the control they
+    // run out of iterations; with a target of 8 the Δt limit comes down after the steps that
+    // need more, and the solves converge. (At 1M particles and the defaults, the same
+    // mechanism is what keeps a 1 ms cap from diverging; benches/README.md.)
+    let mut scene = dam_break().with_particles(20_000);
+    scene.params.dfsph.dt_max = 8e-3;
+    scene.params.dfsph.cfl = 1.0;
+    scene.params.dfsph.max_iterations = 16;
+    let end = 0.15;
+    let run = |target: u32| {
+        let mut sc = scene.clone();
+        sc.params.dfsph.target_iterations = target;
+        let mut s = DfsphSolver::new(&sc).unwrap();
+        let mut late_unconverged = 0;
+        while s.time() < end {
+            let r = s.step().unwrap();
+            if s.time() > 0.05 {
+                late_unconverged += u32::from(r.density_error > sc.params.dfsph.density_tolerance);
+            }
+        }
+        let t = s.totals();
+        (
+            t.density_unconverged,
+            late_unconverged,
+            t.steps,
+            s.dt_limit(),
+        )
+    };
+    let (free, free_late, free_steps, free_limit) = run(0);
+    let (held, held_late, held_steps, limit) = run(8);
+    println!(
+        "without the control: {free} of {free_steps} steps unconverged ({free_late} after 0.05 s), \
+         limit {free_limit:.2e} s; with a target of 8: {held} of {held_steps} ({held_late} after \
+         0.05 s), limit {limit:.2e} s"
+    );
+    assert!(
+        free_late >= 3,
+        "{free_late} unconverged steps without the control"
+    );
+    // Off, the limit is the cap (8 ms, cut by the viscous and force limits).
+    assert!(free_limit > 4e-3, "{free_limit}");
+    assert_eq!(
+        held_late, 0,
+        "{held_late} unconverged steps after 0.05 s with the control"
+    );
+    assert!(
+        held < free && limit < 0.25 * free_limit,
+        "{held} unconverged, limit {limit}"
+    );
+}

@@ -54,6 +54,10 @@ pub struct SolverArgs {
     /// DFSPH: largest Δt in seconds (dfsph.dt_max; default 1e-3, allowed [dt_min, ∞)).
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     pub dt_max: Option<f32>,
+    /// DFSPH: constant-density iterations a step aims at; Δt shrinks after steps that need
+    /// more (dfsph.target_iterations; default 50, 0 turns it off, at most max_iterations).
+    #[arg(long, value_name = "N")]
+    pub target_iterations: Option<u32>,
 }
 
 impl SolverArgs {
@@ -74,6 +78,10 @@ impl SolverArgs {
         f("min-iterations", self.min_iterations.map(|x| x.to_string()));
         f("max-iterations", self.max_iterations.map(|x| x.to_string()));
         f("dt-max", self.dt_max.map(|x| format!("{x:?}")));
+        f(
+            "target-iterations",
+            self.target_iterations.map(|x| x.to_string()),
+        );
         v
     }
 
@@ -110,6 +118,9 @@ impl SolverArgs {
         }
         if let Some(x) = self.dt_max {
             d.dt_max = x;
+        }
+        if let Some(x) = self.target_iterations {
+            d.target_iterations = x;
         }
         Ok(())
     }

@@ -83,6 +83,19 @@ pub struct DfsphParams {
     /// column at Δx = 5 mm stays still at 1e-3 and crushes its floor layer at SPlisHSPlasH's
     /// 5e-3); the viscous and force limits of [`super::StabilityLimits`] cap it further.
     pub dt_max: f32,
+    /// Constant-density iterations a step aims at: after a step that needed more, the next
+    /// step's Δt limit shrinks (by √(target/iterations), at least to half), and after one
+    /// that needed fewer than half of them it grows back by 10% a step toward `dt_max`
+    /// ([`Self::next_dt_limit`]). The iterations a step needs grow faster than its Δt, so a
+    /// fine resolution is cheaper per simulated second, and only stays stable, at the Δt
+    /// where they stay moderate (measured at 1M particles of the dam break: Δt = 1 ms needs
+    /// the 100 of `max_iterations` within 17 steps and diverges; 0.25 ms converges in 10 and
+    /// costs less per simulated second than 0.5 ms with 34). Default 50, half the default
+    /// `max_iterations`: a safety net that leaves the steps of a run whose solves converge
+    /// in fewer untouched (a lower target makes the quiet scenes measured here slower, as
+    /// their cost per simulated second falls with Δt); 0 turns the control off (Δt limited
+    /// by `dt_max` and the CFL condition alone); at most `max_iterations`.
+    pub target_iterations: u32,
 }
 
 impl Default for DfsphParams {
@@ -98,6 +111,7 @@ impl Default for DfsphParams {
             cfl: 0.1,
             dt_min: 1e-6,
             dt_max: 1e-3,
+            target_iterations: 50,
         }
     }
 }
@@ -174,7 +188,33 @@ impl DfsphParams {
             self.min_iterations,
             "[min_iterations, 10000]",
         )?;
+        if self.target_iterations > self.max_iterations {
+            return Err(ParamError::OutOfRange {
+                field: "dfsph.target_iterations",
+                value: self.target_iterations as f32,
+                range: "0 (off) or [1, max_iterations]",
+            });
+        }
         Ok(())
+    }
+
+    /// The Δt limit of the step after one that took `iterations` constant-density
+    /// iterations under the limit `limit` \[s\] (see [`Self::target_iterations`]), within
+    /// [`Self::dt_min`] and `cap` (`dt_max` and the stability limits). The same f32
+    /// arithmetic on the CPU reference and the GPU's host, so both step alike.
+    pub fn next_dt_limit(&self, limit: f32, iterations: u32, cap: f32) -> f32 {
+        let target = self.target_iterations;
+        if target == 0 {
+            return cap;
+        }
+        let next = if iterations > target {
+            limit * (target as f32 / iterations as f32).sqrt().max(0.5)
+        } else if 2 * iterations < target {
+            limit * 1.1
+        } else {
+            limit
+        };
+        next.clamp(self.dt_min, cap)
     }
 
     /// The CFL time step for the fastest speed `v_max` \[m/s\] at support radius `h`, within
@@ -258,6 +298,14 @@ mod tests {
                 "dfsph.dt_max",
                 "[dt_min, ∞) s",
             ),
+            (
+                DfsphParams {
+                    target_iterations: 101,
+                    ..d
+                },
+                "dfsph.target_iterations",
+                "0 (off) or [1, max_iterations]",
+            ),
         ] {
             match p.check() {
                 Err(ParamError::OutOfRange {
@@ -271,6 +319,46 @@ mod tests {
             Err(ParamError::NonFinite { field: "dfsph.cfl", value }) if value.is_nan()
         ));
         assert_eq!(DfsphParams { cfl: 1.0, ..d }.check(), Ok(()));
+    }
+
+    #[test]
+    fn the_dt_limit_follows_the_density_iterations_within_its_bounds() {
+        let d = DfsphParams::default();
+        let cap = 1e-3;
+        let d = DfsphParams {
+            target_iterations: 20,
+            ..d
+        };
+        // On target: unchanged; twice the target: by 1/√2; far past it: halved at most.
+        assert_eq!(d.next_dt_limit(8e-4, 20, cap), 8e-4);
+        assert!((d.next_dt_limit(8e-4, 40, cap) / (8e-4 / 2f32.sqrt()) - 1.0).abs() < 1e-6);
+        assert_eq!(d.next_dt_limit(8e-4, 100, cap), 4e-4);
+        // Few iterations: 10% a step, never past the cap; never below dt_min.
+        assert!((d.next_dt_limit(5e-4, 9, cap) - 5.5e-4).abs() < 1e-9);
+        assert_eq!(d.next_dt_limit(9.5e-4, 3, cap), cap);
+        assert_eq!(d.next_dt_limit(1.5e-6, 100, cap), d.dt_min);
+        // The default leaves a step that needs fewer than half the iteration budget alone.
+        let default = DfsphParams::default();
+        assert_eq!(default.next_dt_limit(cap, 49, cap), cap);
+        // A run that needs 60 iterations at the cap settles where it needs about 20, if
+        // iterations grow as Δt²: the controller's fixed point.
+        let mut limit = cap;
+        for _ in 0..40 {
+            let needed = (60.0 * (limit / cap).powi(2)).round() as u32;
+            limit = d.next_dt_limit(limit, needed, cap);
+        }
+        let settled = (60.0 * (limit / cap).powi(2)).round() as u32;
+        assert!(
+            (10..=20).contains(&settled),
+            "{settled} iterations at {limit} s"
+        );
+        // Off: the cap alone.
+        let off = DfsphParams {
+            target_iterations: 0,
+            ..d
+        };
+        assert_eq!(off.next_dt_limit(2e-4, 100, cap), cap);
+        assert_eq!(off.check(), Ok(()));
     }
 
     #[test]

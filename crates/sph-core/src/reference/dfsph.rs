@@ -164,6 +164,9 @@ pub struct DfsphSolver {
     min_neighbours: u32,
     dt: f32,
     dt_cap: f32,
+    /// The next step's Δt limit: `dt_cap`, lowered while the density solves need more than
+    /// `target_iterations` ([`DfsphParams::next_dt_limit`]).
+    dt_limit: f32,
     time: f64,
     last: DfsphStep,
     totals: DfsphTotals,
@@ -274,6 +277,7 @@ impl DfsphSolver {
             min_neighbours: surface_threshold(params.h, params.spacing),
             dt: dt_cap,
             dt_cap,
+            dt_limit: dt_cap,
             time: 0.0,
             last: DfsphStep::default(),
             totals: DfsphTotals {
@@ -488,7 +492,7 @@ impl DfsphSolver {
             .zip(self.acc.par_iter())
             .map(|(&v, &a)| (v + a * dt_prev).length())
             .reduce(|| 0.0, f32::max);
-        let cfl = self.dfsph.cfl_dt(self.params.h, v_max, self.dt_cap);
+        let cfl = self.dfsph.cfl_dt(self.params.h, v_max, self.dt_limit);
         if cfl.is_nan() || cfl < self.dfsph.dt_min {
             return Err(DfsphError::Diverged {
                 step: self.totals.steps,
@@ -511,6 +515,7 @@ impl DfsphSolver {
         report.density_iterations = it;
         report.density_error = err;
         self.totals.density_unconverged += u64::from(!ok);
+        self.dt_limit = self.dfsph.next_dt_limit(self.dt_limit, it, self.dt_cap);
         let t = lap(t, &mut self.times.density_solve);
         let c = self.constants;
         self.pos
@@ -565,6 +570,11 @@ impl DfsphSolver {
     /// The largest Δt any step may take \[s\]: `dt_max` capped by the viscous and force limits.
     pub fn dt_cap(&self) -> f32 {
         self.dt_cap
+    }
+    /// The next step's Δt limit \[s\]: [`Self::dt_cap`] unless recent density solves needed
+    /// more than `target_iterations` ([`DfsphParams::next_dt_limit`]).
+    pub fn dt_limit(&self) -> f32 {
+        self.dt_limit
     }
     /// What the last step did.
     pub fn last_step(&self) -> DfsphStep {

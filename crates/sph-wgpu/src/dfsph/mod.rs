@@ -80,6 +80,9 @@ pub struct DfsphSimulation {
     bound: HashMap<&'static str, Bound>,
     time: f64,
     dt: f32,
+    /// `dt_max` capped by the stability limits; `uniform.dt_cap` holds the step's limit
+    /// below it ([`DfsphParams::next_dt_limit`], as `DfsphSolver`).
+    dt_cap: f32,
     primed: bool,
     /// Iterations to record in a solve's first round, per solve.
     budget: [u32; 2],
@@ -224,6 +227,7 @@ impl DfsphSimulation {
             bound: HashMap::new(),
             time: 0.0,
             dt: 0.0,
+            dt_cap: uniform.dt_cap,
             primed: false,
             budget: [2, dfsph.min_iterations.max(1) + 1],
             round: None,
@@ -574,6 +578,10 @@ impl DfsphSimulation {
         report.density_error = c.density_error;
         self.totals.density_unconverged +=
             u64::from(c.density_error > self.dfsph.density_tolerance);
+        // The next step's limit, written with the next step's uniform block.
+        self.uniform.dt_cap =
+            self.dfsph
+                .next_dt_limit(self.uniform.dt_cap, c.density_iterations, self.dt_cap);
         let t = lap(t, &mut self.times.density);
         let mut enc = Self::encoder(device, "sph.dfsph.evaluate");
         {
@@ -630,6 +638,12 @@ impl DfsphSimulation {
     }
     /// The largest Δt a step may take \[s\] (`dt_max` capped by the viscous and force limits).
     pub fn dt_cap(&self) -> f32 {
+        self.dt_cap
+    }
+
+    /// The next step's Δt limit \[s\]: [`Self::dt_cap`] unless recent density solves needed
+    /// more than `target_iterations` ([`DfsphParams::next_dt_limit`]).
+    pub fn dt_limit(&self) -> f32 {
         self.uniform.dt_cap
     }
     /// What the last step did.
