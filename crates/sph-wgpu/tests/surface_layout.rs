@@ -1,5 +1,5 @@
 //! GPU-free: the surface shaders validate, the Rust structs they share (`GpuSurfaceParams`,
-//! `GpuTables`) have the WGSL sizes and member offsets (naga's layouter), and the constants
+//! `GpuTables`, `GpuFastCaps`) have the WGSL sizes and member offsets (naga's layouter), and the constants
 //! they share (`WG`, `BRICK`, `BRICK_POINTS`, `NONE`, the point info's bits) the Rust values.
 
 use sph_core::surface::bricks::NO_SLOT;
@@ -10,8 +10,8 @@ use sph_wgpu::layout::GpuLen;
 use sph_wgpu::pipelines::WORKGROUP;
 use sph_wgpu::shaders;
 use sph_wgpu::surface::{
-    fixed_point_scale, GpuAnisoParams, GpuSurfaceParams, GpuTables, BRICK, BRICK_POINTS,
-    FIELD_HEADROOM,
+    fixed_point_scale, GpuAnisoParams, GpuFastCaps, GpuSurfaceParams, GpuTables, BRICK,
+    BRICK_POINTS, FIELD_HEADROOM,
 };
 use std::mem::size_of;
 
@@ -31,7 +31,7 @@ fn check(shader: &str, wgsl: &str, rust_size: usize, rust: &[(&str, usize)]) {
 
 #[test]
 fn surface_shaders_validate_and_share_their_structs() {
-    assert_eq!(shaders::SURFACE.len(), 8);
+    assert_eq!(shaders::SURFACE.len(), 9);
     let params = fields!(GpuSurfaceParams: origin, cell, dims, num_particles, bricks, stride,
         radius, inv_cell, inv_radius, iso, to_fixed, from_fixed, num_active, num_bricks,
         splat_planes, own_first, own_slots, bound_first, bound_slots, own_bz_lo, own_bz_hi,
@@ -69,6 +69,13 @@ fn surface_shaders_validate_and_share_their_structs() {
         check_u32_constant(name, &m, "POINT_EDGES", POINT_EDGES);
         check_u32_constant(name, &m, "POINT_CASE_MASK", POINT_CASE_MASK);
     }
+    // The one-submission path's capacities.
+    check(
+        "surface_args",
+        "FastCaps",
+        size_of::<GpuFastCaps>(),
+        fields!(GpuFastCaps: slots, vertices, triangles, max_groups),
+    );
     // The scan the surface reuses keeps its uniform.
     check(
         "scan",

@@ -165,13 +165,15 @@ impl Anisotropy {
         self.last = None;
     }
 
-    /// Sorts the `count` particles of `particles` into their neighbour cells and makes each
-    /// one's ellipsoid (one submission, waited for so that the stage can be timed).
+    /// Records into `enc` the sort of the `count` particles of `particles` into their
+    /// neighbour cells and each one's ellipsoid (one compute pass; the caller submits: on
+    /// its own to time the stage, or with the rest of the frame).
     #[allow(clippy::too_many_arguments)]
-    pub(super) fn run(
+    pub(super) fn record(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
+        enc: &mut wgpu::CommandEncoder,
         p: &AnisoPipelines,
         scan: &Pipelines,
         surf: &wgpu::Buffer,
@@ -240,7 +242,6 @@ impl Anisotropy {
         );
         let particle_groups = groups(device, "ellipsoids", count as u64)?;
         let cell_groups = groups(device, "neighbour sort", ap.num_cells as u64)?;
-        let mut enc = device.create_command_encoder(&Default::default());
         enc.clear_buffer(&counts, 0, Some(cell_bytes.next_multiple_of(4)));
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -253,8 +254,6 @@ impl Anisotropy {
             dispatch(&mut pass, &p.sort, &sort_bg, cell_groups);
             dispatch(&mut pass, &p.ellipsoids, &ellipsoids_bg, particle_groups);
         }
-        queue.submit([enc.finish()]);
-        crate::readback::poll(device, "surface anisotropy")?;
         self.last = Some((count, ap.num_cells));
         Ok(Ellipsoids {
             ellipsoids,

@@ -52,7 +52,7 @@ impl GpuSurface {
         spacing: f32,
         params: &SurfaceParams,
     ) -> Result<Mesh, GpuSurfaceError> {
-        self.last = None;
+        self.begin();
         self.bounds.reset();
         let Some(grid) = surface_grid(positions, spacing, params)? else {
             return Ok(Mesh::default());
@@ -177,7 +177,7 @@ impl GpuSurface {
             count,
             spacing,
         } = particles;
-        self.last = None;
+        self.begin();
         if stride < 12 || !stride.is_multiple_of(4) {
             return Err(GpuSurfaceError::BadBuffer(format!(
                 "stride {stride} bytes: needs a multiple of 4, at least 12"

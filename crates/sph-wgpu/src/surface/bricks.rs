@@ -69,6 +69,45 @@ impl Bricks {
         particle_groups: [u32; 3],
         num_bricks: u32,
     ) -> Result<ActiveList, GpuError> {
+        let mut enc = device.create_command_encoder(&Default::default());
+        let (active, brick_map) = self.record(
+            device,
+            &mut enc,
+            p,
+            scan,
+            uniform,
+            particles,
+            particle_groups,
+            num_bricks,
+        )?;
+        let w = staging.read(
+            device,
+            queue,
+            enc,
+            &[(&self.num_active, 4)],
+            "surface active bricks",
+        )?;
+        Ok(ActiveList {
+            active,
+            brick_map,
+            num_active: w[0][0],
+        })
+    }
+
+    /// Records into `enc` the flags, scan and compaction (one compute pass): the active list
+    /// and the brick map, with the count left in [`Self::count`].
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn record(
+        &mut self,
+        device: &wgpu::Device,
+        enc: &mut wgpu::CommandEncoder,
+        p: &BrickPipelines,
+        scan: &Pipelines,
+        uniform: &wgpu::Buffer,
+        particles: &wgpu::Buffer,
+        particle_groups: [u32; 3],
+        num_bricks: u32,
+    ) -> Result<(wgpu::Buffer, wgpu::Buffer), GpuError> {
         let brick_bytes = 4 * num_bricks as u64;
         let flags = self.flags.get_owned(device, brick_bytes)?;
         let offsets = self.offsets.get_owned(device, brick_bytes)?;
@@ -95,29 +134,20 @@ impl Bricks {
             ],
         );
         let compact_groups = groups(device, "compact", num_bricks as u64)?;
-        let mut enc = device.create_command_encoder(&Default::default());
         enc.clear_buffer(&flags, 0, Some(brick_bytes.next_multiple_of(4)));
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("sph.surface.bricks"),
-                timestamp_writes: None,
-            });
-            dispatch(&mut pass, &p.mark, &mark, particle_groups);
-            prefix.record(scan, &mut pass);
-            dispatch(&mut pass, &p.compact, &compact, compact_groups);
-        }
-        let w = staging.read(
-            device,
-            queue,
-            enc,
-            &[(&self.num_active, 4)],
-            "surface active bricks",
-        )?;
-        Ok(ActiveList {
-            active,
-            brick_map,
-            num_active: w[0][0],
-        })
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("sph.surface.bricks"),
+            timestamp_writes: None,
+        });
+        dispatch(&mut pass, &p.mark, &mark, particle_groups);
+        prefix.record(scan, &mut pass);
+        dispatch(&mut pass, &p.compact, &compact, compact_groups);
+        Ok((active, brick_map))
+    }
+
+    /// The buffer `compact` writes the number of active bricks into (its first word).
+    pub(super) fn count(&self) -> &wgpu::Buffer {
+        &self.num_active
     }
 
     /// The active list and the brick map of the last run, if there was one.

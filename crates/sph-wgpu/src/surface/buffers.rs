@@ -245,15 +245,34 @@ pub(super) fn bind(
     })
 }
 
-/// The staging buffer the stages read their results through (grown to the largest).
-pub(super) struct Staging(Grown);
+/// The submissions and read-backs of one reconstruction (see
+/// [`SurfaceStats`](super::SurfaceStats)): every submission of the mesher goes through
+/// [`Staging`], which counts them, so the one-submission claim is checked, not assumed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) struct Traffic {
+    pub(super) submissions: u32,
+    pub(super) read_backs: u32,
+}
+
+/// The staging buffer the stages read their results through (grown to the largest), and the
+/// count of submissions and read-backs.
+pub(super) struct Staging(Grown, pub(super) Traffic);
 
 impl Staging {
     pub(super) fn new() -> Self {
-        Self(Grown::new(
-            "sph.surface.staging",
-            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        ))
+        Self(
+            Grown::new(
+                "sph.surface.staging",
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            ),
+            Traffic::default(),
+        )
+    }
+
+    /// Submits `enc` with nothing to read back, counted.
+    pub(super) fn submit(&mut self, queue: &wgpu::Queue, enc: wgpu::CommandEncoder) {
+        self.1.submissions += 1;
+        queue.submit([enc.finish()]);
     }
 
     /// Copies `parts` (buffer, bytes from its start) into the staging buffer, submits `enc`,
@@ -305,7 +324,8 @@ impl Staging {
             }
             at += bytes;
         }
-        queue.submit([enc.finish()]);
+        self.submit(queue, enc);
+        self.1.read_backs += 1;
         map_read_with(device, &staging, total, what, |view| {
             let mut rest = view;
             let split = parts

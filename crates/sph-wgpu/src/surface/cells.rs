@@ -176,8 +176,43 @@ impl CellPass {
         for (bg, groups) in &self.classify {
             dispatch(pass, &p.classify, bg, *groups);
         }
+        self.scans_and_totals(p, scan, pass);
+    }
+
+    /// As [`Self::record`] for the one window of the one-submission path, its workgroups
+    /// read from `indirect` at `offset` (written by `frame_args`, see [`super::args`]); the
+    /// scans run over the capacity's groups (those past the active ones are cleared, see
+    /// [`Self::clear_all`]).
+    pub(super) fn record_indirect(
+        &self,
+        p: &CellPipelines,
+        scan: &Pipelines,
+        pass: &mut wgpu::ComputePass<'_>,
+        indirect: &wgpu::Buffer,
+        offset: u64,
+    ) {
+        let (bg, _) = &self.classify[0];
+        pass.set_pipeline(&p.classify);
+        pass.set_bind_group(0, bg, &[]);
+        pass.dispatch_workgroups_indirect(indirect, offset);
+        self.scans_and_totals(p, scan, pass);
+    }
+
+    fn scans_and_totals(
+        &self,
+        p: &CellPipelines,
+        scan: &Pipelines,
+        pass: &mut wgpu::ComputePass<'_>,
+    ) {
         self.vertex_scan.record(scan, pass);
         self.triangle_scan.record(scan, pass);
         dispatch(pass, &p.totals, &self.totals, [1, 1, 1]);
+    }
+
+    /// Zeroes every count of both group arrays: on the one-submission path classification
+    /// writes only the active groups' counts and the scans run over all.
+    pub(super) fn clear_all(&self, enc: &mut wgpu::CommandEncoder) {
+        enc.clear_buffer(&self.group_vertices, 0, Some(self.group_bytes));
+        enc.clear_buffer(&self.group_triangles, 0, Some(self.group_bytes));
     }
 }

@@ -97,7 +97,9 @@ impl Emit {
     }
 
     /// Records emission over `windows` into `enc`, one compute pass: every window's vertices,
-    /// then every window's triangles.
+    /// then every window's triangles. With `indirect` (the one window of the one-submission
+    /// path) both read their workgroups from that buffer and offset (written by `mesh_args`,
+    /// see [`super::args`]) instead of the windows'.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn record(
         &mut self,
@@ -108,6 +110,7 @@ impl Emit {
         point_bytes: u64,
         input: &EmitInputs<'_>,
         mesh: &MeshBuffers,
+        indirect: Option<(&wgpu::Buffer, u64)>,
     ) -> Result<(), GpuError> {
         let vbase = self.vertex_base.get_owned(device, point_bytes)?;
         let mut vertices = Vec::new();
@@ -155,11 +158,19 @@ impl Emit {
             label: Some("sph.surface.emit"),
             timestamp_writes: None,
         });
+        let mut run = |pipeline, bg, groups: [u32; 3]| match indirect {
+            None => dispatch(&mut pass, pipeline, bg, groups),
+            Some((buffer, offset)) => {
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(0, bg, &[]);
+                pass.dispatch_workgroups_indirect(buffer, offset);
+            }
+        };
         for (bg, groups) in &vertices {
-            dispatch(&mut pass, &p.vertices, bg, *groups);
+            run(&p.vertices, bg, *groups);
         }
         for (bg, groups) in &triangles {
-            dispatch(&mut pass, &p.triangles, bg, *groups);
+            run(&p.triangles, bg, *groups);
         }
         Ok(())
     }

@@ -55,11 +55,13 @@
 
 mod anisotropy;
 mod api;
+pub mod args;
 mod bounds;
 mod bricks;
 mod buffers;
 mod cells;
 mod emit;
+mod fast;
 mod field;
 mod inspect;
 mod params;
@@ -67,6 +69,7 @@ mod windows;
 
 pub use anisotropy::GpuAnisoParams;
 pub use api::GpuMesh;
+pub use args::GpuFastCaps;
 pub use bricks::{BRICK, BRICK_POINTS};
 pub use field::{fixed_point_scale, FIELD_HEADROOM};
 pub use inspect::StageBuffers;
@@ -76,9 +79,10 @@ pub use windows::{plan_mesh_windows, plan_windows, MeshWindow, Window};
 use crate::error::GpuError;
 use crate::pipelines::Pipelines;
 use anisotropy::{AnisoPipelines, Anisotropy};
+use args::{Args, ArgsPipelines, Capacities};
 use bounds::{Bounds, BoundsPipelines};
 use bricks::{ActiveList, BrickPipelines, Bricks};
-use buffers::{groups, small, uniform_block, Grown, Staging, UniformPool, STORAGE};
+use buffers::{groups, small, uniform_block, Grown, Staging, Traffic, UniformPool, STORAGE};
 use cells::{CellInputs, CellPass, CellPipelines, Cells};
 use emit::{Emit, EmitInputs, EmitPipelines};
 use field::{Field, FieldPipelines, Splat};
@@ -130,6 +134,7 @@ pub struct SurfacePipelines {
     cells: CellPipelines,
     emit: EmitPipelines,
     aniso: AnisoPipelines,
+    args: ArgsPipelines,
 }
 
 impl SurfacePipelines {
@@ -147,6 +152,7 @@ impl SurfacePipelines {
             cells: CellPipelines::new(device),
             emit: EmitPipelines::new(device),
             aniso: AnisoPipelines::new(device),
+            args: ArgsPipelines::new(device),
         })
     }
 }
@@ -172,11 +178,23 @@ pub struct SurfaceStats {
     pub mesh_windows: u32,
     /// Wall time of each stage, each ending in its read-back \[ms\]: bounds (0 for
     /// positions from the CPU), active bricks, field and counts, emission with the mesh's
-    /// read-back. Includes encoding and the wait, so it is what a caller waits for.
+    /// read-back. Includes encoding and the wait, so it is what a caller waits for. In one
+    /// submission (`one_submission`) stages 1a–5 are one wait, all of it in the last entry
+    /// (the second and third are 0).
     pub stage_ms: [f64; 4],
     /// Wall time of the anisotropic kernel's neighbour cells and ellipsoids \[ms\] (0 for
-    /// the isotropic kernel), before the active bricks; its keep step is part of the field's.
+    /// the isotropic kernel, and in one submission), before the active bricks; its keep
+    /// step is part of the field's.
     pub anisotropy_ms: f64,
+    /// Whether the mesh came from one submission (the frame fit the capacities kept from
+    /// the last one, see [`args`]); false on the staged path, where every stage ends in a
+    /// read-back that sizes the next.
+    pub one_submission: bool,
+    /// Command buffers submitted for this mesh, the bounds stage's and any attempt in one
+    /// submission that overflowed included.
+    pub submissions: u32,
+    /// Waits for the GPU's results (each a mapped read-back), likewise.
+    pub read_backs: u32,
 }
 
 /// The particles to mesh.
@@ -221,6 +239,13 @@ pub struct GpuSurface {
     mesh_uniforms: UniformPool,
     /// A binding size limit below the device's, to force windows (see `set_binding_limit`).
     binding_limit: Option<u64>,
+    /// The one-submission path's buffers and what it may size them to: the last frame's
+    /// needs with headroom (`None` before a first frame).
+    args: Args,
+    capacities: Option<Capacities>,
+    /// Whether frames that fit the capacities run in one submission (see
+    /// `set_one_submission`).
+    one_submission: bool,
     last: Option<SurfaceStats>,
 }
 
@@ -309,8 +334,26 @@ impl GpuSurface {
             window_uniforms: UniformPool::new("sph.surface.window_params"),
             mesh_uniforms: UniformPool::new("sph.surface.mesh_window_params"),
             binding_limit: None,
+            args: Args::new(device),
+            capacities: None,
+            one_submission: true,
             last: None,
         }
+    }
+
+    /// Whether a frame that fits the sizes kept from the last one (with a quarter of
+    /// headroom, in one window) is meshed in one submission, sized on the GPU, with one
+    /// read-back at the end (on by default); off, every frame takes the staged path, each
+    /// stage ending in a read-back that sizes the next. The mesh is the same bit for bit
+    /// (tested); this is for tests and benchmarks.
+    pub fn set_one_submission(&mut self, on: bool) {
+        self.one_submission = on;
+    }
+
+    /// Forgets the last reconstruction's stats and counts, before a new one.
+    fn begin(&mut self) {
+        self.last = None;
+        self.common.staging.1 = Traffic::default();
     }
 
     /// What the last successful reconstruction did (`None` before one, or when it had no
@@ -373,21 +416,67 @@ impl GpuSurface {
             mesh_windows: 0,
             stage_ms: [bounds_ms, 0.0, 0.0, 0.0],
             anisotropy_ms: 0.0,
+            one_submission: false,
+            submissions: 0,
+            read_backs: 0,
         };
-        let ellipsoids = match params.kernel {
+        let aniso = match params.kernel {
             SurfaceKernel::Isotropic => None,
             SurfaceKernel::Anisotropic => {
-                let ap = GpuAnisoParams::new(params, spacing, bounds.0, bounds.1);
-                let e = self.aniso.run(
+                Some(GpuAnisoParams::new(params, spacing, bounds.0, bounds.1))
+            }
+        };
+        if let Some(caps) = self.fast_capacities(device, &gp) {
+            let r = self.one_submission(
+                device,
+                queue,
+                &particles,
+                count,
+                &gp,
+                aniso.as_ref(),
+                caps,
+                (particle_groups, splat_groups),
+                read_back,
+            )?;
+            if r.totals[2] != 0 {
+                return Err(GpuSurfaceError::FieldOverflow {
+                    limit: (u32::MAX as f64 / gp.to_fixed as f64) as f32,
+                });
+            }
+            if !r.words.slot_overflow && !r.words.mesh_overflow {
+                let active = r.words.num_active;
+                let [nv, nt, _] = r.totals;
+                stats.active_bricks = active;
+                stats.vertices = nv;
+                stats.triangles = nt;
+                stats.windows = (active > 0) as u32;
+                stats.mesh_windows = (nv > 0 || nt > 0) as u32;
+                stats.stage_ms[3] = laps.lap();
+                stats.one_submission = true;
+                return self.finish(stats, r.mesh.unwrap_or_default());
+            }
+            // Past a capacity: the staged path sizes this frame exactly (and the next
+            // frame's capacities from it). The uniform block holds the GPU's copy.
+            self.write_params(queue, &gp);
+        }
+        let ellipsoids = match &aniso {
+            None => None,
+            Some(ap) => {
+                let mut enc = device.create_command_encoder(&Default::default());
+                let e = self.aniso.record(
                     device,
                     queue,
+                    &mut enc,
                     &self.pipelines.aniso,
                     &self.pipelines.scan,
                     &self.common.uniform,
                     &particles,
                     count,
-                    &ap,
+                    ap,
                 )?;
+                // Waited for, so that the stage can be timed.
+                self.common.staging.submit(queue, enc);
+                crate::readback::poll(device, "surface anisotropy")?;
                 stats.anisotropy_ms = laps.lap();
                 Some(e)
             }
@@ -443,7 +532,17 @@ impl GpuSurface {
         self.finish(stats, mesh)
     }
 
-    fn finish(&mut self, stats: SurfaceStats, mesh: Mesh) -> Result<Mesh, GpuSurfaceError> {
+    /// Records what the mesh did (with this reconstruction's submissions and read-backs),
+    /// and sizes the next frame's one submission from it.
+    fn finish(&mut self, mut stats: SurfaceStats, mesh: Mesh) -> Result<Mesh, GpuSurfaceError> {
+        let traffic = self.common.staging.1;
+        stats.submissions = traffic.submissions;
+        stats.read_backs = traffic.read_backs;
+        self.capacities = Some(Capacities::after(
+            stats.active_bricks,
+            stats.vertices,
+            stats.triangles,
+        ));
         self.last = Some(stats);
         Ok(mesh)
     }
@@ -569,9 +668,10 @@ impl GpuSurface {
                 group_triangle_base: &cells.group_triangle_base,
             },
             &mesh,
+            None,
         )?;
         if !read_back {
-            queue.submit([enc.finish()]);
+            self.common.staging.submit(queue, enc);
             return Ok((Mesh::default(), bound.len() as u32));
         }
         let (vbytes, tbytes) = (12 * nv as u64, 12 * nt as u64);
