@@ -16,12 +16,17 @@
 //! otherwise the scene's initial block, uploaded once into a buffer laid out as the
 //! simulation's (48-byte `GpuParticle`), which is what `sph run --mesh` meshes every frame:
 //! the GPU time is [`GpuSurface::reconstruct_buffer`], bounds reduction, passes and the mesh's
-//! read-back included. The CPU time is `sph_core::surface::reconstruct` on all cores. Each is
-//! the median of the repeats after one untimed run (shader compilation, buffer growth).
+//! read-back included, first on the staged path (every stage ends in a read-back that sizes
+//! the next: its per-stage times are the stage columns), then in one submission after the
+//! bounds' (the frame fits the sizes kept from the last one; see
+//! `GpuSurface::set_one_submission`), with the submissions and read-backs each path made. The
+//! CPU time is `sph_core::surface::reconstruct` on all cores. Each is the median of the
+//! repeats after one untimed run (shader compilation, buffer growth).
 //!
 //! The two meshes are checked to agree: the same volume to 1e-4 (5e-3 for the anisotropic
 //! kernel, whose keep step reads the fixed-point field on the GPU), and vertex and triangle
-//! counts within what the grid points near the iso value allow. A row that fails is marked
+//! counts within what the grid points near the iso value allow, and the two GPU paths'
+//! meshes to be the same bit for bit. A row that fails is marked
 //! and the bench exits non-zero after the table. The GPU mesh's particles outside it (ray
 //! parity, `sph_core::surface::enclosure`) and its volume over N·Δx³ are the last columns.
 
@@ -30,7 +35,7 @@ use sph_core::surface::{
     add_ellipsoids, ellipsoid_field, ellipsoids, enclosure, keep_particles, metaball_field,
     reconstruct, surface_grid, SurfaceKernel, SurfaceParams,
 };
-use sph_wgpu::surface::{GpuSurface, GpuSurfaceError, SurfacePipelines};
+use sph_wgpu::surface::{GpuSurface, GpuSurfaceError, SurfacePipelines, SurfaceStats};
 use sph_wgpu::{context, GpuError, GpuParticle, Pipelines, Simulation};
 use std::time::Instant;
 use wgpu::util::DeviceExt;
@@ -78,9 +83,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
     println!(
-        "| particles | t [s] | kernel | cell [Δx] | grid points | active bricks | triangles | CPU ms | GPU ms | GPU stages ms (bounds, ellipsoids, bricks, field, emit) | CPU/GPU | GPU − CPU triangles (points within 1e-5 of iso) | GPU mesh: particles outside | volume / NΔx³ |"
+        "| particles | t [s] | kernel | cell [Δx] | grid points | active bricks | triangles | CPU ms | GPU ms, staged | GPU stages ms (bounds, ellipsoids, bricks, field, emit) | GPU ms, one submission (bounds; the rest) | submissions / read-backs (staged; one) | CPU/GPU (one) | GPU − CPU triangles (points within 1e-5 of iso) | GPU mesh: particles outside | volume / NΔx³ |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut disagreements = 0;
     for (&n, &time) in counts
         .iter()
@@ -150,47 +155,58 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 cpu_mesh = Some(m);
             }
             let cpu_mesh = cpu_mesh.expect("at least one run");
-            let (mut gpu_ms, mut stages) = (Vec::new(), Vec::new());
-            let mut gpu_mesh = None;
-            for k in 0..=repeats {
-                let t = Instant::now();
-                let m = surface.reconstruct_buffer(
-                    &gpu.device,
-                    &gpu.queue,
-                    buffer,
-                    std::mem::size_of::<GpuParticle>() as u64,
-                    pos.len() as u32,
-                    spacing,
-                    &params,
-                );
-                // A size past this adapter's limits is a row of its own, not the end of the
-                // table: the CPU time still stands.
-                let m = match m {
-                    Err(GpuSurfaceError::Gpu(e @ GpuError::TooLarge { .. })) => {
-                        println!(
-                            "| {} | {t_label:.3} | {} | {cell} | {} | | {} | {:.1} | — | not on this adapter: {e} | | | | |",
-                            pos.len(),
-                            kernel.name(),
-                            surface_grid(&pos, spacing, &params)?.map_or(0, |g| g.len()),
-                            cpu_mesh.triangle_count(),
-                            median(cpu_ms.clone()),
-                        );
-                        break;
-                    }
-                    m => m?,
-                };
-                if k > 0 {
-                    gpu_ms.push(t.elapsed().as_secs_f64() * 1e3);
+            // The staged path, then one submission (its untimed first run already has the
+            // staged runs' sizes).
+            let mut runs = Vec::new();
+            for one in [false, true] {
+                surface.set_one_submission(one);
+                let (mut gpu_ms, mut stages) = (Vec::new(), Vec::new());
+                let mut last = None;
+                for k in 0..=repeats {
+                    let t = Instant::now();
+                    let m = surface.reconstruct_buffer(
+                        &gpu.device,
+                        &gpu.queue,
+                        buffer,
+                        std::mem::size_of::<GpuParticle>() as u64,
+                        pos.len() as u32,
+                        spacing,
+                        &params,
+                    );
+                    // A size past this adapter's limits is a row of its own, not the end of
+                    // the table: the CPU time still stands.
+                    let m = match m {
+                        Err(GpuSurfaceError::Gpu(e @ GpuError::TooLarge { .. })) => {
+                            println!(
+                                "| {} | {t_label:.3} | {} | {cell} | {} | | {} | {:.1} | — | not on this adapter: {e} | | | | | | |",
+                                pos.len(),
+                                kernel.name(),
+                                surface_grid(&pos, spacing, &params)?.map_or(0, |g| g.len()),
+                                cpu_mesh.triangle_count(),
+                                median(cpu_ms.clone()),
+                            );
+                            break;
+                        }
+                        m => m?,
+                    };
                     let st = surface.last_stats().expect("a mesh");
-                    let [b, k, f, e] = st.stage_ms;
-                    stages.push([b, st.anisotropy_ms, k, f, e]);
+                    if k > 0 {
+                        gpu_ms.push(t.elapsed().as_secs_f64() * 1e3);
+                        let [b, k, f, e] = st.stage_ms;
+                        stages.push([b, st.anisotropy_ms, k, f, e]);
+                    }
+                    last = Some((m, st));
                 }
-                gpu_mesh = Some(m);
+                let Some(last) = last.filter(|_| !gpu_ms.is_empty()) else {
+                    break;
+                };
+                runs.push((gpu_ms, stages, last));
             }
-            let Some(gpu_mesh) = gpu_mesh else {
+            let Ok([staged, one]) = <[_; 2]>::try_from(runs) else {
                 continue;
             };
-            let stats = surface.last_stats().expect("a mesh");
+            let (gpu_ms, stages, (gpu_mesh, stats)) = staged;
+            let (one_ms, one_stages, (one_mesh, one_stats)) = one;
             // The GPU sums its field in fixed point with the adapter's own sqrt; the CPU sums
             // in f32. A grid point whose field lies within rounding of the iso value may fall
             // on either side. Flipping one point changes the crossings of its 6 edges and the
@@ -207,18 +223,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             };
             let agree = dv <= 4 + 6 * near
                 && dt <= 4 + 32 * near
-                && (gpu_mesh.volume() / cpu_mesh.volume() - 1.0).abs() < volume_tolerance;
+                && (gpu_mesh.volume() / cpu_mesh.volume() - 1.0).abs() < volume_tolerance
+                && one_mesh == gpu_mesh
+                && one_stats.one_submission;
             if !agree {
                 disagreements += 1;
             }
             let stage: Vec<String> = (0..5)
                 .map(|s| format!("{:.1}", median(stages.iter().map(|t| t[s]).collect())))
                 .collect();
-            let (c, g) = (median(cpu_ms), median(gpu_ms));
+            let (c, g, o) = (median(cpu_ms), median(gpu_ms), median(one_ms));
+            let one_stage = |s: usize| median(one_stages.iter().map(|t: &[f64; 5]| t[s]).collect());
+            let traffic = |s: &SurfaceStats| format!("{} / {}", s.submissions, s.read_backs);
             let inside = enclosure(&gpu_mesh, &pos, 0.5 * spacing);
             let fluid = pos.len() as f64 * (spacing as f64).powi(3);
             println!(
-                "| {} | {t_label:.3} | {} | {cell} | {} | {} / {}{} | {} | {c:.1} | {g:.1} | {} | {:.2} | {} ({near}){} | {:.2}% | {:.3} |",
+                "| {} | {t_label:.3} | {} | {cell} | {} | {} / {}{} | {} | {c:.1} | {g:.1} | {} | {o:.1} ({:.1}; {:.1}) | {}; {} | {:.2} | {} ({near}){} | {:.2}% | {:.3} |",
                 pos.len(),
                 kernel.name(),
                 stats.grid.len(),
@@ -231,7 +251,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 },
                 gpu_mesh.triangle_count(),
                 stage.join(", "),
-                c / g,
+                one_stage(0),
+                one_stage(4),
+                traffic(&stats),
+                traffic(&one_stats),
+                c / o,
                 gpu_mesh.triangle_count() as i64 - cpu_mesh.triangle_count() as i64,
                 if agree { "" } else { " **disagree**" },
                 100.0 * inside.outside as f64 / pos.len() as f64,

@@ -11,20 +11,27 @@
 //! twin in `sph_core::surface` that takes and returns the same buffers
 //! ([`GpuSurface::read_stages`] reads them for the tests):
 //!
-//! | stage | shader | here | CPU twin | comes back |
-//! |---|---|---|---|---|
-//! | 1. bounds (particles in a GPU buffer only) | `surface_bounds.wgsl` | `bounds.rs` | `surface::bounds` | the box, 32 bytes |
-//! | 1a. anisotropic kernel only: neighbour cells, ellipsoids | `surface_neighbours.wgsl`, `surface_ellipsoids.wgsl` | `anisotropy.rs` | `surface::NeighbourCells`, `surface::ellipsoids` | nothing |
-//! | 2. active bricks | `surface_bricks.wgsl` | `bricks.rs` | `surface::bricks` | their count, 4 bytes |
-//! | 3. field (anisotropic: ellipsoids, keep balls) | `surface_field.wgsl`, `surface_keep.wgsl` | `field.rs` | `surface::brick_field` (`brick_ellipsoid_field`, `brick_keep`) | (with 4) |
-//! | 4. cells: cases, counts, scans | `surface_cells.wgsl` | `cells.rs` | `surface::cells` | mesh size, overflow: 16 bytes |
-//! | 5. emission | `surface_emit.wgsl` | `emit.rs` | `surface::marching_cubes` | the mesh, or nothing |
+//! | stage | shader | here | CPU twin | comes back, staged | in one submission |
+//! |---|---|---|---|---|---|
+//! | 1. bounds (particles in a GPU buffer only) | `surface_bounds.wgsl` | `bounds.rs` | `surface::bounds` | the box, 32 bytes | the same (its own submission) |
+//! | 1a. anisotropic kernel only: neighbour cells, ellipsoids | `surface_neighbours.wgsl`, `surface_ellipsoids.wgsl` | `anisotropy.rs` | `surface::NeighbourCells`, `surface::ellipsoids` | nothing | nothing |
+//! | 2. active bricks | `surface_bricks.wgsl` | `bricks.rs` | `surface::bricks` | their count, 4 bytes | nothing: `frame_args` sizes 3–4 |
+//! | 3. field (anisotropic: ellipsoids, keep balls) | `surface_field.wgsl`, `surface_keep.wgsl` | `field.rs` | `surface::brick_field` (`brick_ellipsoid_field`, `brick_keep`) | (with 4) | nothing |
+//! | 4. cells: cases, counts, scans | `surface_cells.wgsl` | `cells.rs` | `surface::cells` | mesh size, overflow: 16 bytes | nothing: `mesh_args` sizes 5 |
+//! | 5. emission | `surface_emit.wgsl` | `emit.rs` | `surface::marching_cubes` | the mesh, or nothing | the status block (32 bytes), with the mesh unless it stays on the GPU |
 //!
-//! Stages 3 and 4 share a compute pass; every stage ends in one submission whose few words
-//! come back to size the next. `windows.rs` plans how stages 3–5 keep to the device's largest
-//! storage binding ([`Window`], [`MeshWindow`]); `params.rs` holds the uniform block and the
-//! tables all passes read; `buffers.rs` the growing buffers, bindings and read-backs they
-//! share. `GpuSurface::mesh` (private; `mod.rs`) runs the stages in order.
+//! Two ways through them. On the staged path every stage ends in one submission whose few
+//! words come back to size the next (stages 3 and 4 share a compute pass), and `windows.rs`
+//! plans how stages 3–5 keep to the device's largest storage binding ([`Window`],
+//! [`MeshWindow`]). A frame that fits the sizes kept from the last one, with a quarter of
+//! headroom, in one window, takes the one-submission path instead (`fast.rs`): stages 1a–5
+//! in one command buffer, sized on the GPU by `surface_args.wgsl` ([`args`]: indirect
+//! dispatches, overflow words), one read-back at the end; a frame past a capacity is meshed
+//! again on the staged path. The mesh is the same bit for bit (tested);
+//! [`SurfaceStats::submissions`] and [`SurfaceStats::read_backs`] count what each frame did.
+//! `params.rs` holds the uniform block and the tables all passes read; `buffers.rs` the
+//! growing buffers, bindings and read-backs they share. `GpuSurface::mesh` (private;
+//! `mod.rs`) runs the stages in order.
 //!
 //! Vertices are ordered by active brick (brick index ascending), then by point within the
 //! brick (x fastest), then by axis; triangles by the cell's place in the same order, then as
