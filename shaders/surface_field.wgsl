@@ -43,6 +43,39 @@ fn metaball_unclamped(s: f32) -> f32 {
     return 1.0 + s3 * (-10.0 + s * (15.0 - 6.0 * s));
 }
 
+// Adds the sphere of the particle at `p` to row (y, z) of the grid, `dyz2` the squared
+// distance of the row from it (less than R^2).
+fn splat_row(p: vec3<f32>, y: u32, z: u32, dyz2: f32) {
+    let o = surf.origin;
+    let rx = points_within(p.x, sqrt(surf.radius * surf.radius - dyz2), o.x, surf.dims.x);
+    if rx.x > rx.y {
+        return;
+    }
+    // Along the row only x changes: the brick's slot is looked up once per brick the chord
+    // enters, the local index advances by one.
+    let by = y / BRICK;
+    let bz = z / BRICK;
+    let row_local = BRICK * ((y % BRICK) + BRICK * (z % BRICK));
+    var bx = NONE;
+    var base = NONE;
+    for (var x = u32(rx.x); x <= u32(rx.y); x++) {
+        let dx = o.x + f32(x) * surf.cell - p.x;
+        let s = min(sqrt(dx * dx + dyz2) * surf.inv_radius, 1.0);
+        let q = u32(round(metaball_unclamped(s) * surf.to_fixed));
+        if q == 0u {
+            continue;
+        }
+        if x / BRICK != bx {
+            bx = x / BRICK;
+            base = own_brick_base(bx, by, bz, row_local);
+        }
+        if base == NONE {
+            continue;
+        }
+        add_fixed(base + x % BRICK, q);
+    }
+}
+
 @compute @workgroup_size(WG)
 fn splat(
     @builtin(workgroup_id) wg: vec3<u32>,
@@ -76,35 +109,50 @@ fn splat(
             if dyz2 >= r2 {
                 continue;
             }
-            let rx = points_within(p.x, sqrt(r2 - dyz2), o.x, d.x);
-            if rx.x > rx.y {
-                continue;
-            }
-            // Along the row only x changes: the brick's slot is looked up once per brick
-            // the chord enters, the local index advances by one.
-            let by = y / BRICK;
-            let bz = z / BRICK;
-            let row_local = BRICK * ((y % BRICK) + BRICK * (z % BRICK));
-            var bx = NONE;
-            var base = NONE;
-            for (var x = u32(rx.x); x <= u32(rx.y); x++) {
-                let dx = o.x + f32(x) * surf.cell - p.x;
-                let s = min(sqrt(dx * dx + dyz2) * surf.inv_radius, 1.0);
-                let q = u32(round(metaball_unclamped(s) * surf.to_fixed));
-                if q == 0u {
-                    continue;
-                }
-                if x / BRICK != bx {
-                    bx = x / BRICK;
-                    base = own_brick_base(bx, by, bz, row_local);
-                }
-                if base == NONE {
-                    continue;
-                }
-                add_fixed(base + x % BRICK, q);
-            }
+            splat_row(p, y, z, dyz2);
         }
     }
+}
+
+// The same sums as `splat`, one invocation per particle and (y, z) row of its reach
+// (splat_planes^2 of them, about a quarter idle outside the disc): less work and less
+// divergence per invocation, more invocations. Integer sums: the field is `splat`'s bit for
+// bit (tested); which is faster is measured (surface_bench).
+@compute @workgroup_size(WG)
+fn splat_rows(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let t = global_index(wg, nwg, lid);
+    let rows = surf.splat_planes * surf.splat_planes;
+    let i = t / rows;
+    if i >= surf.num_particles {
+        return;
+    }
+    let p = particle_position(i);
+    let d = surf.dims;
+    let o = surf.origin;
+    let r2 = surf.radius * surf.radius;
+    let ry = points_within(p.y, surf.radius, o.y, d.y);
+    let rz = points_within(p.z, surf.radius, o.z, d.z);
+    if ry.x > ry.y || rz.x > rz.y {
+        return;
+    }
+    let k = t % rows;
+    let z = u32(rz.x) + k / surf.splat_planes;
+    let y = u32(ry.x) + k % surf.splat_planes;
+    if z > u32(rz.y) || y > u32(ry.y) || z / BRICK < surf.own_bz_lo || z / BRICK > surf.own_bz_hi {
+        return;
+    }
+    let dz = o.z + f32(z) * surf.cell - p.z;
+    let dz2 = dz * dz;
+    let dy = o.y + f32(y) * surf.cell - p.y;
+    let dyz2 = dy * dy + dz2;
+    if dyz2 >= r2 {
+        return;
+    }
+    splat_row(p, y, z, dyz2);
 }
 
 @compute @workgroup_size(WG)

@@ -30,28 +30,47 @@ pub use sph_core::surface::{fixed_point_scale, FIELD_HEADROOM};
 #[derive(Clone, Debug)]
 pub(super) struct FieldPipelines {
     splat: wgpu::ComputePipeline,
+    splat_rows: wgpu::ComputePipeline,
     splat_ellipsoids: wgpu::ComputePipeline,
     keep: wgpu::ComputePipeline,
 }
 
 impl FieldPipelines {
     pub(super) fn new(device: &wgpu::Device) -> Self {
-        let [splat, splat_ellipsoids] =
-            compile(device, "surface_field", ["splat", "splat_ellipsoids"]);
+        let [splat, splat_rows, splat_ellipsoids] = compile(
+            device,
+            "surface_field",
+            ["splat", "splat_rows", "splat_ellipsoids"],
+        );
         let [keep] = compile(device, "surface_keep", ["keep_particles"]);
         Self {
             splat,
+            splat_rows,
             splat_ellipsoids,
             keep,
         }
     }
 }
 
+/// How the isotropic kernel's spheres are split over invocations (the sums, so the field, are
+/// the same bit for bit either way; tested). Measured on lavapipe and an H100 by
+/// `examples/surface_bench.rs` (its SPLAT argument).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SphereSplat {
+    /// One invocation per particle and z-plane of its reach, looping over the rows
+    /// (`splat`).
+    #[default]
+    Planes,
+    /// One invocation per particle and (y, z) row of its reach (`splat_rows`): more
+    /// invocations, each one chord.
+    Rows,
+}
+
 /// What each particle splats.
 #[derive(Clone, Copy)]
 pub(super) enum Splat<'a> {
     /// The isotropic kernel's sphere at each position of this particle buffer.
-    Spheres(&'a wgpu::Buffer),
+    Spheres(&'a wgpu::Buffer, SphereSplat),
     /// The anisotropic kernel's ellipsoids, then the keep step's balls.
     Ellipsoids(&'a Ellipsoids),
 }
@@ -73,13 +92,16 @@ pub(super) fn splat_planes(radius: f32, cell: f32) -> u32 {
     (2.0 * radius as f64 / cell as f64).floor() as u32 + 2
 }
 
-/// The workgroups of the splat of `count` particles.
+/// The workgroups of the splat of `count` particles: `splat_planes` invocations each, or its
+/// square for [`SphereSplat::Rows`].
 pub(super) fn splat_groups(
     device: &wgpu::Device,
     count: u32,
     splat_planes: u32,
+    rows: bool,
 ) -> Result<[u32; 3], GpuError> {
-    groups(device, "splat", count as u64 * splat_planes as u64)
+    let per = splat_planes as u64 * if rows { splat_planes as u64 } else { 1 };
+    groups(device, "splat", count as u64 * per)
 }
 
 /// The field buffer: one fixed-point u32 per point of the active bricks, slot by slot.
@@ -93,6 +115,8 @@ pub(super) struct FieldPass {
     bytes: u64,
     splats: Vec<wgpu::BindGroup>,
     groups: [u32; 3],
+    /// The isotropic splat's entry point.
+    rows: bool,
     keep: Option<KeepStep>,
 }
 
@@ -125,7 +149,7 @@ impl Field {
                 &[
                     whole(0, &w.uniform),
                     match source {
-                        Splat::Spheres(_) => whole(1, input),
+                        Splat::Spheres(..) => whole(1, input),
                         Splat::Ellipsoids(_) => whole(5, input),
                     },
                     whole(2, brick_map),
@@ -135,13 +159,17 @@ impl Field {
             )
         };
         let (splats, keep) = match source {
-            Splat::Spheres(particles) => (
-                windows
+            Splat::Spheres(particles, kind) => {
+                let pipeline = match kind {
+                    SphereSplat::Planes => &p.splat,
+                    SphereSplat::Rows => &p.splat_rows,
+                };
+                let splats = windows
                     .iter()
-                    .map(|w| splat_with(w, &p.splat, particles))
-                    .collect(),
-                None,
-            ),
+                    .map(|w| splat_with(w, pipeline, particles))
+                    .collect();
+                (splats, None)
+            }
             Splat::Ellipsoids(e) => {
                 let splats = windows
                     .iter()
@@ -184,6 +212,7 @@ impl Field {
             bytes: point_bytes,
             splats,
             groups,
+            rows: matches!(source, Splat::Spheres(_, SphereSplat::Rows)),
             keep,
         })
     }
@@ -205,8 +234,9 @@ impl FieldPass {
 
     pub(super) fn record(&self, p: &FieldPipelines, pass: &mut wgpu::ComputePass<'_>) {
         let Some(k) = &self.keep else {
+            let splat = if self.rows { &p.splat_rows } else { &p.splat };
             for bg in &self.splats {
-                dispatch(pass, &p.splat, bg, self.groups);
+                dispatch(pass, splat, bg, self.groups);
             }
             return;
         };

@@ -78,7 +78,7 @@ pub use anisotropy::GpuAnisoParams;
 pub use api::GpuMesh;
 pub use args::GpuFastCaps;
 pub use bricks::{BRICK, BRICK_POINTS};
-pub use field::{fixed_point_scale, FIELD_HEADROOM};
+pub use field::{fixed_point_scale, SphereSplat, FIELD_HEADROOM};
 pub use inspect::StageBuffers;
 pub use params::{GpuSurfaceParams, GpuTables};
 pub use windows::{plan_mesh_windows, plan_windows, MeshWindow, Window};
@@ -253,6 +253,8 @@ pub struct GpuSurface {
     /// Whether frames that fit the capacities run in one submission (see
     /// `set_one_submission`).
     one_submission: bool,
+    /// How the isotropic splat is split over invocations (see `set_sphere_splat`).
+    sphere_splat: SphereSplat,
     last: Option<SurfaceStats>,
 }
 
@@ -344,8 +346,15 @@ impl GpuSurface {
             args: Args::new(device),
             capacities: None,
             one_submission: true,
+            sphere_splat: SphereSplat::default(),
             last: None,
         }
+    }
+
+    /// How the isotropic kernel's splat is split over invocations ([`SphereSplat`]); the
+    /// mesh is the same bit for bit either way (tested), only the time differs.
+    pub fn set_sphere_splat(&mut self, kind: SphereSplat) {
+        self.sphere_splat = kind;
     }
 
     /// Whether a frame that fits the sizes kept from the last one (with a quarter of
@@ -412,7 +421,9 @@ impl GpuSurface {
         let mut gp = frame_params(&grid, params, spacing, stride, count)?;
         self.write_params(queue, &gp);
         let particle_groups = groups(device, "mark", count as u64)?;
-        let splat_groups = field::splat_groups(device, count, gp.splat_planes)?;
+        let rows =
+            params.kernel == SurfaceKernel::Isotropic && self.sphere_splat == SphereSplat::Rows;
+        let splat_groups = field::splat_groups(device, count, gp.splat_planes, rows)?;
         let mut stats = SurfaceStats {
             grid,
             bricks: gp.num_bricks,
@@ -489,7 +500,7 @@ impl GpuSurface {
             }
         };
         let splat = match &ellipsoids {
-            None => Splat::Spheres(&particles),
+            None => Splat::Spheres(&particles, self.sphere_splat),
             Some(e) => Splat::Ellipsoids(e),
         };
 
