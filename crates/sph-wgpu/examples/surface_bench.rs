@@ -93,7 +93,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
     println!(
-        "| particles | t [s] | kernel (splat) | cell [Δx] | grid points | active bricks | triangles | CPU ms | GPU ms, staged | GPU stages ms (bounds, ellipsoids, bricks, field, emit) | GPU ms, one submission (bounds; the rest) | submissions / read-backs (staged; one) | CPU/GPU (one) | GPU − CPU triangles (points within 1e-5 of iso) | GPU mesh: particles outside | volume / NΔx³ |"
+        "| particles | t [s] | kernel (splat) | cell [Δx] | grid points | active bricks | triangles | CPU ms | GPU ms, staged | GPU stages ms (bounds, ellipsoids, bricks, field, emit) | GPU ms, one submission (bounds; the rest; its passes by timestamp: ellipsoids, bricks, field, emit) | submissions / read-backs (staged; one) | CPU/GPU (one) | GPU − CPU triangles (points within 1e-5 of iso) | GPU mesh: particles outside | volume / NΔx³ |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut disagreements = 0;
@@ -182,7 +182,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let mut runs = Vec::new();
                 for one in [false, true] {
                     surface.set_one_submission(one);
-                    let (mut gpu_ms, mut stages) = (Vec::new(), Vec::new());
+                    let (mut gpu_ms, mut stages, mut pass_ms) =
+                        (Vec::new(), Vec::new(), Vec::new());
                     let mut last = None;
                     for k in 0..=repeats {
                         let t = Instant::now();
@@ -216,19 +217,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             gpu_ms.push(t.elapsed().as_secs_f64() * 1e3);
                             let [b, k, f, e] = st.stage_ms;
                             stages.push([b, st.anisotropy_ms, k, f, e]);
+                            pass_ms.push(st.gpu_stage_ms);
                         }
                         last = Some((m, st));
                     }
                     let Some(last) = last.filter(|_| !gpu_ms.is_empty()) else {
                         break;
                     };
-                    runs.push((gpu_ms, stages, last));
+                    runs.push((gpu_ms, stages, pass_ms, last));
                 }
                 let Ok([staged, one]) = <[_; 2]>::try_from(runs) else {
                     continue;
                 };
-                let (gpu_ms, stages, (gpu_mesh, stats)) = staged;
-                let (one_ms, one_stages, (one_mesh, one_stats)) = one;
+                let (gpu_ms, stages, _, (gpu_mesh, stats)) = staged;
+                let (one_ms, one_stages, one_stages_gpu, (one_mesh, one_stats)) = one;
                 // The GPU sums its field in fixed point with the adapter's own sqrt; the CPU sums
                 // in f32. A grid point whose field lies within rounding of the iso value may fall
                 // on either side. Flipping one point changes the crossings of its 6 edges and the
@@ -258,10 +260,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let one_stage =
                     |s: usize| median(one_stages.iter().map(|t: &[f64; 5]| t[s]).collect());
                 let traffic = |s: &SurfaceStats| format!("{} / {}", s.submissions, s.read_backs);
+                let passes = (0..4)
+                    .map(|k| {
+                        let v: Vec<f64> = one_stages_gpu
+                            .iter()
+                            .filter_map(|t| t.map(|t| t[k]))
+                            .collect();
+                        if v.is_empty() {
+                            "—".to_string()
+                        } else {
+                            format!("{:.1}", median(v))
+                        }
+                    })
+                    .collect::<Vec<_>>()
+                    .join(", ");
                 let inside = enclosure(&gpu_mesh, &pos, 0.5 * spacing);
                 let fluid = pos.len() as f64 * (spacing as f64).powi(3);
                 println!(
-                "| {} | {t_label:.3} | {} | {cell} | {} | {} / {}{} | {} | {c:.1} | {g:.1} | {} | {o:.1} ({:.1}; {:.1}) | {}; {} | {:.2} | {} ({near}){} | {:.2}% | {:.3} |",
+                "| {} | {t_label:.3} | {} | {cell} | {} | {} / {}{} | {} | {c:.1} | {g:.1} | {} | {o:.1} ({:.1}; {:.1}; {passes}) | {}; {} | {:.2} | {} ({near}){} | {:.2}% | {:.3} |",
                 pos.len(),
                 label,
                 stats.grid.len(),

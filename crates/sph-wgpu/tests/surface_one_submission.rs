@@ -82,6 +82,18 @@ fn one_submission_gives_the_staged_and_windowed_mesh_of_a_dam_break_bit_for_bit(
         let s = stats(&fast);
         assert!(s.one_submission, "{kernel:?}: {s:?}");
         assert_eq!((s.submissions, s.read_backs), (2, 2), "{kernel:?}: {s:?}");
+        // Each pass timed on the GPU (lavapipe has timestamps), read with the status block.
+        if ctx
+            .device
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY)
+        {
+            let [e, b, f, m] = s.gpu_stage_ms.expect("pass times");
+            assert!(b > 0.0 && f > 0.0 && m > 0.0, "{s:?}");
+            assert_eq!(e > 0.0, kernel == SurfaceKernel::Anisotropic, "{s:?}");
+            assert!(b + f + m + e <= s.stage_ms[3], "{s:?}");
+        }
+        assert_eq!(first.gpu_stage_ms, None);
         assert!(m.triangle_count() > 2000 && m.is_closed_manifold(), "{s:?}");
 
         let mut staged = surface(&ctx, &pipelines);

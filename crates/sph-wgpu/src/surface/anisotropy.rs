@@ -174,6 +174,7 @@ impl Anisotropy {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         enc: &mut wgpu::CommandEncoder,
+        timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
         p: &AnisoPipelines,
         scan: &Pipelines,
         surf: &wgpu::Buffer,
@@ -246,7 +247,7 @@ impl Anisotropy {
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("sph.surface.anisotropy"),
-                timestamp_writes: None,
+                timestamp_writes: timestamps,
             });
             dispatch(&mut pass, &p.count, &count_bg, particle_groups);
             prefix.record(scan, &mut pass);

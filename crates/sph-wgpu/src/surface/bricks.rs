@@ -73,6 +73,7 @@ impl Bricks {
         let (active, brick_map) = self.record(
             device,
             &mut enc,
+            None,
             p,
             scan,
             uniform,
@@ -101,6 +102,7 @@ impl Bricks {
         &mut self,
         device: &wgpu::Device,
         enc: &mut wgpu::CommandEncoder,
+        timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
         p: &BrickPipelines,
         scan: &Pipelines,
         uniform: &wgpu::Buffer,
@@ -137,7 +139,7 @@ impl Bricks {
         enc.clear_buffer(&flags, 0, Some(brick_bytes.next_multiple_of(4)));
         let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("sph.surface.bricks"),
-            timestamp_writes: None,
+            timestamp_writes: timestamps,
         });
         dispatch(&mut pass, &p.mark, &mark, particle_groups);
         prefix.record(scan, &mut pass);

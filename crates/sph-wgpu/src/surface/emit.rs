@@ -111,6 +111,7 @@ impl Emit {
         input: &EmitInputs<'_>,
         mesh: &MeshBuffers,
         indirect: Option<(&wgpu::Buffer, u64)>,
+        timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) -> Result<(), GpuError> {
         let vbase = self.vertex_base.get_owned(device, point_bytes)?;
         let mut vertices = Vec::new();
@@ -156,7 +157,7 @@ impl Emit {
         }
         let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("sph.surface.emit"),
-            timestamp_writes: None,
+            timestamp_writes: timestamps,
         });
         let mut run = |pipeline, bg, groups: [u32; 3]| match indirect {
             None => dispatch(&mut pass, pipeline, bg, groups),

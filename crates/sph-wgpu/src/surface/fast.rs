@@ -24,6 +24,70 @@ pub(super) struct FastResult {
     pub(super) totals: [u32; 3],
     /// The mesh, when it was read back and nothing overflowed.
     pub(super) mesh: Option<Mesh>,
+    /// GPU time of each pass \[ms\] (see [`super::SurfaceStats::gpu_stage_ms`]).
+    pub(super) gpu_ms: Option<[f64; 4]>,
+}
+
+/// Timestamps at the start and end of each pass of the one submission (ellipsoids, bricks,
+/// field and cells, emission), resolved into a buffer that is read back with the status
+/// block: the stages' GPU times at no extra read-back.
+pub(super) struct PassTimes {
+    set: wgpu::QuerySet,
+    resolved: wgpu::Buffer,
+    period_ns: f32,
+}
+
+/// The timed passes.
+const TIMED: u32 = 4;
+
+impl PassTimes {
+    /// `None` on a device without `TIMESTAMP_QUERY`.
+    pub(super) fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Option<Self> {
+        if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+            return None;
+        }
+        Some(Self {
+            set: device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("sph.surface.pass_times"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2 * TIMED,
+            }),
+            resolved: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sph.surface.pass_times"),
+                size: 16 * TIMED as u64,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            period_ns: queue.get_timestamp_period(),
+        })
+    }
+
+    fn writes(&self, pass: u32) -> wgpu::ComputePassTimestampWrites<'_> {
+        wgpu::ComputePassTimestampWrites {
+            query_set: &self.set,
+            beginning_of_pass_write_index: Some(2 * pass),
+            end_of_pass_write_index: Some(2 * pass + 1),
+        }
+    }
+
+    /// Resolves the timestamps of passes `first..` (those that were written) to the start of
+    /// the buffer (a resolve's offset must be a multiple of 256).
+    fn resolve(&self, enc: &mut wgpu::CommandEncoder, first: u32) {
+        enc.resolve_query_set(&self.set, 2 * first..2 * TIMED, &self.resolved, 0);
+    }
+
+    /// Each pass's milliseconds from the resolved ticks (passes before `first` get 0).
+    fn ms(&self, bytes: &[u8], first: u32) -> [f64; 4] {
+        let ticks: Vec<u64> = bytemuck::pod_collect_to_vec(bytes);
+        std::array::from_fn(|k| {
+            let Some(j) = (k as u32).checked_sub(first) else {
+                return 0.0;
+            };
+            let j = 2 * j as usize;
+            let dt = ticks[j + 1].saturating_sub(ticks[j]);
+            dt as f64 * self.period_ns as f64 * 1e-6
+        })
+    }
 }
 
 impl GpuSurface {
@@ -65,11 +129,25 @@ impl GpuSurface {
         let c = &self.common;
         let (uniform, status, tables) = (c.uniform.clone(), c.status.clone(), c.tables.clone());
         let mut enc = device.create_command_encoder(&Default::default());
+        if self.pass_times.is_none() {
+            self.pass_times = Some(PassTimes::new(device, queue));
+        }
+        let times = self.pass_times.as_ref().and_then(Option::as_ref);
+        let timed = |pass| times.map(|t| t.writes(pass));
         // 1a. The anisotropic kernel's ellipsoids.
         let ellipsoids = match aniso {
             None => None,
             Some(ap) => Some(self.aniso.record(
-                device, queue, &mut enc, &p.aniso, &p.scan, &uniform, particles, count, ap,
+                device,
+                queue,
+                &mut enc,
+                timed(0),
+                &p.aniso,
+                &p.scan,
+                &uniform,
+                particles,
+                count,
+                ap,
             )?),
         };
         let splat = match &ellipsoids {
@@ -81,6 +159,7 @@ impl GpuSurface {
         let (active, brick_map) = self.bricks.record(
             device,
             &mut enc,
+            timed(1),
             &p.bricks,
             &p.scan,
             &uniform,
@@ -151,7 +230,7 @@ impl GpuSurface {
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("sph.surface.field"),
-                timestamp_writes: None,
+                timestamp_writes: timed(2),
             });
             field.record(&p.field, &mut pass);
             cells.record_indirect(
@@ -193,11 +272,21 @@ impl GpuSurface {
             },
             &mesh,
             Some((&self.args.indirect, EMIT_ARGS)),
+            timed(3),
         )?;
+        // The ellipsoids' pass ran only for the anisotropic kernel.
+        let first_timed = if aniso.is_some() { 0 } else { 1 };
+        if let Some(t) = times {
+            t.resolve(&mut enc, first_timed);
+        }
 
         // The one read-back: the status block, and the capacity's mesh (only the counted
         // part is kept) when the mesh leaves the GPU.
         let mut parts = vec![(&status, 16), (&self.args.fast, 16)];
+        if let Some(t) = times {
+            parts.push((&t.resolved, 16 * TIMED as u64));
+        }
+        let mesh_at = parts.len();
         if read_back {
             parts.extend([
                 (&mesh.positions, vbytes),
@@ -217,14 +306,15 @@ impl GpuSurface {
                 let (nv, nt) = (status[0] as usize, status[1] as usize);
                 let fits = !words.slot_overflow && !words.mesh_overflow;
                 let mesh = (read_back && fits).then(|| Mesh {
-                    positions: bytemuck::pod_collect_to_vec(&bytes[2][..12 * nv]),
-                    normals: bytemuck::pod_collect_to_vec(&bytes[3][..12 * nv]),
-                    indices: bytemuck::pod_collect_to_vec(&bytes[4][..12 * nt]),
+                    positions: bytemuck::pod_collect_to_vec(&bytes[mesh_at][..12 * nv]),
+                    normals: bytemuck::pod_collect_to_vec(&bytes[mesh_at + 1][..12 * nv]),
+                    indices: bytemuck::pod_collect_to_vec(&bytes[mesh_at + 2][..12 * nt]),
                 });
                 FastResult {
                     words,
                     totals: [status[0], status[1], status[2]],
                     mesh,
+                    gpu_ms: times.map(|t| t.ms(bytes[2], first_timed)),
                 }
             },
         )?;

@@ -202,6 +202,11 @@ pub struct SurfaceStats {
     pub submissions: u32,
     /// Waits for the GPU's results (each a mapped read-back), likewise.
     pub read_backs: u32,
+    /// GPU time of each pass of the one submission \[ms\], by timestamps read back with the
+    /// status block: the anisotropic kernel's ellipsoids (0 for the isotropic kernel), the
+    /// active bricks, field and cells (with the sizing passes), emission. `None` on the
+    /// staged path, or on a device without `TIMESTAMP_QUERY`.
+    pub gpu_stage_ms: Option<[f64; 4]>,
 }
 
 /// The particles to mesh.
@@ -255,6 +260,9 @@ pub struct GpuSurface {
     one_submission: bool,
     /// How the isotropic splat is split over invocations (see `set_sphere_splat`).
     sphere_splat: SphereSplat,
+    /// The one submission's pass timestamps, made at its first use (inner `None` on a
+    /// device without `TIMESTAMP_QUERY`).
+    pass_times: Option<Option<fast::PassTimes>>,
     last: Option<SurfaceStats>,
 }
 
@@ -347,6 +355,7 @@ impl GpuSurface {
             capacities: None,
             one_submission: true,
             sphere_splat: SphereSplat::default(),
+            pass_times: None,
             last: None,
         }
     }
@@ -437,6 +446,7 @@ impl GpuSurface {
             one_submission: false,
             submissions: 0,
             read_backs: 0,
+            gpu_stage_ms: None,
         };
         let aniso = match params.kernel {
             SurfaceKernel::Isotropic => None,
@@ -471,6 +481,7 @@ impl GpuSurface {
                 stats.mesh_windows = (nv > 0 || nt > 0) as u32;
                 stats.stage_ms[3] = laps.lap();
                 stats.one_submission = true;
+                stats.gpu_stage_ms = r.gpu_ms;
                 return self.finish(stats, r.mesh.unwrap_or_default());
             }
             // Past a capacity: the staged path sizes this frame exactly (and the next
@@ -485,6 +496,7 @@ impl GpuSurface {
                     device,
                     queue,
                     &mut enc,
+                    None,
                     &self.pipelines.aniso,
                     &self.pipelines.scan,
                     &self.common.uniform,
@@ -686,6 +698,7 @@ impl GpuSurface {
                 group_triangle_base: &cells.group_triangle_base,
             },
             &mesh,
+            None,
             None,
         )?;
         if !read_back {
