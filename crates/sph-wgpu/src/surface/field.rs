@@ -7,7 +7,11 @@
 //! reaches, one workgroup per brick summing its 512 points over the list, tiled through
 //! workgroup memory, no atomics on the field): the same sums, but on lavapipe 1.9× slower at
 //! 64k particles and cell 0.5 (705 against 346 ms for the field), 1.2× at cell 0.25, from
-//! testing ~850 listed particles per point where ~65 reach it. The scale is the power of two
+//! testing ~850 listed particles per point where ~65 reach it. Splitting the splat by rows
+//! (`splat_rows`, one invocation per particle and (y, z) row, [`SphereSplat::Rows`]) instead
+//! of by z-planes gives the same sums and was 15–18% slower on lavapipe (dam break's initial
+//! block, cell 0.5: 1637 against 1423 ms for the field at 64k particles, 6331 against 5433 at
+//! 254k, by timestamps; `surface_bench`), so planes stay the default. The scale is the power of two
 //! that leaves room for [`FIELD_HEADROOM`] times the fluid's plateau; a sum past 2³² sets the
 //! status buffer's overflow word ([`super::GpuSurfaceError::FieldOverflow`]), never wraps.
 //!
