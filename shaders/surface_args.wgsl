@@ -1,6 +1,6 @@
-// The one-submission path of the surface mesher (Rust: sph-wgpu src/surface/args.rs; CPU
-// twin: `sph_wgpu::surface::args::frame_args_cpu` / `mesh_args_cpu`, the same arithmetic on
-// the CPU).
+// The one-submission path of the surface mesher (Rust: sph-wgpu src/surface/args.rs and
+// fast.rs; CPU twin of its workgroup split: `sph_wgpu::surface::args::point_groups`, which is
+// the staged path's `split_groups`).
 // Stages 3-5 are sized on the GPU from the counts the earlier stages wrote, so that nothing
 // comes back between stages. Buffers are sized on the CPU from capacities kept across
 // frames; these two single-invocation passes hold every stage to them:

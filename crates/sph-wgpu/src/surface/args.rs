@@ -1,9 +1,9 @@
 //! The one-submission path's sizing on the GPU (`shaders/surface_args.wgsl`; its CPU twin is
-//! [`point_groups`] here, the same split as the staged path's [`super::buffers::groups`]).
+//! [`point_groups`] here, the same split as the staged path's `buffers::groups`).
 //!
 //! On the staged path every stage ends in a submission whose few words come back to size
-//! the next. On this path the per-point buffers and the mesh's are sized from
-//! [`Capacities`] kept across frames (a quarter more than the last frame needed), and two
+//! the next. On this path the per-point buffers and the mesh's are sized from capacities
+//! (`Capacities`) kept across frames (a quarter more than the last frame needed), and two
 //! single-invocation passes size the rest on the GPU: `frame_args`, after the active bricks,
 //! writes the frame's parameters with the active count (copied into the uniform block the
 //! later passes read) and the per-point passes' indirect workgroups; `mesh_args`, after the
