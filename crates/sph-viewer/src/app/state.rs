@@ -27,7 +27,7 @@ use winit::keyboard::{Key, NamedKey};
 use winit::window::Window;
 
 /// The keys and the mouse, as printed when the window opens.
-const CONTROLS: &str = "controls: space pause/resume, m surface/particles, o export surface, r reset, 1-4 scenes, +/- substeps, \
+const CONTROLS: &str = "controls: space pause/resume, m surface/particles, o export surface, r reset, 1-8 scenes, +/- substeps, \
      c colour by speed/density, left drag orbit, right drag (or shift) pan, wheel zoom, Esc quit";
 
 /// The buttons held and where the cursor was last.
