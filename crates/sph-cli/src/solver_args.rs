@@ -55,7 +55,8 @@ pub struct SolverArgs {
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     pub dt_max: Option<f32>,
     /// DFSPH: constant-density iterations a step aims at; Δt shrinks after steps that need
-    /// more (dfsph.target_iterations; default 50, 0 turns it off, at most max_iterations).
+    /// more (dfsph.target_iterations; default 30, 0 turns it off; past max_iterations it
+    /// acts as max_iterations).
     #[arg(long, value_name = "N")]
     pub target_iterations: Option<u32>,
 }

@@ -90,11 +90,13 @@ pub struct DfsphParams {
     /// fine resolution is cheaper per simulated second, and only stays stable, at the Δt
     /// where they stay moderate (measured at 1M particles of the dam break: Δt = 1 ms needs
     /// the 100 of `max_iterations` within 17 steps and diverges; 0.25 ms converges in 10 and
-    /// costs less per simulated second than 0.5 ms with 34). Default 50, half the default
-    /// `max_iterations`: a safety net that leaves the steps of a run whose solves converge
-    /// in fewer untouched (a lower target makes the quiet scenes measured here slower, as
-    /// their cost per simulated second falls with Δt); 0 turns the control off (Δt limited
-    /// by `dt_max` and the CFL condition alone); at most `max_iterations`.
+    /// costs less per simulated second than 0.5 ms with 34). Default 30: at 1M particles on
+    /// the H100 (300 steps) 30 gave 51 s of wall per simulated second, 20 gave 56, and 50
+    /// reacted too late (the early steps' unconverged solves left particles fast enough to
+    /// force Δt down to 5 µs: 160 s); the dam break and resting column at the tests'
+    /// resolutions need fewer than 30 and run as without it. 0 turns the control off (Δt
+    /// limited by `dt_max` and the CFL condition alone); a target above `max_iterations`
+    /// acts as `max_iterations`.
     pub target_iterations: u32,
 }
 
@@ -111,7 +113,7 @@ impl Default for DfsphParams {
             cfl: 0.1,
             dt_min: 1e-6,
             dt_max: 1e-3,
-            target_iterations: 50,
+            target_iterations: 30,
         }
     }
 }
@@ -188,13 +190,6 @@ impl DfsphParams {
             self.min_iterations,
             "[min_iterations, 10000]",
         )?;
-        if self.target_iterations > self.max_iterations {
-            return Err(ParamError::OutOfRange {
-                field: "dfsph.target_iterations",
-                value: self.target_iterations as f32,
-                range: "0 (off) or [1, max_iterations]",
-            });
-        }
         Ok(())
     }
 
@@ -203,7 +198,7 @@ impl DfsphParams {
     /// [`Self::dt_min`] and `cap` (`dt_max` and the stability limits). The same f32
     /// arithmetic on the CPU reference and the GPU's host, so both step alike.
     pub fn next_dt_limit(&self, limit: f32, iterations: u32, cap: f32) -> f32 {
-        let target = self.target_iterations;
+        let target = self.target_iterations.min(self.max_iterations);
         if target == 0 {
             return cap;
         }
@@ -298,14 +293,6 @@ mod tests {
                 "dfsph.dt_max",
                 "[dt_min, ∞) s",
             ),
-            (
-                DfsphParams {
-                    target_iterations: 101,
-                    ..d
-                },
-                "dfsph.target_iterations",
-                "0 (off) or [1, max_iterations]",
-            ),
         ] {
             match p.check() {
                 Err(ParamError::OutOfRange {
@@ -337,9 +324,17 @@ mod tests {
         assert!((d.next_dt_limit(5e-4, 9, cap) - 5.5e-4).abs() < 1e-9);
         assert_eq!(d.next_dt_limit(9.5e-4, 3, cap), cap);
         assert_eq!(d.next_dt_limit(1.5e-6, 100, cap), d.dt_min);
-        // The default leaves a step that needs fewer than half the iteration budget alone.
+        // The default leaves a step that needs up to 30 iterations alone; a target past the
+        // iteration budget acts as the budget.
         let default = DfsphParams::default();
-        assert_eq!(default.next_dt_limit(cap, 49, cap), cap);
+        assert_eq!(default.next_dt_limit(cap, 30, cap), cap);
+        let small = DfsphParams {
+            max_iterations: 10,
+            min_iterations: 1,
+            ..default
+        };
+        assert_eq!(small.next_dt_limit(8e-4, 10, cap), 8e-4);
+        assert_eq!(small.check(), Ok(()));
         // A run that needs 60 iterations at the cap settles where it needs about 20, if
         // iterations grow as Δt²: the controller's fixed point.
         let mut limit = cap;
