@@ -298,6 +298,51 @@ fn a_run_with_mesh_obstacles_writes_them_and_the_force_on_each_per_frame() {
     let p = &log[5]["obstacle_forces"][0];
     let sum = p["pressure_n"][0].as_f64().unwrap() + p["friction_n"][0].as_f64().unwrap();
     assert!((sum - fx(5)).abs() < 1e-9 * fx(5).abs(), "{p}");
+    // The GPU's boundary stages (lavapipe here) give the CPU's run: the same boundary
+    // particles, the same forces bit for bit until the keep-out guard first corrects a
+    // particle (its closest-point search differs from parry3d's in the last bits), within
+    // rounding after.
+    let gpu_out = dir.join("gpu");
+    ok(&sph(&[
+        "run",
+        "dam_break_obstacle",
+        "--backend",
+        "gpu",
+        "--particles",
+        "3000",
+        "--frames",
+        "5",
+        "--fps",
+        "10",
+        "--out",
+        gpu_out.to_str().unwrap(),
+    ]));
+    let g = summary(&gpu_out);
+    assert_eq!(g["backend"], "gpu", "{g:#}");
+    assert_eq!(
+        g["obstacles"][0]["boundary_particles"], o["boundary_particles"],
+        "{g:#}"
+    );
+    let glog = g["frame_log"].as_array().unwrap();
+    for k in 0..=5 {
+        let (c, gf) = (
+            &log[k]["obstacle_forces"][0],
+            &glog[k]["obstacle_forces"][0],
+        );
+        for part in ["pressure_n", "friction_n"] {
+            for axis in 0..3 {
+                let (a, b) = (
+                    c[part][axis].as_f64().unwrap(),
+                    gf[part][axis].as_f64().unwrap(),
+                );
+                assert!(
+                    (a - b).abs() <= 1e-5 * fx(5).abs(),
+                    "frame {k} {part}[{axis}]: cpu {a}, gpu {b}"
+                );
+            }
+        }
+    }
+    assert_eq!(glog[2]["obstacle_forces"], log[2]["obstacle_forces"]);
     // A later run in the folder without obstacles leaves no boundary.obj of the earlier one.
     ok(&sph(&[
         "run",
