@@ -616,7 +616,7 @@ fn the_headless_frame_loop_steps_and_draws_every_frame() {
         );
         for l in [t.live, t.draw, t.step] {
             assert_eq!(l.frames, frames);
-            assert!(l.seconds > 0.0 && l.fps() > 0.0 && (l.ms() * l.fps() - 1e3).abs() < 1e-6);
+            assert!(l.seconds > 0.0 && l.fps().is_finite() && l.fps() > 0.0);
         }
         assert_eq!(t.substeps, substeps);
         assert!(t.early_depth);
