@@ -8,7 +8,8 @@
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read_write> sorted: array<Particle>;
 @group(0) @binding(5) var<uniform> dfsph: DfsphParams;
-@group(0) @binding(6) var<storage, read> pair_grad: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read> pair_scale: array<f32>;
+@group(0) @binding(7) var<storage, read> pair_ref: array<u32>;
 @group(0) @binding(8) var<storage, read> pair_count: array<u32>;
 @group(0) @binding(9) var<storage, read_write> control: Control;
 @group(0) @binding(10) var<storage, read_write> factor: array<f32>;
@@ -20,10 +21,14 @@ fn dfsph_factor(inv: Invocation) {
     if i >= n {
         return;
     }
+    let xi = sorted[i].pos;
+    let m = mirrors_of(params, xi);
     var grad = vec3<f32>(0.0);
     var squares = 0.0;
     for (var k = 0u; k < pair_count[i]; k++) {
-        let g = pair_grad[pair_slot(dfsph, n, i, k)].xyz;
+        let s = pair_slot(dfsph, n, i, k);
+        let w = pair_ref[s];
+        let g = pair_scale[s] * pair_offset(m, xi, w, sorted[w & PAIR_SLOT_MASK].pos);
         grad += g;
         squares += dot(g, g);
     }

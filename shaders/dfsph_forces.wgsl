@@ -9,7 +9,6 @@
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read_write> sorted: array<Particle>;
 @group(0) @binding(5) var<uniform> dfsph: DfsphParams;
-@group(0) @binding(6) var<storage, read> pair_grad: array<vec4<f32>>;
 @group(0) @binding(7) var<storage, read> pair_ref: array<u32>;
 @group(0) @binding(8) var<storage, read> pair_count: array<u32>;
 @group(0) @binding(9) var<storage, read_write> control: Control;
@@ -37,13 +36,16 @@ fn dfsph_forces(inv: Invocation) {
     if i < n {
         let vi = sorted[i].vel;
         let rhoi = sorted[i].density;
+        let xi = sorted[i].pos;
+        let m = mirrors_of(params, xi);
         var f_v = vec3<f32>(0.0);
         for (var k = 0u; k < pair_count[i]; k++) {
-            let slot = pair_slot(dfsph, n, i, k);
-            let r = pair_ref[slot];
-            let o = sorted[r & PAIR_SLOT_MASK];
-            let vj = pair_friction_image(params, r >> PAIR_MIRROR_SHIFT, o.vel);
-            f_v += (vj - vi) * viscosity_factor(params, pair_grad[slot].w, rhoi, o.density);
+            let w = pair_ref[pair_slot(dfsph, n, i, k)];
+            let o = sorted[w & PAIR_SLOT_MASK];
+            let vj = pair_friction_image(params, pair_mirror_bits(w), o.vel);
+            // |x_i - x_j| as the search took it (sqrt of the same dot).
+            let r = pair_offset(m, xi, w, o.pos);
+            f_v += (vj - vi) * viscosity_factor(params, sqrt(dot(r, r)), rhoi, o.density);
         }
         let a = params.gravity + f_v * params.viscosity_coef;
         accel[i] = vec4<f32>(a, 0.0);

@@ -9,7 +9,7 @@
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read_write> sorted: array<Particle>;
 @group(0) @binding(5) var<uniform> dfsph: DfsphParams;
-@group(0) @binding(6) var<storage, read> pair_grad: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read> pair_scale: array<f32>;
 @group(0) @binding(7) var<storage, read> pair_ref: array<u32>;
 @group(0) @binding(8) var<storage, read> pair_count: array<u32>;
 @group(0) @binding(9) var<storage, read_write> control: Control;
@@ -23,11 +23,15 @@ fn kick(inv: Invocation, sum_into: u32) {
         return;
     }
     let di = delta[i];
+    let xi = sorted[i].pos;
+    let m = mirrors_of(params, xi);
     var sum = vec3<f32>(0.0);
     for (var k = 0u; k < pair_count[i]; k++) {
         let s = pair_slot(dfsph, n, i, k);
-        let j = pair_ref[s] & PAIR_SLOT_MASK;
-        sum += pair_grad[s].xyz * (di + delta[j]);
+        let w = pair_ref[s];
+        let j = w & PAIR_SLOT_MASK;
+        let grad = pair_scale[s] * pair_offset(m, xi, w, sorted[j].pos);
+        sum += grad * (di + delta[j]);
     }
     let scale = -1.0 / control.dt;
     sorted[i].vel = sorted[i].vel + sum * scale;

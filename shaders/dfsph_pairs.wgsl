@@ -1,7 +1,9 @@
 // DFSPH: the step's one neighbour search (reference::dfsph_pairs). Per sorted particle: its
 // density (self, neighbours and, with wall_correction, the mirror ghosts), its real neighbour
-// count, and its pairs closer than h with their m grad W, in the CPU's search order, into
-// the pair slots (pair_slot; at most `capacity`, the true count raising control.max_pairs).
+// count, and its pairs closer than h, in the CPU's search order, into the pair slots
+// (pair_slot; at most `capacity`, the true count raising control.max_pairs): the neighbour and
+// its mirror (pair_ref) and the scalar s of m grad W_ij = s (x_i - x_j) (pair_scale), which
+// the passes multiply by pair_offset.
 #import common
 #import kernels
 #import neighbours
@@ -11,7 +13,7 @@
 @group(0) @binding(1) var<storage, read_write> sorted: array<Particle>;
 @group(0) @binding(4) var<storage, read_write> neighbours: array<u32>;
 @group(0) @binding(5) var<uniform> dfsph: DfsphParams;
-@group(0) @binding(6) var<storage, read_write> pair_grad: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read_write> pair_scale: array<f32>;
 @group(0) @binding(7) var<storage, read_write> pair_ref: array<u32>;
 @group(0) @binding(8) var<storage, read_write> pair_count: array<u32>;
 @group(0) @binding(9) var<storage, read_write> control: Control;
@@ -30,11 +32,10 @@ fn add(f: ptr<function, Found>, i: u32, r: vec3<f32>, j: u32, mirror: u32) {
         (*f).real += select(0u, 1u, mirror == 0u);
         if r2 > 0.0 {
             let len = sqrt(r2);
-            let grad = -(params.mass * gradient_factor(params, len)) * r;
             let k = (*f).pairs;
             if k < dfsph.capacity {
                 let s = pair_slot(dfsph, params.num_particles, i, k);
-                pair_grad[s] = vec4<f32>(grad, len);
+                pair_scale[s] = -(params.mass * gradient_factor(params, len));
                 pair_ref[s] = j | (mirror << PAIR_MIRROR_SHIFT);
             }
             (*f).pairs = k + 1u;
@@ -77,9 +78,7 @@ fn dfsph_pairs(inv: Invocation) {
                         continue;
                     }
                     let mi = mirror_at(m, a, b, d);
-                    let bits = select(0u, 1u, mi.sign.x < 0.0) | select(0u, 2u, mi.sign.y < 0.0)
-                        | select(0u, 4u, mi.sign.z < 0.0);
-                    search(&f, i, xi, mirror_position(mi, xi), mi, bits);
+                    search(&f, i, xi, mirror_position(mi, xi), mi, a + 3u * b + 9u * d);
                 }
             }
         }

@@ -10,7 +10,7 @@
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> sorted: array<Particle>;
 @group(0) @binding(5) var<uniform> dfsph: DfsphParams;
-@group(0) @binding(6) var<storage, read> pair_grad: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read> pair_scale: array<f32>;
 @group(0) @binding(7) var<storage, read> pair_ref: array<u32>;
 @group(0) @binding(8) var<storage, read> pair_count: array<u32>;
 @group(0) @binding(9) var<storage, read_write> control: Control;
@@ -22,12 +22,15 @@ var<workgroup> wg_going: u32;
 
 fn density_rate(i: u32, n: u32) -> f32 {
     let vi = sorted[i].vel;
+    let xi = sorted[i].pos;
+    let m = mirrors_of(params, xi);
     var rate = 0.0;
     for (var k = 0u; k < pair_count[i]; k++) {
         let s = pair_slot(dfsph, n, i, k);
-        let r = pair_ref[s];
-        let vj = pair_image(r >> PAIR_MIRROR_SHIFT, sorted[r & PAIR_SLOT_MASK].vel);
-        rate += dot(vi - vj, pair_grad[s].xyz);
+        let w = pair_ref[s];
+        let j = w & PAIR_SLOT_MASK;
+        let vj = pair_image(pair_mirror_bits(w), sorted[j].vel);
+        rate += dot(vi - vj, pair_scale[s] * pair_offset(m, xi, w, sorted[j].pos));
     }
     return rate;
 }

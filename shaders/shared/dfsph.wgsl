@@ -63,9 +63,32 @@ fn pair_slot(d: DfsphParams, n: u32, i: u32, k: u32) -> u32 {
     return k * n + i;
 }
 
-// A pair's neighbour slot and mirror bits share a word: slot in the low 29 bits.
-const PAIR_SLOT_MASK: u32 = 0x1fffffffu;
-const PAIR_MIRROR_SHIFT: u32 = 29u;
+// A pair's neighbour slot and its ghost's mirror share a word: the slot in the low 27 bits,
+// above them the mirror's options a + 3 b + 9 d (mirror_at's, 0 for a real neighbour).
+const PAIR_SLOT_MASK: u32 = 0x07ffffffu;
+const PAIR_MIRROR_SHIFT: u32 = 27u;
+
+// The mirror bits of a pair word's ghost: bit a set where axis a is mirrored (reference
+// Pair::mirror).
+fn pair_mirror_bits(word: u32) -> u32 {
+    let code = word >> PAIR_MIRROR_SHIFT;
+    return select(0u, 1u, code % 3u != 0u) | select(0u, 2u, (code / 3u) % 3u != 0u)
+        | select(0u, 4u, code / 9u != 0u);
+}
+
+// x_i - x_j of the pair of a particle at xi (with mirrors m: mirrors_of(params, xi)) stored as
+// `word`, x_j the ghost's position for a ghost: the search's own expression on the same
+// positions (they do not move between the search and the drift), so the m grad W_ij that a
+// pass rebuilds as pair_scale * offset is, to the bit, the one the search found. The pairs
+// keep 8 bytes a slot instead of 20: the solves sweep them every iteration and a GPU's
+// bandwidth is what they cost.
+fn pair_offset(m: Mirrors, xi: vec3<f32>, word: u32, xj: vec3<f32>) -> vec3<f32> {
+    let code = word >> PAIR_MIRROR_SHIFT;
+    if code == 0u {
+        return xi - xj;
+    }
+    return xi - mirror_position(mirror_at(m, code % 3u, (code / 3u) % 3u, code / 9u), xj);
+}
 
 // Pair::image: the free-slip image of a ghost's velocity (mirrored components reversed).
 fn pair_image(mirror: u32, v: vec3<f32>) -> vec3<f32> {

@@ -25,6 +25,33 @@ fn scene(particles: usize) -> Scene {
     s
 }
 
+/// The mirror bits (bit a: axis a mirrored) of a pair word's mirror code a + 3 b + 9 d.
+fn mirror_bits(code: u32) -> u32 {
+    (0..3).fold(0, |b, a| b | (u32::from(code / 3u32.pow(a) % 3 != 0) << a))
+}
+
+/// Where the ghost of the particle at `xj` stands for the particle at `xi` under mirror code
+/// a + 3 b + 9 d: per axis, option 0 is no mirror, 1 the first wall within h of x_i (the low
+/// one when both are), 2 the second (the pair word's encoding, written out here on its own).
+fn ghost_position(c: &Constants, xi: Vec3A, code: u32, xj: Vec3A) -> Vec3A {
+    let mut x = xj;
+    for axis in 0..3 {
+        let option = code / 3u32.pow(axis as u32) % 3;
+        let (lo, hi) = (c.box_min[axis], c.box_max[axis]);
+        let mut walls = vec![];
+        if xi[axis] - lo < c.kernels.h {
+            walls.push(lo);
+        }
+        if hi - xi[axis] < c.kernels.h {
+            walls.push(hi);
+        }
+        if option > 0 {
+            x[axis] = -xj[axis] + 2.0 * walls[option as usize - 1];
+        }
+    }
+    x
+}
+
 #[test]
 fn the_search_and_the_factors_match_their_cpu_twins() {
     let ctx = common::gpu();
@@ -65,10 +92,10 @@ fn the_search_and_the_factors_match_their_cpu_twins() {
     let k = sim.pair_capacity() as usize;
     let read_u32 = |b| read_buffer::<u32>(device, queue, sim.buffer(b), 0, n, "test").unwrap();
     let count = read_u32(DfsphBuffer::PairCount);
-    let grad: Vec<[f32; 4]> = read_buffer(
+    let scale: Vec<f32> = read_buffer(
         device,
         queue,
-        sim.buffer(DfsphBuffer::PairGrad),
+        sim.buffer(DfsphBuffer::PairScale),
         0,
         n * k,
         "test",
@@ -94,13 +121,18 @@ fn the_search_and_the_factors_match_their_cpu_twins() {
         assert_eq!(count[i] as usize, own.len(), "pairs of slot {i}");
         for (m, p) in own.iter().enumerate() {
             let s = m * n + i;
-            let g = grad[s];
+            let (j, code) = (refs[s] & 0x07ff_ffff, refs[s] >> 27);
+            assert_eq!(j, p.j, "pair {m} of slot {i}");
+            assert_eq!(mirror_bits(code), p.mirror, "pair {m} of slot {i}");
             assert_eq!(
-                [g[0], g[1], g[2], g[3]],
-                [p.grad.x, p.grad.y, p.grad.z, p.len]
+                scale[s],
+                -(c.mass * c.kernels.gradient_factor(p.len)),
+                "pair {m} of slot {i}"
             );
-            assert_eq!(refs[s] & 0x1fff_ffff, p.j, "pair {m} of slot {i}");
-            assert_eq!(refs[s] >> 29, p.mirror, "pair {m} of slot {i}");
+            // What every pass rebuilds from the pair: m ∇W = s (x_i − x_j), x_j the ghost's.
+            let r = pos[i] - ghost_position(&c, pos[i], code, pos[j as usize]);
+            assert_eq!(r.length(), p.len, "pair {m} of slot {i}");
+            assert_eq!(scale[s] * r, p.grad, "pair {m} of slot {i}");
             ghosts += usize::from(p.mirror != 0);
         }
     }

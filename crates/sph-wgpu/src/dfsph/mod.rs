@@ -52,7 +52,7 @@ pub struct DfsphGpuTimes {
 /// The per-scene buffers of DFSPH beside the simulation's.
 struct DfsphBuffers {
     uniform: wgpu::Buffer,
-    pair_grad: wgpu::Buffer,
+    pair_scale: wgpu::Buffer,
     pair_ref: wgpu::Buffer,
     pair_count: wgpu::Buffer,
     control: wgpu::Buffer,
@@ -252,7 +252,7 @@ impl DfsphSimulation {
             3 => &s.cell_end,
             4 => &s.neighbours,
             5 => &d.uniform,
-            6 => &d.pair_grad,
+            6 => &d.pair_scale,
             7 => &d.pair_ref,
             8 => &d.pair_count,
             9 => &d.control,
@@ -369,7 +369,7 @@ impl DfsphSimulation {
         let n = self.sim.len() as u32;
         check_pairs(device, n, capacity)?;
         self.uniform.capacity = capacity;
-        self.buffers.pair_grad = pair_buffer(device, "sph.dfsph.pair_grad", n, capacity, 16);
+        self.buffers.pair_scale = pair_buffer(device, "sph.dfsph.pair_scale", n, capacity, 4);
         self.buffers.pair_ref = pair_buffer(device, "sph.dfsph.pair_ref", n, capacity, 4);
         queue.write_buffer(&self.buffers.uniform, 0, &self.uniform.to_bytes());
         self.bind(device);
@@ -672,7 +672,7 @@ impl DfsphSimulation {
         self.sim.gpu_bytes()
             + [
                 &d.uniform,
-                &d.pair_grad,
+                &d.pair_scale,
                 &d.pair_ref,
                 &d.pair_count,
                 &d.control,
@@ -698,7 +698,7 @@ impl DfsphSimulation {
     pub fn buffer(&self, which: DfsphBuffer) -> &wgpu::Buffer {
         let d = &self.buffers;
         match which {
-            DfsphBuffer::PairGrad => &d.pair_grad,
+            DfsphBuffer::PairScale => &d.pair_scale,
             DfsphBuffer::PairRef => &d.pair_ref,
             DfsphBuffer::PairCount => &d.pair_count,
             DfsphBuffer::Factor => &d.factor,
@@ -711,9 +711,12 @@ impl DfsphSimulation {
 /// DFSPH's own buffers (see `shaders/shared/dfsph.wgsl`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DfsphBuffer {
-    /// m ∇W and |r| of each pair (`vec4<f32>`), slot k of particle i at k n + i.
-    PairGrad,
-    /// Each pair's neighbour slot (low 29 bits) and mirror bits.
+    /// The scalar s of each pair's m ∇W_ij = s (x_i − x_j) (`f32`; x_j the ghost's position
+    /// for a ghost), slot k of particle i at k n + i.
+    PairScale,
+    /// Each pair's neighbour slot (low 27 bits) and, above them, its ghost's mirror
+    /// (a + 3 b + 9 d, the option of each axis: 0 none, 1 and 2 the first and second wall
+    /// of `mirrors_of`; 0 for a real neighbour).
     PairRef,
     /// Pairs of each sorted particle.
     PairCount,
@@ -746,10 +749,22 @@ fn pair_buffer(
     })
 }
 
-/// The pair slots of `n` particles must fit one binding.
+/// Particles a pair word can name (`PAIR_SLOT_MASK` + 1 of `shaders/shared/dfsph.wgsl`).
+const PAIR_SLOTS: u64 = 1 << 27;
+
+/// The pair slots of `n` particles must fit one binding (each of the two pair arrays holds a
+/// word a slot), and a pair word must name any of the particles.
 fn check_pairs(device: &wgpu::Device, n: u32, capacity: u32) -> Result<(), GpuError> {
+    if n as u64 > PAIR_SLOTS {
+        return Err(GpuError::TooLarge {
+            what: format!("DFSPH's pair words for {n} particles"),
+            needed: n as u64,
+            limit: PAIR_SLOTS,
+            limit_name: "the 27-bit particle slot of a DFSPH pair",
+        });
+    }
     let limits = device.limits();
-    let bytes = n as u64 * capacity as u64 * 16;
+    let bytes = n as u64 * capacity as u64 * 4;
     for (limit, name) in [
         (
             limits.max_storage_buffer_binding_size,
@@ -788,7 +803,7 @@ impl DfsphBuffers {
                 contents: &uniform.to_bytes(),
                 usage: U::UNIFORM | U::COPY_DST,
             }),
-            pair_grad: pair_buffer(device, "sph.dfsph.pair_grad", n, capacity, 16),
+            pair_scale: pair_buffer(device, "sph.dfsph.pair_scale", n, capacity, 4),
             pair_ref: pair_buffer(device, "sph.dfsph.pair_ref", n, capacity, 4),
             pair_count: array("sph.dfsph.pair_count", n, 4),
             control: array(
