@@ -114,47 +114,6 @@ fn splat(
     }
 }
 
-// The same sums as `splat`, one invocation per particle and (y, z) row of its reach
-// (splat_planes^2 of them, about a quarter idle outside the disc): less work and less
-// divergence per invocation, more invocations. Integer sums: the field is `splat`'s bit for
-// bit (tested); which is faster is measured (surface_bench).
-@compute @workgroup_size(WG)
-fn splat_rows(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) lid: u32,
-) {
-    let t = global_index(wg, nwg, lid);
-    let rows = surf.splat_planes * surf.splat_planes;
-    let i = t / rows;
-    if i >= surf.num_particles {
-        return;
-    }
-    let p = particle_position(i);
-    let d = surf.dims;
-    let o = surf.origin;
-    let r2 = surf.radius * surf.radius;
-    let ry = points_within(p.y, surf.radius, o.y, d.y);
-    let rz = points_within(p.z, surf.radius, o.z, d.z);
-    if ry.x > ry.y || rz.x > rz.y {
-        return;
-    }
-    let k = t % rows;
-    let z = u32(rz.x) + k / surf.splat_planes;
-    let y = u32(ry.x) + k % surf.splat_planes;
-    if z > u32(rz.y) || y > u32(ry.y) || z / BRICK < surf.own_bz_lo || z / BRICK > surf.own_bz_hi {
-        return;
-    }
-    let dz = o.z + f32(z) * surf.cell - p.z;
-    let dz2 = dz * dz;
-    let dy = o.y + f32(y) * surf.cell - p.y;
-    let dyz2 = dy * dy + dz2;
-    if dyz2 >= r2 {
-        return;
-    }
-    splat_row(p, y, z, dyz2);
-}
-
 @compute @workgroup_size(WG)
 fn splat_ellipsoids(
     @builtin(workgroup_id) wg: vec3<u32>,

@@ -2,8 +2,8 @@
 //! several particle counts, grid cells and kernels.
 //!
 //! ```text
-//! cargo run --release -p sph-wgpu --example surface_bench -- [PARTICLES,...] [CELLS,...] [REPEATS] [TIMES,...] [KERNELS,...] [SPLATS,...]
-//! cargo run --release -p sph-wgpu --example surface_bench -- 65536,262144 0.5,0.25 5 0,0.4 isotropic,anisotropic planes,rows
+//! cargo run --release -p sph-wgpu --example surface_bench -- [PARTICLES,...] [CELLS,...] [REPEATS] [TIMES,...] [KERNELS,...]
+//! cargo run --release -p sph-wgpu --example surface_bench -- 65536,262144 0.5,0.25 5 0,0.4 isotropic,anisotropic
 //! ```
 //!
 //! PARTICLES 0 is the scene's own count (4 800). TIMES (default 0) are the simulated seconds
@@ -12,10 +12,8 @@
 //! box is partly empty; 0.5 s is `sph run`'s frame 30. A later time is simulated on the GPU
 //! first (`Simulation`), in the steps `sph run` takes to its frames at 60 fps
 //! (round(60 t) frames of round((1/60)/Δt) steps), and its particle buffer is meshed in place.
-//! KERNELS (default both) are `isotropic` and `anisotropic` (`SurfaceKernel`). SPLATS (default
-//! `planes`) are the isotropic splat's splits over invocations (`SphereSplat`: `planes`, one
-//! invocation per particle and z-plane; `rows`, per particle and row), a row each. The particles are
-//! otherwise the scene's initial block, uploaded once into a buffer laid out as the
+//! KERNELS (default both) are `isotropic` and `anisotropic` (`SurfaceKernel`), a row each.
+//! The particles are otherwise the scene's initial block, uploaded once into a buffer laid out as the
 //! simulation's (48-byte `GpuParticle`), which is what `sph run --mesh` meshes every frame:
 //! the GPU time is [`GpuSurface::reconstruct_buffer`], bounds reduction, passes and the mesh's
 //! read-back included, first on the staged path (every stage ends in a read-back that sizes
@@ -37,7 +35,7 @@ use sph_core::surface::{
     add_ellipsoids, ellipsoid_field, ellipsoids, enclosure, keep_particles, metaball_field,
     reconstruct, surface_grid, SurfaceKernel, SurfaceParams,
 };
-use sph_wgpu::surface::{GpuSurface, GpuSurfaceError, SphereSplat, SurfacePipelines, SurfaceStats};
+use sph_wgpu::surface::{GpuSurface, GpuSurfaceError, SurfacePipelines, SurfaceStats};
 use sph_wgpu::{context, GpuError, GpuParticle, Pipelines, Simulation};
 use std::time::Instant;
 use wgpu::util::DeviceExt;
@@ -71,14 +69,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "isotropic" => SurfaceKernel::Isotropic,
             "anisotropic" => SurfaceKernel::Anisotropic,
             other => panic!("kernel {other:?} is not isotropic or anisotropic"),
-        })
-        .collect();
-    let splats: Vec<SphereSplat> = list::<String>(args.next(), "planes")
-        .iter()
-        .map(|k| match k.as_str() {
-            "planes" => SphereSplat::Planes,
-            "rows" => SphereSplat::Rows,
-            other => panic!("splat {other:?} is not planes or rows"),
         })
         .collect();
     let gpu = context::create_headless()?;
@@ -165,42 +155,30 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 cpu_mesh = Some(m);
             }
             let cpu_mesh = cpu_mesh.expect("at least one run");
-            let kernel_splats = match kernel {
-                SurfaceKernel::Isotropic => &splats[..],
-                SurfaceKernel::Anisotropic => &[SphereSplat::Planes][..],
-            };
-            for &splat in kernel_splats {
-                surface.set_sphere_splat(splat);
-                let label = match (kernel, splat) {
-                    (SurfaceKernel::Isotropic, SphereSplat::Rows) => {
-                        format!("{} (rows)", kernel.name())
-                    }
-                    _ => kernel.name().to_string(),
-                };
-                // The staged path, then one submission (its untimed first run already has the
-                // staged runs' sizes).
-                let mut runs = Vec::new();
-                for one in [false, true] {
-                    surface.set_one_submission(one);
-                    let (mut gpu_ms, mut stages, mut pass_ms) =
-                        (Vec::new(), Vec::new(), Vec::new());
-                    let mut last = None;
-                    for k in 0..=repeats {
-                        let t = Instant::now();
-                        let m = surface.reconstruct_buffer(
-                            &gpu.device,
-                            &gpu.queue,
-                            buffer,
-                            std::mem::size_of::<GpuParticle>() as u64,
-                            pos.len() as u32,
-                            spacing,
-                            &params,
-                        );
-                        // A size past this adapter's limits is a row of its own, not the end of
-                        // the table: the CPU time still stands.
-                        let m = match m {
-                            Err(GpuSurfaceError::Gpu(e @ GpuError::TooLarge { .. })) => {
-                                println!(
+            let label = kernel.name();
+            // The staged path, then one submission (its untimed first run already has the
+            // staged runs' sizes).
+            let mut runs = Vec::new();
+            for one in [false, true] {
+                surface.set_one_submission(one);
+                let (mut gpu_ms, mut stages, mut pass_ms) = (Vec::new(), Vec::new(), Vec::new());
+                let mut last = None;
+                for k in 0..=repeats {
+                    let t = Instant::now();
+                    let m = surface.reconstruct_buffer(
+                        &gpu.device,
+                        &gpu.queue,
+                        buffer,
+                        std::mem::size_of::<GpuParticle>() as u64,
+                        pos.len() as u32,
+                        spacing,
+                        &params,
+                    );
+                    // A size past this adapter's limits is a row of its own, not the end of
+                    // the table: the CPU time still stands.
+                    let m = match m {
+                        Err(GpuSurfaceError::Gpu(e @ GpuError::TooLarge { .. })) => {
+                            println!(
                                 "| {} | {t_label:.3} | {} | {cell} | {} | | {} | {:.1} | — | not on this adapter: {e} | | | | | | |",
                                 pos.len(),
                                 label,
@@ -208,75 +186,74 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                                 cpu_mesh.triangle_count(),
                                 median(cpu_ms.clone()),
                             );
-                                break;
-                            }
-                            m => m?,
-                        };
-                        let st = surface.last_stats().expect("a mesh");
-                        if k > 0 {
-                            gpu_ms.push(t.elapsed().as_secs_f64() * 1e3);
-                            let [b, k, f, e] = st.stage_ms;
-                            stages.push([b, st.anisotropy_ms, k, f, e]);
-                            pass_ms.push(st.gpu_stage_ms);
+                            break;
                         }
-                        last = Some((m, st));
-                    }
-                    let Some(last) = last.filter(|_| !gpu_ms.is_empty()) else {
-                        break;
+                        m => m?,
                     };
-                    runs.push((gpu_ms, stages, pass_ms, last));
+                    let st = surface.last_stats().expect("a mesh");
+                    if k > 0 {
+                        gpu_ms.push(t.elapsed().as_secs_f64() * 1e3);
+                        let [b, k, f, e] = st.stage_ms;
+                        stages.push([b, st.anisotropy_ms, k, f, e]);
+                        pass_ms.push(st.gpu_stage_ms);
+                    }
+                    last = Some((m, st));
                 }
-                let Ok([staged, one]) = <[_; 2]>::try_from(runs) else {
-                    continue;
+                let Some(last) = last.filter(|_| !gpu_ms.is_empty()) else {
+                    break;
                 };
-                let (gpu_ms, stages, _, (gpu_mesh, stats)) = staged;
-                let (one_ms, one_stages, one_stages_gpu, (one_mesh, one_stats)) = one;
-                // The GPU sums its field in fixed point with the adapter's own sqrt; the CPU sums
-                // in f32. A grid point whose field lies within rounding of the iso value may fall
-                // on either side. Flipping one point changes the crossings of its 6 edges and the
-                // cases of its 8 cells (at most 4 triangles each): that bounds how far the counts
-                // may differ. Anything past it is a fault, not rounding.
-                let near = near_iso_points(&pos, spacing, &params)?;
-                let dv = gpu_mesh.positions.len().abs_diff(cpu_mesh.positions.len());
-                let dt = gpu_mesh
-                    .triangle_count()
-                    .abs_diff(cpu_mesh.triangle_count());
-                let volume_tolerance = match kernel {
-                    SurfaceKernel::Isotropic => 1e-4,
-                    SurfaceKernel::Anisotropic => 5e-3,
-                };
-                let agree = dv <= 4 + 6 * near
-                    && dt <= 4 + 32 * near
-                    && (gpu_mesh.volume() / cpu_mesh.volume() - 1.0).abs() < volume_tolerance
-                    && one_mesh == gpu_mesh
-                    && one_stats.one_submission;
-                if !agree {
-                    disagreements += 1;
-                }
-                let stage: Vec<String> = (0..5)
-                    .map(|s| format!("{:.1}", median(stages.iter().map(|t| t[s]).collect())))
-                    .collect();
-                let (c, g, o) = (median(cpu_ms.clone()), median(gpu_ms), median(one_ms));
-                let one_stage =
-                    |s: usize| median(one_stages.iter().map(|t: &[f64; 5]| t[s]).collect());
-                let traffic = |s: &SurfaceStats| format!("{} / {}", s.submissions, s.read_backs);
-                let passes = (0..4)
-                    .map(|k| {
-                        let v: Vec<f64> = one_stages_gpu
-                            .iter()
-                            .filter_map(|t| t.map(|t| t[k]))
-                            .collect();
-                        if v.is_empty() {
-                            "—".to_string()
-                        } else {
-                            format!("{:.1}", median(v))
-                        }
-                    })
-                    .collect::<Vec<_>>()
-                    .join(", ");
-                let inside = enclosure(&gpu_mesh, &pos, 0.5 * spacing);
-                let fluid = pos.len() as f64 * (spacing as f64).powi(3);
-                println!(
+                runs.push((gpu_ms, stages, pass_ms, last));
+            }
+            let Ok([staged, one]) = <[_; 2]>::try_from(runs) else {
+                continue;
+            };
+            let (gpu_ms, stages, _, (gpu_mesh, stats)) = staged;
+            let (one_ms, one_stages, one_stages_gpu, (one_mesh, one_stats)) = one;
+            // The GPU sums its field in fixed point with the adapter's own sqrt; the CPU sums
+            // in f32. A grid point whose field lies within rounding of the iso value may fall
+            // on either side. Flipping one point changes the crossings of its 6 edges and the
+            // cases of its 8 cells (at most 4 triangles each): that bounds how far the counts
+            // may differ. Anything past it is a fault, not rounding.
+            let near = near_iso_points(&pos, spacing, &params)?;
+            let dv = gpu_mesh.positions.len().abs_diff(cpu_mesh.positions.len());
+            let dt = gpu_mesh
+                .triangle_count()
+                .abs_diff(cpu_mesh.triangle_count());
+            let volume_tolerance = match kernel {
+                SurfaceKernel::Isotropic => 1e-4,
+                SurfaceKernel::Anisotropic => 5e-3,
+            };
+            let agree = dv <= 4 + 6 * near
+                && dt <= 4 + 32 * near
+                && (gpu_mesh.volume() / cpu_mesh.volume() - 1.0).abs() < volume_tolerance
+                && one_mesh == gpu_mesh
+                && one_stats.one_submission;
+            if !agree {
+                disagreements += 1;
+            }
+            let stage: Vec<String> = (0..5)
+                .map(|s| format!("{:.1}", median(stages.iter().map(|t| t[s]).collect())))
+                .collect();
+            let (c, g, o) = (median(cpu_ms.clone()), median(gpu_ms), median(one_ms));
+            let one_stage = |s: usize| median(one_stages.iter().map(|t: &[f64; 5]| t[s]).collect());
+            let traffic = |s: &SurfaceStats| format!("{} / {}", s.submissions, s.read_backs);
+            let passes = (0..4)
+                .map(|k| {
+                    let v: Vec<f64> = one_stages_gpu
+                        .iter()
+                        .filter_map(|t| t.map(|t| t[k]))
+                        .collect();
+                    if v.is_empty() {
+                        "—".to_string()
+                    } else {
+                        format!("{:.1}", median(v))
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join(", ");
+            let inside = enclosure(&gpu_mesh, &pos, 0.5 * spacing);
+            let fluid = pos.len() as f64 * (spacing as f64).powi(3);
+            println!(
                 "| {} | {t_label:.3} | {} | {cell} | {} | {} / {}{} | {} | {c:.1} | {g:.1} | {} | {o:.1} ({:.1}; {:.1}; {passes}) | {}; {} | {:.2} | {} ({near}){} | {:.2}% | {:.3} |",
                 pos.len(),
                 label,
@@ -300,7 +277,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 100.0 * inside.outside as f64 / pos.len() as f64,
                 gpu_mesh.volume() / fluid,
             );
-            }
         }
     }
     if disagreements > 0 {

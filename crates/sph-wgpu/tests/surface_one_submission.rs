@@ -2,8 +2,7 @@
 //! sizes kept from the last one is meshed in one submission with one read-back, and gives
 //! the staged path's mesh (every stage sized by a read-back) and the windowed path's bit for
 //! bit; a frame that outgrows those sizes still meshes right. Submissions and read-backs
-//! are counted by the mesher itself ([`SurfaceStats`]). The splat's two splits
-//! ([`SphereSplat`]) give the same mesh too.
+//! are counted by the mesher itself ([`SurfaceStats`]).
 
 mod common;
 
@@ -11,7 +10,7 @@ use common::{gpu, Rng};
 use glam::Vec3;
 use sph_core::scene::Scene;
 use sph_core::surface::{Mesh, SurfaceKernel, SurfaceParams};
-use sph_wgpu::surface::{GpuSurface, SphereSplat, SurfacePipelines, SurfaceStats};
+use sph_wgpu::surface::{GpuSurface, SurfacePipelines, SurfaceStats};
 use sph_wgpu::{GpuContext, Pipelines, Simulation};
 
 fn surface(ctx: &GpuContext, pipelines: &Pipelines) -> GpuSurface {
@@ -256,52 +255,4 @@ fn frames_that_outgrow_the_capacities_still_mesh_right() {
     let s = stats(&surf);
     assert!(s.one_submission, "{s:?}");
     assert_same(&m, &reference(&small).0, "a smaller frame");
-}
-
-/// The isotropic splat split by rows (`SphereSplat::Rows`) sums what the split by planes
-/// does: the same mesh bit for bit, in one submission, staged, and in windows (whose splats
-/// skip the brick layers they do not own).
-#[test]
-fn the_splat_by_rows_gives_the_splat_by_planes_mesh_bit_for_bit() {
-    let ctx = gpu();
-    let pipelines = Pipelines::new(&ctx.device).unwrap();
-    let (d, q) = (&ctx.device, &ctx.queue);
-    let mut rng = Rng(5);
-    let dx = 0.01;
-    // A jittered block with a loose column of drops on it, off the origin.
-    let mut pos = block(&mut rng, Vec3::new(-0.31, 0.27, 1.43), [26, 14, 18], dx);
-    for k in 0..40 {
-        let c = Vec3::new(
-            -0.2 + 0.004 * (k % 5) as f32,
-            0.33,
-            1.62 + 1.7 * dx * k as f32,
-        );
-        pos.push(c + rng.vec3(Vec3::splat(-0.3 * dx), Vec3::splat(0.3 * dx)));
-    }
-    for params in [
-        SurfaceParams::default(),
-        SurfaceParams {
-            radius: 3.0,
-            cell: 0.3,
-            iso: 0.45,
-            ..SurfaceParams::default()
-        },
-    ] {
-        let mut planes = surface(&ctx, &pipelines);
-        planes.set_one_submission(false);
-        let reference = planes.reconstruct(d, q, &pos, dx, &params).unwrap();
-        let r = stats(&planes);
-        assert!(reference.triangle_count() > 5000 && reference.is_closed_manifold());
-        let mut rows = surface(&ctx, &pipelines);
-        rows.set_sphere_splat(SphereSplat::Rows);
-        for (round, one) in [(0, false), (1, true)] {
-            let m = rows.reconstruct(d, q, &pos, dx, &params).unwrap();
-            assert_eq!(stats(&rows).one_submission, one, "round {round}");
-            assert_same(&m, &reference, &format!("{params:?}: rows, round {round}"));
-        }
-        rows.set_binding_limit(Some(2048 * (r.active_bricks as u64).div_ceil(2)));
-        let m = rows.reconstruct(d, q, &pos, dx, &params).unwrap();
-        assert!(stats(&rows).windows > 1, "{:?}", stats(&rows));
-        assert_same(&m, &reference, &format!("{params:?}: rows in windows"));
-    }
 }

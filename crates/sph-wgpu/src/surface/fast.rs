@@ -151,7 +151,7 @@ impl GpuSurface {
             )?),
         };
         let splat = match &ellipsoids {
-            None => Splat::Spheres(particles, self.sphere_splat),
+            None => Splat::Spheres(particles),
             Some(e) => Splat::Ellipsoids(e),
         };
         // 2. Active bricks, then their count against the capacity: the frame's parameters

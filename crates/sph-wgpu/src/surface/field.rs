@@ -7,11 +7,11 @@
 //! reaches, one workgroup per brick summing its 512 points over the list, tiled through
 //! workgroup memory, no atomics on the field): the same sums, but on lavapipe 1.9× slower at
 //! 64k particles and cell 0.5 (705 against 346 ms for the field), 1.2× at cell 0.25, from
-//! testing ~850 listed particles per point where ~65 reach it. Splitting the splat by rows
-//! (`splat_rows`, one invocation per particle and (y, z) row, [`SphereSplat::Rows`]) instead
-//! of by z-planes gives the same sums and was 15–18% slower on lavapipe (dam break's initial
-//! block, cell 0.5: 1637 against 1423 ms for the field at 64k particles, 6331 against 5433 at
-//! 254k, by timestamps; `surface_bench`), so planes stay the default. The scale is the power of two
+//! testing ~850 listed particles per point where ~65 reach it. Splitting the splat by (y, z)
+//! rows instead of by z-planes gave the same sums and was slower everywhere it was measured:
+//! 15–18% on lavapipe (dam break's initial block, cell 0.5: 1637 against 1423 ms for the field
+//! at 64k particles), 4–11% on the H100 at 1M in one submission (17.7 against 17.0 ms at
+//! t = 0, 23.3 against 20.9 at t = 0.4; benches/README.md), so it was removed. The scale is the power of two
 //! that leaves room for [`FIELD_HEADROOM`] times the fluid's plateau; a sum past 2³² sets the
 //! status buffer's overflow word ([`super::GpuSurfaceError::FieldOverflow`]), never wraps.
 //!
@@ -34,47 +34,28 @@ pub use sph_core::surface::{fixed_point_scale, FIELD_HEADROOM};
 #[derive(Clone, Debug)]
 pub(super) struct FieldPipelines {
     splat: wgpu::ComputePipeline,
-    splat_rows: wgpu::ComputePipeline,
     splat_ellipsoids: wgpu::ComputePipeline,
     keep: wgpu::ComputePipeline,
 }
 
 impl FieldPipelines {
     pub(super) fn new(device: &wgpu::Device) -> Self {
-        let [splat, splat_rows, splat_ellipsoids] = compile(
-            device,
-            "surface_field",
-            ["splat", "splat_rows", "splat_ellipsoids"],
-        );
+        let [splat, splat_ellipsoids] =
+            compile(device, "surface_field", ["splat", "splat_ellipsoids"]);
         let [keep] = compile(device, "surface_keep", ["keep_particles"]);
         Self {
             splat,
-            splat_rows,
             splat_ellipsoids,
             keep,
         }
     }
 }
 
-/// How the isotropic kernel's spheres are split over invocations (the sums, so the field, are
-/// the same bit for bit either way; tested). Measured on lavapipe and an H100 by
-/// `examples/surface_bench.rs` (its SPLAT argument).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum SphereSplat {
-    /// One invocation per particle and z-plane of its reach, looping over the rows
-    /// (`splat`).
-    #[default]
-    Planes,
-    /// One invocation per particle and (y, z) row of its reach (`splat_rows`): more
-    /// invocations, each one chord.
-    Rows,
-}
-
 /// What each particle splats.
 #[derive(Clone, Copy)]
 pub(super) enum Splat<'a> {
     /// The isotropic kernel's sphere at each position of this particle buffer.
-    Spheres(&'a wgpu::Buffer, SphereSplat),
+    Spheres(&'a wgpu::Buffer),
     /// The anisotropic kernel's ellipsoids, then the keep step's balls.
     Ellipsoids(&'a Ellipsoids),
 }
@@ -96,16 +77,13 @@ pub(super) fn splat_planes(radius: f32, cell: f32) -> u32 {
     (2.0 * radius as f64 / cell as f64).floor() as u32 + 2
 }
 
-/// The workgroups of the splat of `count` particles: `splat_planes` invocations each, or its
-/// square for [`SphereSplat::Rows`].
+/// The workgroups of the splat of `count` particles, `splat_planes` invocations each.
 pub(super) fn splat_groups(
     device: &wgpu::Device,
     count: u32,
     splat_planes: u32,
-    rows: bool,
 ) -> Result<[u32; 3], GpuError> {
-    let per = splat_planes as u64 * if rows { splat_planes as u64 } else { 1 };
-    groups(device, "splat", count as u64 * per)
+    groups(device, "splat", count as u64 * splat_planes as u64)
 }
 
 /// The field buffer: one fixed-point u32 per point of the active bricks, slot by slot.
@@ -119,8 +97,6 @@ pub(super) struct FieldPass {
     bytes: u64,
     splats: Vec<wgpu::BindGroup>,
     groups: [u32; 3],
-    /// The isotropic splat's entry point.
-    rows: bool,
     keep: Option<KeepStep>,
 }
 
@@ -163,14 +139,10 @@ impl Field {
             )
         };
         let (splats, keep) = match source {
-            Splat::Spheres(particles, kind) => {
-                let pipeline = match kind {
-                    SphereSplat::Planes => &p.splat,
-                    SphereSplat::Rows => &p.splat_rows,
-                };
+            Splat::Spheres(particles) => {
                 let splats = windows
                     .iter()
-                    .map(|w| splat_with(w, pipeline, particles))
+                    .map(|w| splat_with(w, &p.splat, particles))
                     .collect();
                 (splats, None)
             }
@@ -216,7 +188,6 @@ impl Field {
             bytes: point_bytes,
             splats,
             groups,
-            rows: matches!(source, Splat::Spheres(_, SphereSplat::Rows)),
             keep,
         })
     }
@@ -238,9 +209,8 @@ impl FieldPass {
 
     pub(super) fn record(&self, p: &FieldPipelines, pass: &mut wgpu::ComputePass<'_>) {
         let Some(k) = &self.keep else {
-            let splat = if self.rows { &p.splat_rows } else { &p.splat };
             for bg in &self.splats {
-                dispatch(pass, splat, bg, self.groups);
+                dispatch(pass, &p.splat, bg, self.groups);
             }
             return;
         };

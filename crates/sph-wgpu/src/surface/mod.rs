@@ -78,7 +78,7 @@ pub use anisotropy::GpuAnisoParams;
 pub use api::GpuMesh;
 pub use args::GpuFastCaps;
 pub use bricks::{BRICK, BRICK_POINTS};
-pub use field::{fixed_point_scale, SphereSplat, FIELD_HEADROOM};
+pub use field::{fixed_point_scale, FIELD_HEADROOM};
 pub use inspect::StageBuffers;
 pub use params::{GpuSurfaceParams, GpuTables};
 pub use windows::{plan_mesh_windows, plan_windows, MeshWindow, Window};
@@ -258,8 +258,6 @@ pub struct GpuSurface {
     /// Whether frames that fit the capacities run in one submission (see
     /// `set_one_submission`).
     one_submission: bool,
-    /// How the isotropic splat is split over invocations (see `set_sphere_splat`).
-    sphere_splat: SphereSplat,
     /// The one submission's pass timestamps, made at its first use (inner `None` on a
     /// device without `TIMESTAMP_QUERY`).
     pass_times: Option<Option<fast::PassTimes>>,
@@ -354,16 +352,9 @@ impl GpuSurface {
             args: Args::new(device),
             capacities: None,
             one_submission: true,
-            sphere_splat: SphereSplat::default(),
             pass_times: None,
             last: None,
         }
-    }
-
-    /// How the isotropic kernel's splat is split over invocations ([`SphereSplat`]); the
-    /// mesh is the same bit for bit either way (tested), only the time differs.
-    pub fn set_sphere_splat(&mut self, kind: SphereSplat) {
-        self.sphere_splat = kind;
     }
 
     /// Whether a frame that fits the sizes kept from the last one (with a quarter of
@@ -430,9 +421,7 @@ impl GpuSurface {
         let mut gp = frame_params(&grid, params, spacing, stride, count)?;
         self.write_params(queue, &gp);
         let particle_groups = groups(device, "mark", count as u64)?;
-        let rows =
-            params.kernel == SurfaceKernel::Isotropic && self.sphere_splat == SphereSplat::Rows;
-        let splat_groups = field::splat_groups(device, count, gp.splat_planes, rows)?;
+        let splat_groups = field::splat_groups(device, count, gp.splat_planes)?;
         let mut stats = SurfaceStats {
             grid,
             bricks: gp.num_bricks,
@@ -512,7 +501,7 @@ impl GpuSurface {
             }
         };
         let splat = match &ellipsoids {
-            None => Splat::Spheres(&particles, self.sphere_splat),
+            None => Splat::Spheres(&particles),
             Some(e) => Splat::Ellipsoids(e),
         };
 
