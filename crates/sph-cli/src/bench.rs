@@ -219,20 +219,30 @@ fn measure<'a>(
 /// The table: each pass's ms per step and share, the totals, the throughput.
 fn print_table(report: &Report) {
     let ms_per_step = report.ms_per_step;
+    // The name column fits the longest stage name (the boundary stages' run to 25).
+    let w = report
+        .passes
+        .0
+        .iter()
+        .map(|(name, _)| name.chars().count())
+        .chain([14])
+        .max()
+        .unwrap_or(14)
+        + 1;
     crate::say!();
-    crate::say!("  {:<14}{:>10}{:>8}", "pass", "ms/step", "share");
+    crate::say!("  {:<w$}{:>10}{:>8}", "pass", "ms/step", "share");
     let sum: f64 = report.passes.0.iter().map(|p| p.1).sum();
     for (name, ms) in &report.passes.0 {
         crate::say!(
-            "  {name:<14}{ms:>10.3}{:>7.1}%",
+            "  {name:<w$}{ms:>10.3}{:>7.1}%",
             100.0 * ms / ms_per_step.max(f64::MIN_POSITIVE)
         );
     }
-    crate::say!("  {:<14}{sum:>10.3}", "sum of passes");
-    crate::say!("  {:<14}{ms_per_step:>10.3}", "total (wall)");
+    crate::say!("  {:<w$}{sum:>10.3}", "sum of passes");
+    crate::say!("  {:<w$}{ms_per_step:>10.3}", "total (wall)");
     if let Some(ms) = report.ms_per_step_untimed {
         crate::say!(
-            "  {:<14}{ms:>10.3}   (the same steps untimed, one compute pass per chunk)",
+            "  {:<w$}{ms:>10.3}   (the same steps untimed, one compute pass per chunk)",
             "untimed (wall)"
         );
     }

@@ -12,21 +12,6 @@ use sph_core::glam::Vec3;
 use sph_core::reference::CpuSolver;
 use sph_core::scene::{FluidSide, Scene};
 
-/// The winding number of `mesh` about `p`: Σ Ω / 4π, each triangle's signed solid angle by
-/// Van Oosterom & Strackee (1983).
-fn winding_number(mesh: &TriMesh, p: Vec3) -> f64 {
-    let p = p.as_dvec3();
-    let mut sum = 0.0;
-    for &t in &mesh.triangles {
-        let [a, b, c] = mesh.corners(t).map(|v| v.as_dvec3() - p);
-        let (la, lb, lc) = (a.length(), b.length(), c.length());
-        let num = a.dot(b.cross(c));
-        let den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
-        sum += 2.0 * num.atan2(den);
-    }
-    sum / (4.0 * std::f64::consts::PI)
-}
-
 /// Frames (every `every` steps, the first at the start) until `steps`; at each, the
 /// particles that are on the wrong side of a mesh or outside the box must be none.
 fn run_checking(scene: &Scene, steps: u64, every: u64) -> (usize, u64) {
@@ -60,11 +45,7 @@ fn run_checking(scene: &Scene, steps: u64, every: u64) -> (usize, u64) {
                 .enumerate()
                 .filter_map(|(i, &x)| {
                     let in_box = x.cmpge(lo).all() && x.cmple(hi).all();
-                    let w = if in_box {
-                        winding_number(&mesh, x)
-                    } else {
-                        0.0
-                    };
+                    let w = if in_box { mesh.winding_number(x) } else { 0.0 };
                     let inside = w > 0.5;
                     let bad = match side {
                         FluidSide::Outside => inside,
@@ -120,7 +101,7 @@ fn the_winding_number_tells_inside_from_outside() {
         (Vec3::new(0.2, 0.005, 0.2), false),
         (Vec3::new(0.33, 0.3, 0.33), false),
     ] {
-        let w = winding_number(&c, p);
+        let w = c.winding_number(p);
         assert!(
             (w - if inside { 1.0 } else { 0.0 }).abs() < 1e-9,
             "{p:?}: {w}"

@@ -395,25 +395,10 @@ fn the_gpu_keep_out_puts_particles_where_the_cpu_does() {
             vel[k]
         );
         assert!(
-            winding_number(mesh, gx.into()) < 0.5,
+            mesh.winding_number(gx.into()) < 0.5,
             "slot {k} still inside"
         );
     }
-}
-
-/// The winding number of `mesh` about `p` (Σ Ω / 4π, Van Oosterom & Strackee), in f64: 1
-/// inside a closed outward mesh, 0 outside; shares nothing with the solvers' queries.
-fn winding_number(mesh: &TriMesh, p: Vec3) -> f64 {
-    let p = p.as_dvec3();
-    let mut sum = 0.0;
-    for &t in &mesh.triangles {
-        let [a, b, c] = mesh.corners(t).map(|v| v.as_dvec3() - p);
-        let (la, lb, lc) = (a.length(), b.length(), c.length());
-        let num = a.dot(b.cross(c));
-        let den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
-        sum += 2.0 * num.atan2(den);
-    }
-    sum / (4.0 * std::f64::consts::PI)
 }
 
 /// Runs `scene` on the GPU to `end` \[s\], checking every `every` steps that no particle is on
@@ -446,7 +431,7 @@ fn gpu_run_keeps_out(scene: &Scene, end: f64, every: u32, quiet_until: f64) -> (
             };
             let wrong: Vec<usize> = (0..pos.len())
                 .filter(|&i| {
-                    let inside = winding_number(&mesh, pos[i]) > 0.5;
+                    let inside = mesh.winding_number(pos[i]) > 0.5;
                     inside == (*side == FluidSide::Outside)
                 })
                 .collect();

@@ -137,6 +137,24 @@ impl TriMesh {
         t.map(|i| self.vertices[i as usize])
     }
 
+    /// The winding number of the mesh about `p`: Σ Ω / 4π over the triangles' signed solid
+    /// angles (Van Oosterom & Strackee 1983), in f64. 1 inside a closed outward mesh, 0
+    /// outside, ½ on its surface. It shares nothing with [`MeshQuery`]'s BVH and
+    /// pseudo-normals, so tests use it to judge the solvers' inside tests independently; it
+    /// costs a pass over every triangle per point.
+    pub fn winding_number(&self, p: Vec3) -> f64 {
+        let p = p.as_dvec3();
+        let mut sum = 0.0;
+        for &t in &self.triangles {
+            let [a, b, c] = self.corners(t).map(|v| v.as_dvec3() - p);
+            let (la, lb, lc) = (a.length(), b.length(), c.length());
+            let num = a.dot(b.cross(c));
+            let den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+            sum += 2.0 * num.atan2(den);
+        }
+        sum / (4.0 * std::f64::consts::PI)
+    }
+
     /// Enclosed volume \[m³\] by the divergence theorem, in f64: positive when the triangles
     /// face outward, negative when inverted. Meaningful for a closed mesh.
     pub fn signed_volume(&self) -> f64 {
