@@ -61,7 +61,7 @@ fn splat_row(p: vec3<f32>, y: u32, z: u32, dyz2: f32) {
     for (var x = u32(rx.x); x <= u32(rx.y); x++) {
         let dx = o.x + f32(x) * surf.cell - p.x;
         let s = min(sqrt(dx * dx + dyz2) * surf.inv_radius, 1.0);
-        let q = u32(round(metaball_unclamped(s) * surf.to_fixed));
+        let q = fixed_addend(metaball_unclamped(s) * surf.to_fixed);
         if q == 0u {
             continue;
         }
@@ -168,7 +168,7 @@ fn splat_ellipsoids(
             let dx = o.x + f32(x) * surf.cell - p.x;
             // s is clamped at 1, where f is exactly 0.
             let s = min(sqrt(max((qa * dx + 2.0 * qb) * dx + qc, 0.0)), 1.0);
-            let q = u32(round(e.amplitude * metaball_unclamped(s) * surf.to_fixed));
+            let q = fixed_addend(e.amplitude * metaball_unclamped(s) * surf.to_fixed);
             if q == 0u {
                 continue;
             }

@@ -131,6 +131,15 @@ fn local_point(l: u32) -> vec3<u32> {
     return vec3<u32>(l % BRICK, (l / BRICK) % BRICK, l / (BRICK * BRICK));
 }
 
+// The fixed-point addend round(x) of a falloff value x = f(s) · to_fixed, 0 where rounding
+// put f(s) a hair below 0 near the reach's edge (Rust's `as u32`, the CPU twin's, saturates
+// so). WGSL's u32(f32) saturates too, but naga's GLSL output converts without clamping and
+// GL leaves a negative float's conversion undefined: Mesa's llvmpipe gave 2^32 − 3, which
+// overflowed the field of every mesh made on the GL backend.
+fn fixed_addend(x: f32) -> u32 {
+    return u32(max(round(x), 0.0));
+}
+
 // sph-core `range_within`: the first and last point index within w of coordinate c along an
 // axis of origin o and n points, clamped to the grid; empty when x > y.
 fn points_within(c: f32, w: f32, o: f32, n: u32) -> vec2<f32> {
