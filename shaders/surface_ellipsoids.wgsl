@@ -125,16 +125,24 @@ fn ellipsoids_of_particles(id: Invocation) {
             }
         }
     }
-    // Descending by total order, stable (Rust's sort_by on three).
+    // Descending by total order, stable (Rust's sort_by on three): axis k goes to its rank,
+    // the number of axes before it (a larger key, or an equal one earlier). No element of
+    // `ord` is read once written: the swaps of an insertion sort here came out of naga's GLSL
+    // output as ord = [2, 2, 2] on the GL backend, every ellipsoid round.
+    let keys = array<i32, 3>(
+        total_order_key(m[0][0]),
+        total_order_key(m[1][1]),
+        total_order_key(m[2][2]),
+    );
     var ord = array<u32, 3>(0u, 1u, 2u);
-    for (var k = 1u; k < 3u; k++) {
-        var j = k;
-        while j > 0u && total_order_key(m[ord[j]][ord[j]]) > total_order_key(m[ord[j - 1u]][ord[j - 1u]]) {
-            let tmp = ord[j];
-            ord[j] = ord[j - 1u];
-            ord[j - 1u] = tmp;
-            j--;
+    for (var k = 0u; k < 3u; k++) {
+        var rank = 0u;
+        for (var l = 0u; l < 3u; l++) {
+            if keys[l] > keys[k] || (keys[l] == keys[k] && l < k) {
+                rank++;
+            }
         }
+        ord[rank] = k;
     }
     // sph-core `stretches`.
     var sigma = array<f32, 3>(aniso.isolated, aniso.isolated, aniso.isolated);
