@@ -13,6 +13,7 @@
 @group(0) @binding(8) var<storage, read> pair_count: array<u32>;
 @group(0) @binding(9) var<storage, read_write> control: Control;
 @group(0) @binding(10) var<storage, read_write> factor: array<f32>;
+@group(0) @binding(11) var<storage, read> pos_delta: array<vec4<f32>>;
 
 @compute @workgroup_size(WG)
 fn dfsph_factor(inv: Invocation) {
@@ -21,14 +22,14 @@ fn dfsph_factor(inv: Invocation) {
     if i >= n {
         return;
     }
-    let xi = sorted[i].pos;
+    let xi = pos_delta[i].xyz;
     let m = mirrors_of(params, xi);
     var grad = vec3<f32>(0.0);
     var squares = 0.0;
     for (var k = 0u; k < pair_count[i]; k++) {
         let s = pair_slot(dfsph, n, i, k);
         let w = pair_ref[s];
-        let g = pair_scale[s] * pair_offset(m, xi, w, sorted[w & PAIR_SLOT_MASK].pos);
+        let g = pair_scale[s] * pair_offset(m, xi, w, pos_delta[w & PAIR_SLOT_MASK].xyz);
         grad += g;
         squares += dot(g, g);
     }

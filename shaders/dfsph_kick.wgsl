@@ -13,7 +13,7 @@
 @group(0) @binding(7) var<storage, read> pair_ref: array<u32>;
 @group(0) @binding(8) var<storage, read> pair_count: array<u32>;
 @group(0) @binding(9) var<storage, read_write> control: Control;
-@group(0) @binding(11) var<storage, read> delta: array<f32>;
+@group(0) @binding(11) var<storage, read> pos_delta: array<vec4<f32>>;
 
 // 0: the warm start's kick; 1: the density solve's; 2: the divergence solve's.
 fn kick(inv: Invocation, sum_into: u32) {
@@ -22,16 +22,18 @@ fn kick(inv: Invocation, sum_into: u32) {
     if i >= n || control.going == 0u {
         return;
     }
-    let di = delta[i];
-    let xi = sorted[i].pos;
+    let me = pos_delta[i];
+    let di = me.w;
+    let xi = me.xyz;
     let m = mirrors_of(params, xi);
     var sum = vec3<f32>(0.0);
     for (var k = 0u; k < pair_count[i]; k++) {
         let s = pair_slot(dfsph, n, i, k);
         let w = pair_ref[s];
-        let j = w & PAIR_SLOT_MASK;
-        let grad = pair_scale[s] * pair_offset(m, xi, w, sorted[j].pos);
-        sum += grad * (di + delta[j]);
+        // One 16-byte read of the neighbour: its position and its delta.
+        let o = pos_delta[w & PAIR_SLOT_MASK];
+        let grad = pair_scale[s] * pair_offset(m, xi, w, o.xyz);
+        sum += grad * (di + o.w);
     }
     let scale = -1.0 / control.dt;
     sorted[i].vel = sorted[i].vel + sum * scale;

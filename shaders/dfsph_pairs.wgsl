@@ -17,6 +17,7 @@
 @group(0) @binding(7) var<storage, read_write> pair_ref: array<u32>;
 @group(0) @binding(8) var<storage, read_write> pair_count: array<u32>;
 @group(0) @binding(9) var<storage, read_write> control: Control;
+@group(0) @binding(11) var<storage, read_write> pos_delta: array<vec4<f32>>;
 
 struct Found {
     sum: f32,
@@ -84,6 +85,9 @@ fn dfsph_pairs(inv: Invocation) {
         }
     }
     sorted[i].density = params.mass * f.sum;
+    // The position again beside delta, for the passes that read both of a neighbour (the
+    // delta is the last solve's, which the next warm start reads).
+    pos_delta[i] = vec4<f32>(xi, pos_delta[i].w);
     // The particle itself is among its candidates; a NaN position finds nobody.
     neighbours[i] = select(0u, f.real - 1u, f.real > 0u);
     pair_count[i] = min(f.pairs, dfsph.capacity);

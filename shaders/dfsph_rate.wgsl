@@ -15,14 +15,14 @@
 @group(0) @binding(8) var<storage, read> pair_count: array<u32>;
 @group(0) @binding(9) var<storage, read_write> control: Control;
 @group(0) @binding(10) var<storage, read> factor: array<f32>;
-@group(0) @binding(11) var<storage, read_write> delta: array<f32>;
+@group(0) @binding(11) var<storage, read_write> pos_delta: array<vec4<f32>>;
 @group(0) @binding(12) var<storage, read_write> partials: array<f32>;
 
 var<workgroup> wg_going: u32;
 
 fn density_rate(i: u32, n: u32) -> f32 {
     let vi = sorted[i].vel;
-    let xi = sorted[i].pos;
+    let xi = pos_delta[i].xyz;
     let m = mirrors_of(params, xi);
     var rate = 0.0;
     for (var k = 0u; k < pair_count[i]; k++) {
@@ -30,7 +30,7 @@ fn density_rate(i: u32, n: u32) -> f32 {
         let w = pair_ref[s];
         let j = w & PAIR_SLOT_MASK;
         let vj = pair_image(pair_mirror_bits(w), sorted[j].vel);
-        rate += dot(vi - vj, pair_scale[s] * pair_offset(m, xi, w, sorted[j].pos));
+        rate += dot(vi - vj, pair_scale[s] * pair_offset(m, xi, w, pos_delta[j].xyz));
     }
     return rate;
 }
@@ -60,7 +60,7 @@ fn rate(inv: Invocation, solve: u32) {
             value = e * factor[i];
             share = e / params.rest_density;
         }
-        delta[i] = value;
+        pos_delta[i].w = value;
     }
     let total = fold_sum(inv.lid, share);
     let w = workgroup_number(inv.wg, inv.nwg);

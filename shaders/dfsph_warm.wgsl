@@ -9,7 +9,7 @@
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read_write> sorted: array<Particle>;
 @group(0) @binding(5) var<uniform> dfsph: DfsphParams;
-@group(0) @binding(11) var<storage, read_write> delta: array<f32>;
+@group(0) @binding(11) var<storage, read_write> pos_delta: array<vec4<f32>>;
 @group(0) @binding(13) var<storage, read_write> applied: array<f32>;
 
 fn kappa(i: u32, solve: u32) -> f32 {
@@ -33,10 +33,10 @@ fn warm(inv: Invocation, solve: u32, fraction: f32) {
         return;
     }
     var d = 0.0;
-    if delta[i] > 0.0 {
+    if pos_delta[i].w > 0.0 {
         d = kappa(i, solve) * fraction;
     }
-    delta[i] = d;
+    pos_delta[i].w = d;
     applied[i] = d;
     set_kappa(i, solve, 0.0);
 }

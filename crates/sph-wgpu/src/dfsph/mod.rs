@@ -722,7 +722,8 @@ pub enum DfsphBuffer {
     PairCount,
     /// The factor of each sorted particle.
     Factor,
-    /// The last iteration's δ of each sorted particle.
+    /// Each sorted particle's position (xyz, as the step's search found it) and the last
+    /// iteration's δ (w), `vec4<f32>`: one read of a neighbour in the kick.
     Delta,
     /// The control block ([`GpuDfsphControl`]).
     Control,
@@ -812,7 +813,7 @@ impl DfsphBuffers {
                 std::mem::size_of::<GpuDfsphControl>() as u64,
             ),
             factor: array("sph.dfsph.factor", n, 4),
-            delta: array("sph.dfsph.delta", n, 4),
+            delta: array("sph.dfsph.pos_delta", n, 16),
             partials: array("sph.dfsph.partials", partials, 4),
             applied: array("sph.dfsph.applied", n, 4),
             accel: array("sph.dfsph.accel", n, 16),
