@@ -199,6 +199,29 @@ impl Boundary {
         Ok(b)
     }
 
+    /// The boundary particles of `geometry`'s obstacles for a fluid of `n` particles (over its
+    /// grid, at most `params.max_particles` of them); `None` without obstacles. The DFSPH
+    /// solver's; `CpuSolver` makes its own alike.
+    pub fn for_fluid(
+        params: &crate::params::SimParams,
+        derived: &crate::params::Derived,
+        geometry: &SceneGeometry,
+        n: usize,
+    ) -> Result<Option<Self>, crate::ParamError> {
+        if geometry.no_obstacles() {
+            return Ok(None);
+        }
+        let c = Constants::new(params, derived.mass);
+        let grid = Grid::for_particles(params.box_min, params.box_max, params.h, n);
+        let limit = params.max_particles as usize;
+        Self::new(&c, &grid, geometry, params.spacing, limit)
+            .map(Some)
+            .map_err(|e| crate::ParamError::TooManyParticles {
+                count: e.count as u64,
+                max: e.limit as u64,
+            })
+    }
+
     /// Whether a body moves.
     pub fn is_moving(&self) -> bool {
         self.motions.iter().any(Option::is_some)
@@ -428,22 +451,53 @@ fn pair(
     vb: Vec3A,
     (rhob, pb): (f32, f32),
 ) -> (Vec3A, Vec3A) {
-    let k = &c.kernels;
     let len = r2.sqrt();
-    let pressure = if len > 0.0 {
-        r * (psi * (pi / (rhoi * rhoi) + pb / (rhob * rhob)) * k.gradient_factor(len))
+    let pressure = pressure_pair(c, r, len, psi, pi / (rhoi * rhoi) + pb / (rhob * rhob));
+    let friction = friction_pair(c, len, vi, rhoi, psi, vb);
+    (pressure, friction)
+}
+
+/// The pressure acceleration of fluid particle i from boundary particle b at r = x_i − x_b
+/// (|r| = `len` < h) of volume-mass `psi`: −Ψ_b `coefficient` ∇W_ib, where `coefficient` is
+/// p_i/ρ_i² + p_b/ρ_b² for the weakly compressible solver and the fluid particle's own
+/// κ_i/ρ_i for DFSPH (its pressure solves' σ over Δt², [`super::dfsph_boundary`]).
+#[inline]
+pub(crate) fn pressure_pair(
+    c: &Constants,
+    r: Vec3A,
+    len: f32,
+    psi: f32,
+    coefficient: f32,
+) -> Vec3A {
+    if len > 0.0 {
+        r * (psi * coefficient * c.kernels.gradient_factor(len))
     } else {
         Vec3A::ZERO
-    };
-    let friction = if c.no_slip {
+    }
+}
+
+/// The friction acceleration of fluid particle i (velocity `vi`, density `rhoi`) from a
+/// boundary particle at distance `len` < h of volume-mass `psi` moving at `vb` (zero without
+/// `no_slip`): the fluid's viscosity term with the boundary particle as a neighbour.
+#[inline]
+pub(crate) fn friction_pair(
+    c: &Constants,
+    len: f32,
+    vi: Vec3A,
+    rhoi: f32,
+    psi: f32,
+    vb: Vec3A,
+) -> Vec3A {
+    if c.no_slip {
         // viscosity_coef is m μ 45/(π h⁶); the boundary's share is Ψ_b in place of m and
         // ρ0 in place of ρ_j.
         (vb - vi)
-            * (c.viscosity_coef / c.mass * psi * k.viscosity_factor(len, rhoi, c.rest_density))
+            * (c.viscosity_coef / c.mass
+                * psi
+                * c.kernels.viscosity_factor(len, rhoi, c.rest_density))
     } else {
         Vec3A::ZERO
-    };
-    (pressure, friction)
+    }
 }
 
 /// Adds the boundary's share to every fluid particle's density and recomputes its pressure;

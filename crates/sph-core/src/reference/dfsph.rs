@@ -24,7 +24,18 @@
 //! The walls are the mirrors of the weakly compressible solver ([`super::walls`]): a ghost
 //! carries the density, σ and (free-slip) velocity of the particle it mirrors in the pressure
 //! solves, and the no-slip velocity in the viscosity, as before.
+//!
+//! Mesh obstacles are the weakly compressible solver's boundary particles
+//! ([`super::boundary`]) in the pressure solves as [`super::dfsph_boundary`] describes: after
+//! the search, ρ_i += Σ_b Ψ_b W_ib and the boundary pairs; after the forces the friction's
+//! reaction on the bodies, after the density solve the pressure's; after the drift the moving
+//! bodies to the new time ([`Boundary::move_to`]) and [`keep_out`]. A scene without obstacles
+//! runs none of it (bit for bit as before).
 
+use super::boundary::{boundary_density, keep_out, BodyForce, Boundary};
+use super::dfsph_boundary::{
+    dfsph_boundary_pairs, dfsph_friction_reaction, dfsph_pressure_reaction,
+};
 use super::dfsph_pairs::dfsph_forces;
 use super::dfsph_pairs::Pairs;
 use super::dfsph_rate::Solve;
@@ -171,6 +182,19 @@ pub struct DfsphSolver {
     last: DfsphStep,
     totals: DfsphTotals,
     times: DfsphPassTimes,
+    /// The obstacles' boundary particles; `None` without obstacles (then no boundary
+    /// arithmetic runs at all).
+    boundary: Option<Boundary>,
+    /// Per slot, whether a boundary particle was within h at the last search (what
+    /// [`keep_out`] reads; empty without obstacles).
+    near_boundary: Vec<bool>,
+    /// Per slot, the σ the step's solves applied over their Δt² (κ_i/ρ_i), what the bodies'
+    /// pressure reaction reads (empty without obstacles).
+    boundary_coefficient: Vec<f32>,
+    /// Scratch for the pressure [`boundary_density`] writes (DFSPH has no equation of state).
+    eos_scratch: Vec<f32>,
+    /// Particles [`keep_out`] put back out of a body since the start.
+    kept_out: u64,
 }
 
 /// Lattice neighbours within h of a particle inside the fluid at rest (self excluded).
@@ -217,19 +241,34 @@ impl DfsphSolver {
                 scene: scene.name.clone(),
                 source,
             })?;
-        if !scene.obstacles.is_empty() {
-            // Its passes have no boundary particles yet: the fluid would flow through.
-            return Err(SceneError::Shape {
-                scene: scene.name.clone(),
-                what: format!(
-                    "{} mesh obstacle(s), which the DFSPH solver does not simulate yet (issue 13); run it with --solver wcsph",
-                    scene.obstacles.len()
-                ),
-            });
-        }
-        let particles = scene.particles()?;
+        let geometry = scene.geometry()?;
+        let particles = scene.particles_in(&geometry)?;
         let derived = scene.derive(&particles)?;
-        Ok(Self::with_derived(scene.params, derived, &particles))
+        let boundary = Boundary::for_fluid(&scene.params, &derived, &geometry, particles.len())
+            .map_err(|source| SceneError::Params {
+                scene: scene.name.clone(),
+                source,
+            })?;
+        Ok(Self::with_derived(
+            scene.params,
+            derived,
+            &particles,
+            boundary,
+        ))
+    }
+
+    /// A solver for given particles among the obstacles of `geometry` (from
+    /// [`Scene::geometry`]; the particles should keep out of them, as
+    /// [`Scene::particles_in`] makes them).
+    pub fn with_geometry(
+        params: SimParams,
+        particles: &[InitialParticle],
+        geometry: &crate::scene::SceneGeometry,
+    ) -> Result<Self, crate::ParamError> {
+        params.check_solver(Solver::Dfsph, "DfsphSolver")?;
+        let derived = params.derive_for(particles)?;
+        let boundary = Boundary::for_fluid(&params, &derived, geometry, particles.len())?;
+        Ok(Self::with_derived(params, derived, particles, boundary))
     }
 
     /// A solver for given particles.
@@ -239,11 +278,18 @@ impl DfsphSolver {
     ) -> Result<Self, crate::ParamError> {
         params.check_solver(Solver::Dfsph, "DfsphSolver")?;
         let derived = params.derive_for(particles)?;
-        Ok(Self::with_derived(params, derived, particles))
+        Ok(Self::with_derived(params, derived, particles, None))
     }
 
-    fn with_derived(params: SimParams, derived: Derived, particles: &[InitialParticle]) -> Self {
+    fn with_derived(
+        params: SimParams,
+        derived: Derived,
+        particles: &[InitialParticle],
+        boundary: Option<Boundary>,
+    ) -> Self {
         let n = particles.len();
+        // Per-slot boundary arrays only where there are obstacles.
+        let m = if boundary.is_some() { n } else { 0 };
         let dfsph = params.dfsph;
         let dt_cap = dt_cap(&dfsph, &derived);
         let mut s = Self {
@@ -285,6 +331,11 @@ impl DfsphSolver {
                 ..Default::default()
             },
             times: DfsphPassTimes::default(),
+            near_boundary: vec![false; m],
+            boundary_coefficient: vec![0.0; m],
+            eos_scratch: vec![0.0; m],
+            boundary,
+            kept_out: 0,
         };
         s.sort_and_evaluate();
         // The first step's CFL step from the initial speeds (and gravity over dt_cap).
@@ -333,6 +384,18 @@ impl DfsphSolver {
             &mut self.density,
             &mut self.neighbours,
         );
+        if let Some(b) = &self.boundary {
+            boundary_density(
+                &self.constants,
+                &self.grid,
+                b,
+                &self.pos,
+                &mut self.density,
+                &mut self.eos_scratch,
+                &mut self.near_boundary,
+            );
+            dfsph_boundary_pairs(&self.constants, &self.grid, b, &self.pos, &mut self.pairs);
+        }
         dfsph_factor(
             &self.constants,
             &self.pairs,
@@ -453,6 +516,18 @@ impl DfsphSolver {
             .zip(sums.par_iter().zip(self.applied.par_iter()))
             .with_min_len(MIN_CHUNK)
             .for_each(|(p, (k, a))| *p = if first { k + a } else { *p + k + a });
+        if self.boundary.is_some() {
+            // What the bodies' pressure reaction reads: this solve's σ over its Δt².
+            let inv_dt2 = 1.0 / (dt * dt);
+            self.boundary_coefficient
+                .par_iter_mut()
+                .zip(sums.par_iter().zip(self.applied.par_iter()))
+                .with_min_len(MIN_CHUNK)
+                .for_each(|(q, (k, a))| {
+                    let own = (k + a) * inv_dt2;
+                    *q = if first { own } else { *q + own };
+                });
+        }
         (iterations, error, error <= tolerance)
     }
 
@@ -484,6 +559,17 @@ impl DfsphSolver {
             &self.density,
             &mut self.acc,
         );
+        if let Some(b) = &mut self.boundary {
+            dfsph_friction_reaction(
+                &self.constants,
+                &self.grid,
+                &self.index,
+                b,
+                &self.pos,
+                &self.vel,
+                &self.density,
+            );
+        }
         let t = lap(t, &mut self.times.forces);
         let dt_prev = self.dt;
         let v_max = self
@@ -516,6 +602,16 @@ impl DfsphSolver {
         report.density_error = err;
         self.totals.density_unconverged += u64::from(!ok);
         self.dt_limit = self.dfsph.next_dt_limit(self.dt_limit, it, self.dt_cap);
+        if let Some(b) = &mut self.boundary {
+            dfsph_pressure_reaction(
+                &self.constants,
+                &self.grid,
+                &self.index,
+                b,
+                &self.pos,
+                &self.boundary_coefficient,
+            );
+        }
         let t = lap(t, &mut self.times.density_solve);
         let c = self.constants;
         self.pos
@@ -523,9 +619,22 @@ impl DfsphSolver {
             .zip(self.vel.par_iter_mut())
             .with_min_len(MIN_CHUNK)
             .for_each(|(x, v)| (*x, *v) = integrate_one(&c, dt, *x, *v, Vec3A::ZERO));
+        let time = time_after(self.time, dt, end, remaining);
+        if let Some(b) = &mut self.boundary {
+            // Moving bodies to t^{n+1}, where the drift has put the fluid; then the guard.
+            b.move_to(&self.constants, &self.grid, time);
+            let moved = keep_out(
+                &self.constants,
+                b,
+                &self.near_boundary,
+                &mut self.pos,
+                &mut self.vel,
+            );
+            self.kept_out += moved as u64;
+        }
         lap(t, &mut self.times.integrate);
         self.sort_and_evaluate();
-        self.time = time_after(self.time, dt, end, remaining);
+        self.time = time;
         self.totals.add(&report);
         self.last = report;
         Ok(report)
@@ -592,6 +701,28 @@ impl DfsphSolver {
     /// included) is not held back by it.
     pub fn min_neighbours(&self) -> u32 {
         self.min_neighbours
+    }
+
+    /// The obstacles' boundary particles (`None` for a scene without obstacles).
+    pub fn boundary(&self) -> Option<&Boundary> {
+        self.boundary.as_ref()
+    }
+    /// The force of the fluid on each obstacle (pressure over the last step's solves and
+    /// friction) in the scene's obstacle order; empty without obstacles.
+    pub fn obstacle_forces(&self) -> Vec<BodyForce> {
+        self.boundary
+            .as_ref()
+            .map_or_else(Vec::new, Boundary::body_forces)
+    }
+    /// Per storage slot, whether a boundary particle was within h at the last search (what
+    /// [`keep_out`] reads; empty without obstacles).
+    pub fn near_boundary(&self) -> &[bool] {
+        &self.near_boundary
+    }
+    /// How many times a step carried a particle into an obstacle (or out of a container) and
+    /// the guard put it back on the surface, since the start.
+    pub fn kept_out(&self) -> u64 {
+        self.kept_out
     }
 
     /// The particles, ordered by id. Pressure is p_i = κ_i ρ_i with κ_i/ρ_i = Σδ_i/Δt², the

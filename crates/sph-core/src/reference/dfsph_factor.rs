@@ -3,7 +3,9 @@
 //! which cancels against the 1/ρ_i of the pressure acceleration), over the step's pairs
 //! ([`super::dfsph_pairs()`]: the real neighbours and, with the wall correction, the mirror
 //! ghosts), with the full neighbour count (ghosts included) that the divergence solver's
-//! surface test reads.
+//! surface test reads. With mesh obstacles the boundary particles' Ψ_b ∇W_ib join the sum
+//! (Bender & Koschier 2017 with Akinci et al. 2012's boundary, as SPlisHSPlasH's
+//! `computeDFSPHFactor`): |Σ_j m ∇W_ij + Σ_b Ψ_b ∇W_ib|² + Σ_j |m ∇W_ij|².
 
 use super::dfsph_pairs::Pairs;
 use super::{Constants, MIN_CHUNK};
@@ -34,12 +36,20 @@ pub fn dfsph_factor(c: &Constants, pairs: &Pairs, factor: &mut [f32], full_neigh
                 grad += p.grad;
                 squares += p.grad.length_squared();
             }
+            // Boundary particles push with the particle's own value (no κ of their own): in
+            // the sum's square, not among the squares.
+            let boundary = pairs.boundary_of(i);
+            for b in boundary {
+                grad += b.grad;
+            }
             let denominator = grad.length_squared() + squares;
             *f = if denominator > tiny {
                 1.0 / denominator
             } else {
                 0.0
             };
-            *n = own.len() as u32;
+            // A boundary particle stands for a lattice row of fluid, as a ghost does: a
+            // particle on a body's face is not at the free surface.
+            *n = (own.len() + boundary.len()) as u32;
         });
 }

@@ -7,6 +7,7 @@
 //! evaluation per pair, which is what made the solves cost 10× a weakly compressible step.
 //! Pairs are stored in the order of that search, so every sum keeps its order.
 
+use super::boundary::friction_pair;
 use super::walls::for_each_mirror;
 use super::{Constants, MIN_CHUNK};
 use crate::grid::{for_each_candidate, CellIndex, Grid};
@@ -57,13 +58,35 @@ impl Pair {
     }
 }
 
-/// Every particle's pairs: those of particle i are `pairs[start[i]..start[i + 1]]`.
+/// One boundary particle (of a mesh obstacle, [`super::boundary`]) closer than h to a fluid
+/// particle: what the pressure solves and the viscosity read of it, fixed for the step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoundaryPair {
+    /// Ψ_b ∇W_ib \[kg/m⁴\] (∇ with respect to x_i; zero where x_i = x_b).
+    pub grad: Vec3A,
+    /// The body's velocity at the boundary particle \[m/s\].
+    pub vel: Vec3A,
+    /// |x_i − x_b| \[m\].
+    pub len: f32,
+    /// Ψ_b \[kg\].
+    pub psi: f32,
+    /// The boundary particle's storage slot.
+    pub b: u32,
+}
+
+/// Every particle's pairs: those of particle i are `pairs[start[i]..start[i + 1]]`, and its
+/// boundary pairs `boundary[boundary_start[i]..boundary_start[i + 1]]` (both boundary arrays
+/// empty in a scene without obstacles: no boundary term runs).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Pairs {
     /// First pair of each particle, and the total at the end.
     pub start: Vec<u32>,
     /// The pairs, particle by particle.
     pub pairs: Vec<Pair>,
+    /// First boundary pair of each particle, and the total at the end (empty: no obstacles).
+    pub boundary_start: Vec<u32>,
+    /// The boundary pairs, particle by particle, in the order of the boundary's cell search.
+    pub boundary: Vec<BoundaryPair>,
 }
 
 impl Pairs {
@@ -71,6 +94,15 @@ impl Pairs {
     #[inline]
     pub fn of(&self, i: usize) -> &[Pair] {
         &self.pairs[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+
+    /// The boundary pairs of particle `i` (none in a scene without obstacles).
+    #[inline]
+    pub fn boundary_of(&self, i: usize) -> &[BoundaryPair] {
+        if self.boundary_start.is_empty() {
+            return &[];
+        }
+        &self.boundary[self.boundary_start[i] as usize..self.boundary_start[i + 1] as usize]
     }
 }
 
@@ -153,7 +185,8 @@ pub fn dfsph_pairs(
 
 /// The non-pressure acceleration of every particle from the step's pairs: gravity and the
 /// viscosity term of the weakly compressible solver (`forces` with no pressure), the ghosts
-/// with the wall's friction image.
+/// with the wall's friction image, and the obstacles' friction (the weakly compressible
+/// boundary's own term, [`super::boundary`], at the body's velocity).
 pub fn dfsph_forces(
     c: &Constants,
     pairs: &Pairs,
@@ -173,5 +206,8 @@ pub fn dfsph_forces(
                 f_v += (vj - vi) * c.kernels.viscosity_factor(p.len, rhoi, density[j]);
             }
             *a = c.gravity + f_v * c.viscosity_coef;
+            for b in pairs.boundary_of(i) {
+                *a += friction_pair(c, b.len, vi, rhoi, b.psi, b.vel);
+            }
         });
 }

@@ -1,7 +1,9 @@
 //! Twin of the DFSPH `dfsph_rate` stage: the density rate Dρ_i/Dt = Σ_j m (v_i − v_j)·∇W_ij
 //! at the current velocities over the step's pairs ([`super::dfsph_pairs()`]: mirror ghosts
 //! included, with the free-slip image of the velocity: a wall stops the flow through it,
-//! whatever its friction), turned into each
+//! whatever its friction; and with mesh obstacles Σ_b Ψ_b (v_i − v_b)·∇W_ib over the boundary
+//! particles at the body's velocity, as SPlisHSPlasH's `computeDensityChange` and
+//! `computeDensityAdv` with Akinci boundaries), turned into each
 //! particle's error e_i ≥ 0, its pressure value δ_i for this iteration, and its share of the
 //! mean error.
 //!
@@ -33,11 +35,16 @@ pub enum Solve {
 #[inline]
 pub fn density_rate(pairs: &Pairs, vel: &[Vec3A], i: usize) -> f32 {
     let vi = vel[i];
-    pairs
+    let mut rate: f32 = pairs
         .of(i)
         .iter()
         .map(|p| (vi - p.image(vel[p.j as usize])).dot(p.grad))
-        .sum()
+        .sum();
+    // The obstacles: Σ_b Ψ_b (v_i − v_b)·∇W_ib, v_b the body's velocity there.
+    for b in pairs.boundary_of(i) {
+        rate += (vi - b.vel).dot(b.grad);
+    }
+    rate
 }
 
 /// One iteration's pressure value δ and error share of every particle (written to `delta`

@@ -25,6 +25,7 @@ pub mod boundary;
 pub mod constants;
 pub mod density;
 pub mod dfsph;
+pub mod dfsph_boundary;
 pub mod dfsph_factor;
 pub mod dfsph_kick;
 pub mod dfsph_pairs;
@@ -51,7 +52,7 @@ pub use dfsph::{
 };
 pub use dfsph_factor::dfsph_factor;
 pub use dfsph_kick::dfsph_kick;
-pub use dfsph_pairs::{dfsph_forces, dfsph_pairs, Pair, Pairs};
+pub use dfsph_pairs::{dfsph_forces, dfsph_pairs, BoundaryPair, Pair, Pairs};
 pub use dfsph_rate::{dfsph_rate, Solve};
 pub use forces::forces;
 pub use hash::hash;
