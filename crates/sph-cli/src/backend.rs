@@ -207,7 +207,15 @@ pub fn create(kind: BackendKind, scene: &Scene) -> Result<Box<dyn Solver>> {
                 scene,
             )?)),
             BackendKind::Auto => match auto_context("solving") {
-                Some(ctx) => Ok(Box::new(crate::gpu_dfsph::GpuDfsph::new(ctx, scene)?)),
+                Some(ctx) => match crate::gpu_dfsph::GpuDfsph::new(ctx, scene) {
+                    Ok(gpu) => Ok(Box::new(gpu)),
+                    // Mesh obstacles, which the GPU DFSPH passes do not have yet.
+                    Err(e) if unsupported_obstacles(&e) => {
+                        crate::warn!("note: {e}; solving on the CPU");
+                        cpu()
+                    }
+                    Err(e) => Err(e),
+                },
                 None => cpu(),
             },
         };
@@ -377,6 +385,15 @@ impl Solver for CpuDfsph {
     }
     fn solve_totals(&self) -> Option<SolveStats> {
         Some(self.totals)
+    }
+    fn obstacle_forces(&self) -> Vec<BodyForce> {
+        self.solver.obstacle_forces()
+    }
+    fn boundary_counts(&self) -> Vec<usize> {
+        self.solver.boundary().map_or_else(Vec::new, |b| b.counts())
+    }
+    fn kept_out(&self) -> u64 {
+        self.solver.kept_out()
     }
     fn snapshot(&mut self) -> Result<ParticleSnapshot> {
         Ok(self.solver.snapshot())

@@ -221,3 +221,65 @@ fn dfsph_dam_break_obstacle_keeps_out_of_the_box_and_feels_the_surge() {
     assert!(untouched_until > 0.15, "touched at {untouched_until} s");
     assert!(peak < -1.0, "peak F_x {peak} N");
 }
+
+/// The fluid's angular momentum about the stirrer's axis (vertical, through x = z = 0.2 m)
+/// \[kg·m²/s\].
+fn spin(s: &DfsphSolver) -> f64 {
+    let snap = s.snapshot();
+    let m = s.derived().mass as f64;
+    snap.pos
+        .iter()
+        .zip(&snap.vel)
+        .map(|(x, v)| m * ((x.z as f64 - 0.2) * v.x as f64 - (x.x as f64 - 0.2) * v.z as f64))
+        .sum()
+}
+
+#[test]
+fn dfsph_turning_blade_keeps_the_water_out_and_spins_it_its_way() {
+    let mut scene = Scene::builtin("stirrer").unwrap().with_particles(2000);
+    scene.params.solver = Solver::Dfsph;
+    let g = scene.geometry().unwrap();
+    let (placed, side) = &g.obstacles[0];
+    let motion = placed.motion.unwrap();
+    let mut s = DfsphSolver::new(&scene).unwrap();
+    let mut spins = vec![];
+    let mut next = 0.01;
+    while s.time() < 0.2 - 1e-9 {
+        while s.time() < next - 1e-9 {
+            step_checked(&mut s, next);
+        }
+        // The boundary particles are at the blade's pose at the solver's time.
+        let b = s.boundary().unwrap();
+        assert_eq!(b.time, s.time());
+        let pose = motion.pose(s.time());
+        // Inside the blade where it stands now: its mesh at t = 0 about the particle put back
+        // by the inverse pose (the mesh's own inside test, not the solver's guard).
+        let inside = s
+            .snapshot()
+            .pos
+            .iter()
+            .filter(|x| placed.query.closest(pose.invert(**x)).inside)
+            .count();
+        assert_eq!(*side, FluidSide::Outside);
+        assert_eq!(inside, 0, "t = {}", s.time());
+        spins.push(spin(&s));
+        next += 0.01;
+    }
+    let f = s.obstacle_forces()[0];
+    println!(
+        "{} particles, spin at 0.05, 0.1, 0.15, 0.2 s: {:?} kg·m²/s, force on the blade {:?} N, {} put back, {:?}",
+        s.len(),
+        [spins[4], spins[9], spins[14], spins[19]],
+        f.total(),
+        s.kept_out(),
+        s.totals()
+    );
+    assert_eq!(s.totals().density_unconverged, 0);
+    // The blade turns +y (right-handed): the water's spin about the axis grows that way, and
+    // the water drags on the blade (friction against its motion, pressure ahead of it).
+    // Measured (1749 particles, 200 steps of 1 ms): spin 0.017, 0.024, 0.032, 0.039 kg·m²/s
+    // at 0.05 … 0.2 s, none inside at any of the 20 checks, 7 put back; F_y on the blade
+    // 7.5 N (its submerged part's ρ0 g V is about 10.6 N: the fluid nestles, as in the pool).
+    assert!(spins[19] > spins[9] && spins[9] > 0.0, "{spins:?}");
+    assert!(f.total().length() > 0.0 && f.friction.length() > 0.0);
+}
