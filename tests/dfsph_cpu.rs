@@ -214,15 +214,14 @@ fn each_solver_refuses_the_other_solvers_scene() {
         "{e}"
     );
     assert!(DfsphSolver::new(&dfsph).is_ok() && CpuSolver::new(&wcsph).is_ok());
-    // Mesh obstacles are the weakly compressible solver's only, so far: refused, never run
-    // without their boundaries.
-    let mut obstacle = Scene::builtin("dam_break_obstacle").unwrap();
+    // Mesh obstacles run in both, with their boundary particles (never without them;
+    // crates/sph-core/tests/dfsph_boundary_cpu.rs tests the DFSPH one).
+    let mut obstacle = Scene::builtin("dam_break_obstacle")
+        .unwrap()
+        .with_particles(3000);
     obstacle.params.solver = Solver::Dfsph;
-    let e = DfsphSolver::new(&obstacle).err().unwrap().to_string();
-    assert!(
-        e.contains("mesh obstacle") && e.contains("--solver wcsph"),
-        "{e}"
-    );
+    let s = DfsphSolver::new(&obstacle).unwrap();
+    assert_eq!(s.boundary().map(|b| b.counts().len()), Some(1));
 }
 
 /// Kinetic and potential energy (from the floor) of a DFSPH run: an incompressible fluid
