@@ -238,6 +238,13 @@ fn spin(s: &DfsphSolver) -> f64 {
 fn dfsph_turning_blade_keeps_the_water_out_and_spins_it_its_way() {
     let mut scene = Scene::builtin("stirrer").unwrap().with_particles(2000);
     scene.params.solver = Solver::Dfsph;
+    // A static post above the water, out of every fluid particle's reach, its particles
+    // sorted between the blade's: its force stays zero while the blade's particles are
+    // sorted again each step (the DFSPH step reads the forces after that sort).
+    let post = TriMesh::cuboid(Vec3::new(0.17, 0.2, 0.005), Vec3::new(0.23, 0.28, 0.06));
+    scene
+        .obstacles
+        .push(Obstacle::from_mesh("post", post, FluidSide::Outside));
     let g = scene.geometry().unwrap();
     let (placed, side) = &g.obstacles[0];
     let motion = placed.motion.unwrap();
@@ -262,6 +269,20 @@ fn dfsph_turning_blade_keeps_the_water_out_and_spins_it_its_way() {
             .count();
         assert_eq!(*side, FluidSide::Outside);
         assert_eq!(inside, 0, "t = {}", s.time());
+        // Each boundary particle's force is where the particle is: none above the water's
+        // reach (y > 0.2 m), where the blade's particles pass from cell to cell.
+        let dry = (0..b.len())
+            .filter(|&k| b.pos[k].y > 0.2 && b.pressure_force[k] != sph_core::glam::Vec3A::ZERO)
+            .count();
+        assert_eq!(dry, 0, "t = {}", s.time());
+        let forces = s.obstacle_forces();
+        assert_eq!(
+            forces[1].total(),
+            sph_core::glam::DVec3::ZERO,
+            "t = {}",
+            s.time()
+        );
+        assert!(forces[0].total().length() > 0.0, "t = {}", s.time());
         spins.push(spin(&s));
         next += 0.01;
     }

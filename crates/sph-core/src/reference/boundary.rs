@@ -244,7 +244,15 @@ impl Boundary {
         );
         let order = &self.index.order;
         let mut v3 = Vec::with_capacity(self.pos.len());
-        for arr in [&mut self.pos, &mut self.vel, &mut self.rest] {
+        // The forces go along: the DFSPH step reads them after its move (the weakly
+        // compressible step recomputes them after it).
+        for arr in [
+            &mut self.pos,
+            &mut self.vel,
+            &mut self.rest,
+            &mut self.pressure_force,
+            &mut self.friction_force,
+        ] {
             reorder(order, arr, &mut v3);
             std::mem::swap(arr, &mut v3);
         }
