@@ -298,9 +298,9 @@ fn dfsph_turning_blade_keeps_the_water_out_and_spins_it_its_way() {
     assert_eq!(s.totals().density_unconverged, 0);
     // The blade turns +y (right-handed): the water's spin about the axis grows that way, and
     // the water drags on the blade (friction against its motion, pressure ahead of it).
-    // Measured (1749 particles, 200 steps of 1 ms): spin 0.017, 0.024, 0.032, 0.039 kg·m²/s
-    // at 0.05 … 0.2 s, none inside at any of the 20 checks, 7 put back; F_y on the blade
-    // 7.5 N (its submerged part's ρ0 g V is about 10.6 N: the fluid nestles, as in the pool).
+    // Measured (1749 particles, 200 steps of 1 ms): spin 0.017, 0.022, 0.033, 0.039 kg·m²/s
+    // at 0.05 … 0.2 s, none inside at any of the 20 checks, 8 put back; F_y on the blade
+    // 8.9 N (its submerged part's ρ0 g V is about 10.6 N: the fluid nestles, as in the pool).
     assert!(spins[19] > spins[9] && spins[9] > 0.0, "{spins:?}");
     assert!(f.total().length() > 0.0 && f.friction.length() > 0.0);
 }
