@@ -359,3 +359,53 @@ fn a_run_with_mesh_obstacles_writes_them_and_the_force_on_each_per_frame() {
     assert!(!out.join("boundary.obj").exists());
     assert!(summary(&out).get("obstacles").is_none());
 }
+
+#[test]
+fn a_dfsph_run_with_mesh_obstacles_reports_their_forces_and_the_gpu_says_it_cannot_yet() {
+    let dir = scratch("obstacle_dfsph");
+    let out = dir.join("out");
+    let args = |backend: &'static str, out: &Path| -> Vec<String> {
+        [
+            "run",
+            "dam_break_obstacle",
+            "--solver",
+            "dfsph",
+            "--backend",
+            backend,
+            "--particles",
+            "3000",
+            "--frames",
+            "5",
+            "--fps",
+            "10",
+            "--out",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([out.to_str().unwrap().to_string()])
+        .collect()
+    };
+    let cpu: Vec<String> = args("cpu", &out);
+    ok(&sph(&cpu.iter().map(String::as_str).collect::<Vec<_>>()));
+    assert!(out.join("boundary.obj").exists());
+    let s = summary(&out);
+    assert_eq!(s["solver"], "dfsph", "{s:#}");
+    let o = &s["obstacles"][0];
+    assert!(o["boundary_particles"].as_u64().unwrap() > 50, "{o}");
+    assert!(s["obstacle_guard_corrections"].is_u64(), "{s:#}");
+    // The surge reaches the box between 0.4 and 0.5 s under DFSPH too, pushing it along −x.
+    let log = s["frame_log"].as_array().unwrap();
+    let fx = |k: usize| log[k]["obstacle_forces"][0]["total_n"][0].as_f64().unwrap();
+    assert_eq!(fx(0), 0.0);
+    assert!(fx(2).abs() < 1.0, "{}", fx(2));
+    assert!(fx(5) < -20.0, "{}", fx(5));
+    // The GPU DFSPH has no boundary stages yet: asked for by name it refuses, naming why,
+    // and writes nothing.
+    let gpu_out = dir.join("gpu");
+    let gpu: Vec<String> = args("gpu", &gpu_out);
+    let o = sph(&gpu.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(!o.status.success());
+    let err = text(&o.stderr);
+    assert!(err.contains("obstacle"), "{err}");
+    assert!(!gpu_out.join("summary.json").exists());
+}
