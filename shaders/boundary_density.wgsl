@@ -1,13 +1,13 @@
 // The obstacles' share of every fluid particle's density, rho_i += sum_b psi_b W_ib over the
-// boundary particles in the 27 cells around it, its pressure recomputed where there is one,
-// and the `near` flag keep_out reads (reference::boundary::boundary_density). Runs after
-// density, in place on the sorted particles.
+// boundary particles in the 27 cells around it (its pressure follows: readers take
+// pressure_of(density)), and the `near` flag keep_out reads
+// (reference::boundary::boundary_density). Runs after density, in place on the sorted copy.
 #import common
 #import kernels
 #import boundary
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read_write> sorted: array<Particle>;
+@group(0) @binding(1) var<storage, read_write> sorted_pos: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read_write> near: array<u32>;
 @group(0) @binding(6) var<storage, read> boundary: array<BoundaryParticle>;
 
@@ -17,7 +17,7 @@ fn boundary_density(inv: Invocation) {
     if i >= params.num_particles {
         return;
     }
-    let xi = sorted[i].pos;
+    let xi = sorted_pos[i].xyz;
     var sum = 0.0;
     let b = rows_around(params, xi);
     for (var seg = 0u; seg < segment_count(b); seg++) {
@@ -32,8 +32,6 @@ fn boundary_density(inv: Invocation) {
     }
     near[i] = select(0u, 1u, sum > 0.0);
     if sum > 0.0 {
-        let rho = sorted[i].density + sum;
-        sorted[i].density = rho;
-        sorted[i].pressure = pressure_of(params, rho);
+        sorted_pos[i].w = sorted_pos[i].w + sum;
     }
 }

@@ -7,7 +7,7 @@
 #import boundary
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> sorted: array<Particle>;
+@group(0) @binding(1) var<storage, read> sorted_pos: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read_write> boundary: array<BoundaryParticle>;
 
 @compute @workgroup_size(WG)
@@ -22,7 +22,7 @@ fn boundary_particle_density(inv: Invocation) {
     for (var seg = 0u; seg < segment_count(b); seg++) {
         let slots = segment_slots(params, b, seg);
         for (var i = slots.x; i < slots.y; i++) {
-            let d = xb - sorted[i].pos;
+            let d = xb - sorted_pos[i].xyz;
             let r2 = dot(d, d);
             if r2 < params.h2 {
                 sum += density_kernel(params, r2);

@@ -7,7 +7,8 @@
 #import boundary
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> sorted: array<Particle>;
+@group(0) @binding(1) var<storage, read> sorted_pos: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> sorted_vel: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read_write> boundary: array<BoundaryParticle>;
 
 @compute @workgroup_size(WG)
@@ -23,11 +24,11 @@ fn boundary_reaction(inv: Invocation) {
     for (var seg = 0u; seg < segment_count(b); seg++) {
         let slots = segment_slots(params, b, seg);
         for (var i = slots.x; i < slots.y; i++) {
-            let q = sorted[i];
-            let r = q.pos - o.pos;
+            let q = sorted_pos[i];
+            let r = q.xyz - o.pos;
             let r2 = dot(r, r);
             if r2 < params.h2 {
-                let f = boundary_pair(params, r, r2, q.vel, q.density, q.pressure, o.psi, o.vel, o.density, o.pressure);
+                let f = boundary_pair(params, r, r2, sorted_vel[i].xyz, q.w, pressure_of(params, q.w), o.psi, o.vel, o.density, o.pressure);
                 sp += f.pressure;
                 sf += f.friction;
             }

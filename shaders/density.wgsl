@@ -1,13 +1,13 @@
 // Density (with the mirror ghosts of the walls when wall_correction is on), pressure and
 // neighbour count of every particle, over the 27 cells around it (reference::density).
-// Works on the sorted particles in place: each invocation writes only its own density and
-// pressure and reads only positions.
+// Works on the sorted copy in place: each invocation writes only its own density (the w of
+// its sorted_pos; the pressure is derived from it where read) and reads only positions.
 #import common
 #import kernels
 #import neighbours
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read_write> sorted: array<Particle>;
+@group(0) @binding(1) var<storage, read_write> sorted_pos: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read_write> neighbours: array<u32>;
 
 struct Sum {
@@ -23,7 +23,7 @@ fn kernel_sum(y: vec3<f32>, start: Sum) -> Sum {
     for (var seg = 0u; seg < segment_count(b); seg++) {
         let slots = segment_slots(params, b, seg);
         for (var k = slots.x; k < slots.y; k++) {
-            let d = y - sorted[k].pos;
+            let d = y - sorted_pos[k].xyz;
             let r2 = dot(d, d);
             if r2 < params.h2 {
                 s.value += density_kernel(params, r2);
@@ -40,7 +40,7 @@ fn density(inv: Invocation) {
     if i >= params.num_particles {
         return;
     }
-    let xi = sorted[i].pos;
+    let xi = sorted_pos[i].xyz;
     let own = kernel_sum(xi, Sum(0.0, 0u));
     var sum = own;
     if params.wall_correction != 0u {
@@ -57,8 +57,7 @@ fn density(inv: Invocation) {
         }
     }
     let rho = params.mass * sum.value;
-    sorted[i].density = rho;
-    sorted[i].pressure = pressure_of(params, rho);
+    sorted_pos[i].w = rho;
     // The particle itself is among its candidates; a NaN position finds nobody, not even itself.
     neighbours[i] = select(0u, own.count - 1u, own.count > 0u);
 }

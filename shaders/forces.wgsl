@@ -1,12 +1,15 @@
 // Acceleration of every particle: gravity, pressure, viscosity, and the mirror ghosts of the
-// walls when wall_correction is on (reference::forces). Reads the sorted particles and
-// writes them, acceleration included, to the state buffer: the step ends in sorted order.
+// walls when wall_correction is on (reference::forces). Reads the sorted copy (a candidate's
+// position and density in one vec4, its velocity in another; the pressure from the density)
+// and writes whole particles, acceleration included, to the state buffer: the step ends in
+// sorted order.
 #import common
 #import kernels
 #import neighbours
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> sorted: array<Particle>;
+@group(0) @binding(1) var<storage, read> sorted_pos: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> sorted_vel: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read_write> particles: array<Particle>;
 
 struct Acc {
@@ -40,13 +43,14 @@ fn add_neighbours(acc: ptr<function, Acc>, me: Me, mi: Mirror, real: bool) {
     for (var seg = 0u; seg < segment_count(b); seg++) {
         let slots = segment_slots(params, b, seg);
         for (var j = slots.x; j < slots.y; j++) {
-            let xj = sorted[j].pos;
+            let oj = sorted_pos[j];
+            let xj = oj.xyz;
             let r = me.x - select(mirror_position(mi, xj), xj, real);
             let r2 = dot(r, r);
             if r2 < params.h2 && (!real || j != me.i) {
-                let o = sorted[j];
-                let vj = select(ghost_velocity(params, mi, o.vel), o.vel, real);
-                pair(acc, me, r, r2, vj, o.density, o.pressure);
+                let uj = sorted_vel[j].xyz;
+                let vj = select(ghost_velocity(params, mi, uj), uj, real);
+                pair(acc, me, r, r2, vj, oj.w, pressure_of(params, oj.w));
             }
         }
     }
@@ -58,8 +62,9 @@ fn forces(inv: Invocation) {
     if i >= params.num_particles {
         return;
     }
-    var q = sorted[i];
-    let me = Me(i, q.pos, q.vel, q.density, q.pressure);
+    let own = sorted_pos[i];
+    let ownv = sorted_vel[i];
+    let me = Me(i, own.xyz, ownv.xyz, own.w, pressure_of(params, own.w));
     var acc = Acc(vec3<f32>(0.0), vec3<f32>(0.0));
     add_neighbours(&acc, me, Mirror(vec3<f32>(1.0), vec3<f32>(0.0)), true);
     if params.wall_correction != 0u {
@@ -75,6 +80,6 @@ fn forces(inv: Invocation) {
             }
         }
     }
-    q.acc = params.gravity + acc.p * params.mass + acc.v * params.viscosity_coef;
-    particles[i] = q;
+    let a = params.gravity + acc.p * params.mass + acc.v * params.viscosity_coef;
+    particles[i] = Particle(me.x, sorted_id(ownv), me.v, me.rho, a, me.p);
 }

@@ -70,6 +70,38 @@ pub fn check_layout(
     }
 }
 
+/// The element type and stride of the runtime-sized array a global `name` of `module` is, or
+/// `None` when the module declares no such global (an entry point's globals are only those it
+/// declares; a shader that does not bind the array is not checked).
+pub fn global_array(module: &naga::Module, name: &str) -> Option<(naga::TypeInner, u32)> {
+    let (_, global) = module
+        .global_variables
+        .iter()
+        .find(|(_, g)| g.name.as_deref() == Some(name))?;
+    match &module.types[global.ty].inner {
+        naga::TypeInner::Array { base, stride, .. } => {
+            Some((module.types[*base].inner.clone(), *stride))
+        }
+        other => panic!("global {name} is not an array: {other:?}"),
+    }
+}
+
+/// Checks that the global `name` of shader `shader`, where it declares one, is an array of
+/// `vec4<f32>` whose stride is `bytes`, the Rust size of one element; returns whether the
+/// shader declares it.
+pub fn check_vec4_array(shader: &str, module: &naga::Module, name: &str, bytes: u64) -> bool {
+    let Some((inner, stride)) = global_array(module, name) else {
+        return false;
+    };
+    let vec4 = naga::TypeInner::Vector {
+        size: naga::VectorSize::Quad,
+        scalar: naga::Scalar::F32,
+    };
+    assert_eq!(inner, vec4, "{shader}.wgsl: element of {name}");
+    assert_eq!(stride as u64, bytes, "{shader}.wgsl: stride of {name}");
+    true
+}
+
 /// The literal a WGSL `const NAME` evaluates to; panics naming the shader when there is no
 /// such constant or its initializer is not a literal (naga folds `256u`, `0x100u` and constant
 /// expressions such as `2u * 128u` into one).

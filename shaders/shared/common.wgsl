@@ -56,6 +56,28 @@ struct Particle {
     pressure: f32,
 }
 
+// The sorted copy that reorder gathers and the neighbour loops read (issue 15): two arrays of
+// vec4<f32> instead of Particles, so a candidate's position and density are one 16-byte read
+// and its velocity another, where a 48-byte Particle spread them over three sectors.
+//   sorted_pos[k] = (x, density): reorder copies the state's density, the density pass (and
+//                   boundary_density) write it;
+//   sorted_vel[k] = (v^{n-1/2}, the id's bits): forces writes the id back into the state.
+// The pressure is not stored: every reader takes pressure_of(density), which is what the
+// density passes stored (the same function of the same value, so the same bits); stored, it
+// took the lane the id needs, and boundary_density would bind a fifth storage buffer. The
+// acceleration is not carried: forces computes it. DFSPH, whose passes keep their state in
+// acc, works on a whole-Particle copy (reorder_whole).
+fn sorted_vel_of(q: Particle) -> vec4<f32> {
+    // The id rides as raw bits: only loaded, stored and bitcast back, never in arithmetic, and
+    // every backend moves a storage word untouched (SPIR-V OpLoad/OpStore, HLSL's
+    // ByteAddressBuffer Load/Store of asuint/asfloat, MSL device loads), denormal or not.
+    return vec4<f32>(q.vel, bitcast<f32>(q.id));
+}
+
+fn sorted_id(vel: vec4<f32>) -> u32 {
+    return bitcast<u32>(vel.w);
+}
+
 // The global index of an invocation. Dispatches wider than the per-dimension workgroup limit
 // are split over y, so the workgroup's linear number spans x and y.
 fn global_index(wg: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {

@@ -2,11 +2,22 @@
 // as 9 rows (x outer, y inner) of contiguous z-ranges of the sorted order, one range a row on a
 // dense grid, one per slab the range crosses (its parts) on a hashed one, so that the sums run
 // in the CPU's order. A (bucket block, part) that an earlier segment of the box visited is
-// empty, so no candidate is summed twice. Binds the cell ranges at 2 and 3, as both passes do.
+// empty, so no candidate is summed twice. Binds the cells' first slots at 2; a bucket's end
+// is the next bucket's start (bucket_end), so the searches need no cell_end binding and keep
+// to 4 storage buffers with the split sorted copy.
 #import common
 
 @group(0) @binding(2) var<storage, read> cell_start: array<u32>;
-@group(0) @binding(3) var<storage, read> cell_end: array<u32>;
+
+// One past the last sorted slot of bucket c: the counting sort lays the buckets out in bucket
+// order, so it is where bucket c + 1 starts (the last one ends at the last particle), which
+// is what the ranges stage writes as cell_end.
+fn bucket_end(p: Params, c: u32) -> u32 {
+    if c + 1u < p.num_cells {
+        return cell_start[c + 1u];
+    }
+    return p.num_particles;
+}
 
 // The 27 cells around a cell: the box of their (x, y) rows and the slab parts of its z-range
 // (segment = row · parts + part). No table: a register-only box keeps the loop of the dense
@@ -105,5 +116,5 @@ fn segment_slots(p: Params, b: CellBox, seg: u32) -> vec2<u32> {
     if buckets.z == 0u {
         return vec2<u32>(0u, 0u);
     }
-    return vec2<u32>(cell_start[buckets.x], cell_end[buckets.y]);
+    return vec2<u32>(cell_start[buckets.x], bucket_end(p, buckets.y));
 }

@@ -156,6 +156,38 @@ impl GpuParticle {
     }
 }
 
+/// Bytes of one element of each array of the split sorted copy (WGSL `sorted_pos` and
+/// `sorted_vel`, `array<vec4<f32>>`; checked against every shader that binds them by
+/// `tests/layout.rs`).
+pub const SORTED_VEC4_BYTES: u64 = 16;
+
+impl GpuParticle {
+    /// The particle's two elements in the split sorted copy: `sorted_pos` (x, ρ) and
+    /// `sorted_vel` (v, the id's bits), as `reorder.wgsl` writes them.
+    pub fn to_sorted(&self) -> ([f32; 4], [f32; 4]) {
+        let [x, y, z] = self.pos;
+        let [u, v, w] = self.vel;
+        (
+            [x, y, z, self.density],
+            [u, v, w, f32::from_bits(self.id)],
+        )
+    }
+
+    /// A particle from its two elements of the split sorted copy. That copy holds no
+    /// acceleration (forces computes it) and no pressure (its readers take the equation of
+    /// state of the density): both are 0 here.
+    pub fn from_sorted(pos: [f32; 4], vel: [f32; 4]) -> Self {
+        Self {
+            pos: [pos[0], pos[1], pos[2]],
+            id: vel[3].to_bits(),
+            vel: [vel[0], vel[1], vel[2]],
+            density: pos[3],
+            acc: [0.0; 3],
+            pressure: 0.0,
+        }
+    }
+}
+
 /// The reduced guards and measures (WGSL `Diag`), in f32.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]

@@ -16,7 +16,7 @@ mod readout;
 mod timer;
 
 pub(crate) use boundary::BoundaryBuffers;
-pub(crate) use buffers::Buffers;
+pub(crate) use buffers::{Buffers, SortedLayout};
 pub(crate) use limits::Dispatches;
 pub use readout::{to_diagnostics, IndexBuffer, ParticleBuffer};
 pub use timer::GpuStageTimes;
@@ -181,7 +181,8 @@ impl Simulation {
         Self::with_derived(device, pipelines, params, derived, particles)
     }
 
-    /// Checks the scene against the device, makes its buffers and binds every stage to them.
+    /// Checks the scene against the device, makes its buffers (the sorted copy split, as the
+    /// weakly compressible stages read it) and binds every stage to them.
     pub(crate) fn with_derived(
         device: &wgpu::Device,
         pipelines: &Pipelines,
@@ -189,12 +190,31 @@ impl Simulation {
         derived: Derived,
         particles: &[InitialParticle],
     ) -> Result<Self, GpuError> {
+        Self::with_layout(
+            device,
+            pipelines,
+            params,
+            derived,
+            particles,
+            SortedLayout::Split,
+        )
+    }
+
+    /// [`Simulation::with_derived`] with the sorted copy in `layout` (DFSPH's is whole).
+    pub(crate) fn with_layout(
+        device: &wgpu::Device,
+        pipelines: &Pipelines,
+        params: SimParams,
+        derived: Derived,
+        particles: &[InitialParticle],
+        layout: SortedLayout,
+    ) -> Result<Self, GpuError> {
         Pipelines::check(device)?;
         let n = params.check_count(particles.len())?;
         let grid = Grid::for_particles(params.box_min, params.box_max, params.h, n as usize);
         let sizes = Dispatches::check(&device.limits(), &grid, n)?;
         let gpu_params = GpuParams::new(&params, &derived, &grid, n);
-        let buffers = Buffers::new(device, &gpu_params, particles, sizes.num_cells);
+        let buffers = Buffers::new(device, &gpu_params, particles, sizes.num_cells, layout);
         let scene = Bind {
             device,
             buffers: &buffers,
@@ -428,7 +448,7 @@ impl Simulation {
     }
 
     /// Records the sort of a step (hash, scan, scatter, reorder, ranges) into an open pass:
-    /// the state buffer's particles gathered into the sorted buffer.
+    /// the state buffer's particles gathered into the sorted copy.
     pub(crate) fn record_sort(&self, pass: &mut wgpu::ComputePass<'_>) {
         for stage in [
             Stage::Hash,

@@ -4,7 +4,7 @@
 use sph_wgpu::dfsph::{GpuDfsphControl, GpuDfsphParams, SOLVE_DENSITY, SOLVE_DIVERGENCE};
 use sph_wgpu::layout::{
     GpuBody, GpuBoundaryParams, GpuBoundaryParticle, GpuLen, GpuTriangle, FORMULATION_CLASSIC,
-    FORMULATION_CONSISTENT, MAX_GPU_BODIES,
+    FORMULATION_CONSISTENT, MAX_GPU_BODIES, SORTED_VEC4_BYTES,
 };
 use sph_wgpu::pipelines::WORKGROUP;
 use sph_wgpu::{shaders, GpuDiagnostics, GpuParams, GpuParticle};
@@ -215,6 +215,56 @@ fn shared_constants_match_the_shaders() {
     }
     // The reduction's empty record starts its minimum at the largest finite f32.
     layout_check::check_f32_constant("diagnostics", &module("diagnostics"), "BIG", f32::MAX);
+}
+
+/// The split sorted copy: each shader that binds `sorted_pos` or `sorted_vel` sees an array of
+/// `vec4<f32>` of the stride `Buffers` sizes them by, and `GpuParticle::to_sorted` /
+/// `from_sorted` (the tests' read-back) put each field in the lane the shaders use.
+#[test]
+fn the_split_sorted_copy_matches_the_shaders() {
+    let mut binders = Vec::new();
+    for (shader, _) in shaders::SOLVER {
+        let m = module(shader);
+        let pos = layout_check::check_vec4_array(shader, &m, "sorted_pos", SORTED_VEC4_BYTES);
+        let vel = layout_check::check_vec4_array(shader, &m, "sorted_vel", SORTED_VEC4_BYTES);
+        if pos || vel {
+            binders.push(*shader);
+        }
+    }
+    binders.sort_unstable();
+    assert_eq!(
+        binders,
+        [
+            "boundary_density",
+            "boundary_particle_density",
+            "boundary_reaction",
+            "density",
+            "forces",
+            "reorder"
+        ]
+    );
+    assert_eq!(SORTED_VEC4_BYTES as usize, size_of::<[f32; 4]>());
+    // An id with the bits of a denormal, a NaN and an infinity all survive the lane.
+    for id in [3u32, 0x7fc0_0001, 0x7f80_0000, u32::MAX] {
+        let q = GpuParticle {
+            pos: [1.0, 2.0, 3.0],
+            id,
+            vel: [4.0, 5.0, 6.0],
+            density: 7.0,
+            acc: [8.0, 9.0, 10.0],
+            pressure: 11.0,
+        };
+        let (pos, vel) = q.to_sorted();
+        assert_eq!(pos, [1.0, 2.0, 3.0, 7.0]);
+        assert_eq!(&vel[..3], &[4.0, 5.0, 6.0]);
+        let back = GpuParticle::from_sorted(pos, vel);
+        let expect = GpuParticle {
+            acc: [0.0; 3],
+            pressure: 0.0,
+            ..q
+        };
+        assert_eq!(bytemuck::bytes_of(&back), bytemuck::bytes_of(&expect));
+    }
 }
 
 #[test]

@@ -159,6 +159,12 @@ fn sort_passes_are_exact() {
         .unwrap();
     let mut expect = Vec::new();
     twins::reorder(&index.order, &state, &mut expect);
+    // The split sorted copy carries no acceleration (forces computes it) and no pressure (its
+    // readers take it from the density): everything else is the twin's, bit for bit.
+    for q in &mut expect {
+        q.acc = [0.0; 3];
+        q.pressure = 0.0;
+    }
     assert_eq!(sorted, expect, "reorder");
 
     // Crowded cells are where atomic arrival order varies; the rank pass must hide it.
@@ -310,12 +316,6 @@ fn density_and_forces_match_the_cpu_twins() {
                 "{what}: density {i}: gpu {g} cpu {}",
                 rho[i]
             );
-            assert!(
-                close(sorted[i].pressure, pr[i], 2e-3, 1e-3 * p.stiffness),
-                "{what}: pressure {i}: gpu {} cpu {}",
-                sorted[i].pressure,
-                pr[i]
-            );
         }
         let mismatched = (0..n).filter(|&i| nb[i] != cnt[i]).count();
         assert!(
@@ -333,9 +333,20 @@ fn density_and_forces_match_the_cpu_twins() {
         let out = sim
             .read_raw(&ctx.device, &ctx.queue, ParticleBuffer::State)
             .unwrap();
+        // The sorted copy stores no pressure: forces takes each one from the density, and
+        // writes it with the particle to the state buffer.
+        for i in 0..n {
+            assert!(
+                close(out[i].pressure, pr[i], 2e-3, 1e-3 * p.stiffness),
+                "{what}: pressure {i}: gpu {} cpu {}",
+                out[i].pressure,
+                pr[i]
+            );
+            assert_eq!(out[i].density.to_bits(), sorted[i].density.to_bits());
+        }
         let vel: Vec<Vec3A> = sorted.iter().map(|q| Vec3A::from(q.vel)).collect();
         let rho_g: Vec<f32> = sorted.iter().map(|q| q.density).collect();
-        let pr_g: Vec<f32> = sorted.iter().map(|q| q.pressure).collect();
+        let pr_g: Vec<f32> = out.iter().map(|q| q.pressure).collect();
         let mut acc = vec![Vec3A::ZERO; n];
         twins::forces(&c, &grid, &index, &pos, &vel, &rho_g, &pr_g, &mut acc);
         let scale = acc.iter().map(|a| a.length()).sum::<f32>() / n as f32;

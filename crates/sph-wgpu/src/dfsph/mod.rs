@@ -26,7 +26,7 @@ use crate::error::GpuError;
 use crate::pipelines::{dispatch, Pipelines};
 use crate::readback::PendingRead;
 use crate::scan::entry;
-use crate::simulation::Simulation;
+use crate::simulation::{Simulation, SortedLayout};
 use layout::MAX_PAIRS_OFFSET;
 use sph_core::grid::Grid;
 use sph_core::reference::dfsph::{frame_remaining, time_after};
@@ -190,7 +190,15 @@ impl DfsphSimulation {
         // (DFSPH's velocities are whole-step) and its own time stays 0.
         let mut flat = derived;
         flat.dt = 0.0;
-        let sim = Simulation::with_derived(device, pipelines, params, flat, particles)?;
+        // Whole particles in the sorted copy: the solves keep their state in `acc`.
+        let sim = Simulation::with_layout(
+            device,
+            pipelines,
+            params,
+            flat,
+            particles,
+            SortedLayout::Whole,
+        )?;
         sim.mark_primed();
         let dfsph = params.dfsph;
         let n = sim.len() as u32;
@@ -247,9 +255,8 @@ impl DfsphSimulation {
         let (s, d) = (&self.sim.buffers, &self.buffers);
         match k {
             0 => &s.params,
-            1 => &s.sorted,
+            1 => s.whole(),
             2 => &s.cell_start,
-            3 => &s.cell_end,
             4 => &s.neighbours,
             5 => &d.uniform,
             6 => &d.pair_grad,
@@ -334,7 +341,8 @@ impl DfsphSimulation {
             self.rec(&mut pass, "dfsph_factor");
         }
         let s = &self.sim.buffers;
-        encoder.copy_buffer_to_buffer(&s.sorted, 0, &s.particles, 0, s.sorted.size());
+        let sorted = s.whole();
+        encoder.copy_buffer_to_buffer(sorted, 0, &s.particles, 0, sorted.size());
     }
 
     /// After a search: grows the pair slots when a particle had more pairs than they hold,

@@ -1,6 +1,6 @@
 //! The obstacles' share of the fluid's density and the `near` flag (`shaders/boundary_density.wgsl`;
 //! CPU twin `sph_core::reference::boundary::boundary_density`). In place on the sorted
-//! particles, after density. Over the fluid particles.
+//! copy's densities (`sorted_pos`), after density. Over the fluid particles.
 
 use super::boundary::BoundaryDispatch;
 use crate::simulation::{BoundaryBuffers, Buffers, Dispatches};
@@ -13,7 +13,7 @@ impl BoundaryDispatch for BoundaryDensity {
     fn bindings<'a>(f: &'a Buffers, b: &'a BoundaryBuffers) -> Vec<(u32, &'a wgpu::Buffer)> {
         vec![
             (0, &f.params),
-            (1, &f.sorted),
+            (1, &f.sorted_pos),
             (4, &b.near),
             (5, &b.cells),
             (6, &b.particles),

@@ -14,9 +14,9 @@ impl BoundaryDispatch for BoundaryReaction {
     fn bindings<'a>(f: &'a Buffers, b: &'a BoundaryBuffers) -> Vec<(u32, &'a wgpu::Buffer)> {
         vec![
             (0, &f.params),
-            (1, &f.sorted),
+            (1, &f.sorted_pos),
             (2, &f.cell_start),
-            (3, &f.cell_end),
+            (3, &f.sorted_vel),
             (6, &b.particles),
         ]
     }

@@ -112,17 +112,17 @@ pub(crate) trait SingleDispatch {
 }
 
 /// The bindings of a search over the sorted particles' neighbours writing to `output`: the
-/// parameters, the sorted particles, the cell ranges that `shared/neighbours.wgsl` binds at 2
-/// and 3, and the output at 4 (density's neighbour counts, forces' state buffer).
+/// parameters, the sorted positions and densities, the cells' first slots that
+/// `shared/neighbours.wgsl` binds at 2 (a bucket ends where the next starts), and the output
+/// at 4 (density's neighbour counts, forces' state buffer). Forces adds the velocities at 3.
 pub(crate) fn neighbour_search<'a>(
     b: &'a Buffers,
     output: &'a wgpu::Buffer,
 ) -> Vec<(u32, &'a wgpu::Buffer)> {
     vec![
         (0, &b.params),
-        (1, &b.sorted),
+        (1, &b.sorted_pos),
         (2, &b.cell_start),
-        (3, &b.cell_end),
         (4, output),
     ]
 }
@@ -224,7 +224,7 @@ registry! {
     /// Stable counting-sort scatter: the sorted order (`scatter.wgsl`).
     Scatter scatter: scatter::Scatter,
     /// Particles gathered into sorted order (`reorder.wgsl`).
-    Reorder reorder: Single<reorder::Reorder>,
+    Reorder reorder: reorder::Reorder,
     /// Cell ends (`ranges.wgsl`).
     Ranges ranges: Single<ranges::Ranges>,
     /// Density, pressure, neighbour counts (`density.wgsl`).

@@ -4,7 +4,7 @@
 //! boundary stages share, and the per-step poses of moving bodies (`Motion::pose(t)` in f64,
 //! handed to the GPU as f32 matrices, one uniform slot per substep of a recorded step).
 
-use super::{Buffers, Dispatches};
+use super::{Buffers, Dispatches, SortedLayout};
 use crate::error::GpuError;
 use crate::layout::{
     GpuBody, GpuBoundaryParams, GpuBoundaryParticle, GpuParams, GpuTriangle, MAX_GPU_BODIES,
@@ -274,7 +274,13 @@ impl BoundaryBuffers {
                     vel: Vec3::ZERO,
                 })
                 .collect();
-            Buffers::new(device, &params, &proxies, fluid_sizes.num_cells)
+            Buffers::new(
+                device,
+                &params,
+                &proxies,
+                fluid_sizes.num_cells,
+                SortedLayout::Split,
+            )
         });
         // Slot 0 at t = 0, padded to the stride every slot takes.
         let mut first = bytemuck::bytes_of(&host.params_at(len, 0.0)).to_vec();

@@ -1,16 +1,38 @@
-//! The buffers of one scene that the stages share: the parameter block, the two particle
-//! buffers and the per-particle and per-cell `u32` arrays. (A stage's private scratch, such as
-//! the diagnostics' records, lives in its stage.)
+//! The buffers of one scene that the stages share: the parameter block, the state buffer, the
+//! sorted copy and the per-particle and per-cell `u32` arrays. (A stage's private scratch,
+//! such as the diagnostics' records, lives in its stage.)
+//!
+//! The sorted copy, which reorder writes and every neighbour loop reads, is split
+//! ([`SortedLayout::Split`]): `sorted_pos` (x, ρ) and `sorted_vel` (v^{n−½}, the id's bits),
+//! 32 bytes a particle where a whole [`GpuParticle`] took 48, and a candidate's position and
+//! density one 16-byte read (layout in `shaders/shared/common.wgsl`). DFSPH keeps its
+//! solves' state in the particle's `acc` and works on whole particles
+//! ([`SortedLayout::Whole`]).
 
-use crate::layout::{GpuParams, GpuParticle};
+use crate::layout::{GpuParams, GpuParticle, SORTED_VEC4_BYTES};
 use sph_core::scene::InitialParticle;
 use wgpu::util::DeviceExt;
+
+/// How the sorted copy is laid out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum SortedLayout {
+    /// `sorted_pos` and `sorted_vel`, what the weakly compressible stages read.
+    Split,
+    /// `sorted_whole`, whole particles, what the DFSPH passes read and write.
+    Whole,
+}
 
 /// The shared buffers, by the name the shaders bind them under.
 pub(crate) struct Buffers {
     pub params: wgpu::Buffer,
     pub particles: wgpu::Buffer,
-    pub sorted: wgpu::Buffer,
+    /// (x, ρ) of each sorted slot (one `vec4<f32>`; one of them in the `Whole` layout, where
+    /// only the weakly compressible stages' bind groups, never recorded, name it).
+    pub sorted_pos: wgpu::Buffer,
+    /// (v^{n−½}, the id's bits) of each sorted slot (as `sorted_pos`).
+    pub sorted_vel: wgpu::Buffer,
+    /// Whole particles in sorted order: present in, and only in, the `Whole` layout.
+    pub sorted_whole: Option<wgpu::Buffer>,
     pub hashes: wgpu::Buffer,
     pub slot: wgpu::Buffer,
     pub bucket: wgpu::Buffer,
@@ -29,7 +51,8 @@ impl Buffers {
         [
             &self.params,
             &self.particles,
-            &self.sorted,
+            &self.sorted_pos,
+            &self.sorted_vel,
             &self.hashes,
             &self.slot,
             &self.bucket,
@@ -42,15 +65,25 @@ impl Buffers {
         ]
         .iter()
         .map(|b| b.size())
-        .sum()
+        .sum::<u64>()
+            + self.sorted_whole.as_ref().map_or(0, wgpu::Buffer::size)
     }
 
-    /// The buffers for `particles` (ids are their indices) on a grid of `num_cells` cells.
+    /// The whole-particle sorted copy of the `Whole` layout (DFSPH's).
+    pub fn whole(&self) -> &wgpu::Buffer {
+        self.sorted_whole
+            .as_ref()
+            .expect("the whole-particle sorted copy exists in the Whole layout, which DFSPH makes")
+    }
+
+    /// The buffers for `particles` (ids are their indices) on a grid of `num_cells` cells,
+    /// with the sorted copy in `layout`.
     pub fn new(
         device: &wgpu::Device,
         params: &GpuParams,
         particles: &[InitialParticle],
         num_cells: u32,
+        layout: SortedLayout,
     ) -> Self {
         use wgpu::BufferUsages as U;
         let n = particles.len() as u32;
@@ -59,6 +92,18 @@ impl Buffers {
             .enumerate()
             .map(|(i, q)| GpuParticle::new(q.pos, q.vel, i as u32))
             .collect();
+        let storage = |label: &str, size: u64| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage: U::STORAGE | U::COPY_SRC | U::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let split = match layout {
+            SortedLayout::Split => n.max(1) as u64,
+            SortedLayout::Whole => 1,
+        };
         let words = |label: &str, count: u32| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -78,11 +123,13 @@ impl Buffers {
                 contents: bytemuck::cast_slice(&init),
                 usage: U::STORAGE | U::VERTEX | U::COPY_SRC | U::COPY_DST,
             }),
-            sorted: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("sph.particles_sorted"),
-                size: n as u64 * std::mem::size_of::<GpuParticle>() as u64,
-                usage: U::STORAGE | U::COPY_SRC | U::COPY_DST,
-                mapped_at_creation: false,
+            sorted_pos: storage("sph.sorted_pos", split * SORTED_VEC4_BYTES),
+            sorted_vel: storage("sph.sorted_vel", split * SORTED_VEC4_BYTES),
+            sorted_whole: (layout == SortedLayout::Whole).then(|| {
+                storage(
+                    "sph.sorted_whole",
+                    n as u64 * std::mem::size_of::<GpuParticle>() as u64,
+                )
             }),
             hashes: words("sph.hashes", n),
             slot: words("sph.cell_slot", n),

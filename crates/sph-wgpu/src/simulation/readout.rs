@@ -34,7 +34,10 @@ pub enum IndexBuffer {
 pub enum ParticleBuffer {
     /// The state between steps ([`Simulation::particle_buffer`]).
     State,
-    /// The reordered copy that density reads and writes and forces reads.
+    /// The reordered copy that density reads and writes and forces reads. Read and written
+    /// as [`GpuParticle`]s: where the copy is split (the weakly compressible solver), it holds
+    /// no acceleration and no pressure (reads give 0; writes drop them; its readers take the
+    /// pressure from the density) — see [`GpuParticle::from_sorted`].
     Sorted,
 }
 
@@ -85,8 +88,18 @@ impl Simulation {
         which: ParticleBuffer,
     ) -> Result<Vec<GpuParticle>, GpuError> {
         self.prime_now(device, queue);
-        let buf = self.particles_of(which);
-        read_buffer(device, queue, buf, 0, self.sizes.len as usize, "particles")
+        let n = self.sizes.len as usize;
+        let b = &self.buffers;
+        if which == ParticleBuffer::Sorted && b.sorted_whole.is_none() {
+            let pos: Vec<[f32; 4]> = read_buffer(device, queue, &b.sorted_pos, 0, n, "particles")?;
+            let vel: Vec<[f32; 4]> = read_buffer(device, queue, &b.sorted_vel, 0, n, "particles")?;
+            return Ok(pos
+                .into_iter()
+                .zip(vel)
+                .map(|(p, v)| GpuParticle::from_sorted(p, v))
+                .collect());
+        }
+        read_buffer(device, queue, self.particles_of(which), 0, n, "particles")
     }
 
     /// Overwrites the state buffer with `particles` (storage order; exactly
@@ -111,13 +124,22 @@ impl Simulation {
             self.sizes.len as usize,
             "a particle buffer holds one particle per slot"
         );
+        let b = &self.buffers;
+        if which == ParticleBuffer::Sorted && b.sorted_whole.is_none() {
+            let (pos, vel): (Vec<[f32; 4]>, Vec<[f32; 4]>) =
+                particles.iter().map(GpuParticle::to_sorted).unzip();
+            queue.write_buffer(&b.sorted_pos, 0, bytemuck::cast_slice(&pos));
+            queue.write_buffer(&b.sorted_vel, 0, bytemuck::cast_slice(&vel));
+            return;
+        }
         queue.write_buffer(self.particles_of(which), 0, bytemuck::cast_slice(particles));
     }
 
+    /// The buffer of whole particles `which` names (the sorted copy only in DFSPH's layout).
     fn particles_of(&self, which: ParticleBuffer) -> &wgpu::Buffer {
         match which {
             ParticleBuffer::State => &self.buffers.particles,
-            ParticleBuffer::Sorted => &self.buffers.sorted,
+            ParticleBuffer::Sorted => self.buffers.whole(),
         }
     }
 
