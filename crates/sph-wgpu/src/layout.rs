@@ -167,10 +167,7 @@ impl GpuParticle {
     pub fn to_sorted(&self) -> ([f32; 4], [f32; 4]) {
         let [x, y, z] = self.pos;
         let [u, v, w] = self.vel;
-        (
-            [x, y, z, self.density],
-            [u, v, w, f32::from_bits(self.id)],
-        )
+        ([x, y, z, self.density], [u, v, w, f32::from_bits(self.id)])
     }
 
     /// A particle from its two elements of the split sorted copy. That copy holds no

@@ -33,7 +33,8 @@
 //! them with [`GpuError::LimitTooLow`], which names the limit, the device's value and the
 //! need, before anything is compiled. No feature is required ([`required_features`]);
 //! `TIMESTAMP_QUERY` is used for per-stage timings where the device has it. A scene's size
-//! is bounded by `max_storage_buffer_binding_size` (48 bytes a particle) and
+//! is bounded by `max_storage_buffer_binding_size` (48 bytes a particle in the state buffer;
+//! the sorted copy's two arrays, which the neighbour loops read, take 16 each) and
 //! `max_buffer_size`; `Simulation::new` refuses one past them with [`GpuError::TooLarge`].
 //!
 //! ## glam
