@@ -99,11 +99,11 @@ fn bench_json_reports_the_adapter_and_gpu_pass_times() {
         assert!(untimed > 0.0, "{j}");
         let n = j["particles"].as_f64().unwrap();
         assert!((psps * untimed * 1e-3 / n - 1.0).abs() < 1e-9, "{j}");
-        // The scene's GPU buffers: at least the two 48-byte particle buffers, and per
-        // particle what the total says.
+        // The scene's GPU buffers: at least the 48-byte state and the 32-byte sorted copy
+        // (`sorted_pos`, `sorted_vel`), and per particle what the total says.
         let bytes = j["gpu_bytes"].as_f64().unwrap();
         let per = j["bytes_per_particle"].as_f64().unwrap();
-        assert!(per > 96.0 && per < 400.0, "{j}");
+        assert!(per > 80.0 && per < 400.0, "{j}");
         assert!((bytes / n - per).abs() < 1e-9, "{j}");
     }
 }
