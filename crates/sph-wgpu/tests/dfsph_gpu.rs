@@ -27,7 +27,9 @@ fn scene(particles: usize) -> Scene {
 
 /// The mirror bits (bit a: axis a mirrored) of a pair word's mirror code a + 3 b + 9 d.
 fn mirror_bits(code: u32) -> u32 {
-    (0..3).fold(0, |b, a| b | (u32::from(code / 3u32.pow(a) % 3 != 0) << a))
+    (0..3).fold(0, |b, a| {
+        b | (u32::from(!(code / 3u32.pow(a)).is_multiple_of(3)) << a)
+    })
 }
 
 /// Where the ghost of the particle at `xj` stands for the particle at `xi` under mirror code
