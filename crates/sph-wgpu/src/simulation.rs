@@ -463,25 +463,7 @@ impl Simulation {
 
     /// Records one stage alone (for tests and tools; [`Simulation::step`] records them all).
     pub fn record_stage(&self, encoder: &mut wgpu::CommandEncoder, stage: Stage) {
-        self.record_stage_timed(encoder, stage, None);
-    }
-
-    fn record_stage_timed(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        stage: Stage,
-        ts: Option<(&wgpu::QuerySet, u32)>,
-    ) {
-        let label = format!("sph.{}", stage.name());
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some(&label),
-            timestamp_writes: ts.map(|(set, k)| wgpu::ComputePassTimestampWrites {
-                query_set: set,
-                beginning_of_pass_write_index: Some(k),
-                end_of_pass_write_index: Some(k + 1),
-            }),
-        });
-        self.stages.record(&self.pipelines.stages, stage, &mut pass);
+        self.record_item_timed(encoder, Item::Fluid(stage), 0, None);
     }
 
     /// The parameters.

@@ -200,8 +200,8 @@ impl Boundary {
     }
 
     /// The boundary particles of `geometry`'s obstacles for a fluid of `n` particles (over its
-    /// grid, at most `params.max_particles` of them); `None` without obstacles. The DFSPH
-    /// solver's; `CpuSolver` makes its own alike.
+    /// grid, at most `params.max_particles` of them); `None` without obstacles. Both CPU
+    /// solvers make theirs here.
     pub fn for_fluid(
         params: &crate::params::SimParams,
         derived: &crate::params::Derived,

@@ -146,7 +146,7 @@ impl CpuSolver {
         let geometry = scene.geometry()?;
         let particles = scene.particles_in(&geometry)?;
         let derived = scene.derive(&particles)?;
-        let boundary = Self::boundary_for(&scene.params, &derived, &geometry, particles.len())
+        let boundary = Boundary::for_fluid(&scene.params, &derived, &geometry, particles.len())
             .map_err(|source| SceneError::Params {
                 scene: scene.name.clone(),
                 source,
@@ -169,30 +169,8 @@ impl CpuSolver {
     ) -> Result<Self, crate::ParamError> {
         params.check_solver(Solver::Wcsph, "CpuSolver")?;
         let derived = params.derive_for(particles)?;
-        let boundary = Self::boundary_for(&params, &derived, geometry, particles.len())?;
+        let boundary = Boundary::for_fluid(&params, &derived, geometry, particles.len())?;
         Ok(Self::with_derived(params, derived, particles, boundary))
-    }
-
-    /// The boundary particles of the obstacles, at most `max_particles` of them, sorted over
-    /// the grid of `n` fluid particles.
-    fn boundary_for(
-        params: &SimParams,
-        derived: &Derived,
-        geometry: &SceneGeometry,
-        n: usize,
-    ) -> Result<Option<Boundary>, crate::ParamError> {
-        if geometry.no_obstacles() {
-            return Ok(None);
-        }
-        let c = Constants::new(params, derived.mass);
-        let grid = Grid::for_particles(params.box_min, params.box_max, params.h, n);
-        let limit = params.max_particles as usize;
-        Boundary::new(&c, &grid, geometry, params.spacing, limit)
-            .map(Some)
-            .map_err(|e| crate::ParamError::TooManyParticles {
-                count: e.count as u64,
-                max: e.limit as u64,
-            })
     }
 
     /// A solver for given particles.
