@@ -198,39 +198,35 @@ pub fn pass_ms_per_step(
 /// `solver` (WCSPH or DFSPH) on it.
 pub fn create(kind: BackendKind, scene: &Scene) -> Result<Box<dyn Solver>> {
     if scene.params.solver == SolverKind::Dfsph {
-        let cpu =
-            || -> Result<Box<dyn Solver>> { Ok(Box::new(CpuDfsph::new(DfsphSolver::new(scene)?))) };
-        return match kind {
-            BackendKind::Cpu => cpu(),
-            BackendKind::Gpu => Ok(Box::new(crate::gpu_dfsph::GpuDfsph::new(
-                sph_wgpu::create_headless()?,
-                scene,
-            )?)),
-            BackendKind::Auto => match auto_context("solving") {
-                Some(ctx) => match crate::gpu_dfsph::GpuDfsph::new(ctx, scene) {
-                    Ok(gpu) => Ok(Box::new(gpu)),
-                    // Mesh obstacles, which the GPU DFSPH passes do not have yet.
-                    Err(e) if unsupported_obstacles(&e) => {
-                        crate::warn!("note: {e}; solving on the CPU");
-                        cpu()
-                    }
-                    Err(e) => Err(e),
-                },
-                None => cpu(),
-            },
-        };
+        // The GPU DFSPH passes have no mesh obstacles yet.
+        return on_backend(
+            kind,
+            || Ok(Box::new(CpuDfsph::new(DfsphSolver::new(scene)?))),
+            |ctx| Ok(Box::new(crate::gpu_dfsph::GpuDfsph::new(ctx, scene)?)),
+        );
     }
-    let cpu = || -> Result<Box<dyn Solver>> { Ok(Box::new(Cpu::new(CpuSolver::new(scene)?))) };
+    // The GPU refuses obstacles only past what its uniform block holds.
+    on_backend(
+        kind,
+        || Ok(Box::new(Cpu::new(CpuSolver::new(scene)?))),
+        |ctx| Ok(Box::new(crate::gpu::Gpu::new(ctx, scene)?)),
+    )
+}
+
+/// The CPU solver, the GPU one on a headless device, or for `--backend auto` the GPU one on
+/// a hardware adapter, falling back to the CPU (with a note) without one or where the GPU
+/// refuses the scene's mesh obstacles.
+fn on_backend(
+    kind: BackendKind,
+    cpu: impl FnOnce() -> Result<Box<dyn Solver>>,
+    gpu: impl FnOnce(sph_wgpu::GpuContext) -> Result<Box<dyn Solver>>,
+) -> Result<Box<dyn Solver>> {
     match kind {
         BackendKind::Cpu => cpu(),
-        BackendKind::Gpu => Ok(Box::new(crate::gpu::Gpu::new(
-            sph_wgpu::create_headless()?,
-            scene,
-        )?)),
+        BackendKind::Gpu => gpu(sph_wgpu::create_headless()?),
         BackendKind::Auto => match auto_context("solving") {
-            Some(ctx) => match crate::gpu::Gpu::new(ctx, scene) {
-                Ok(gpu) => Ok(Box::new(gpu)),
-                // Obstacles the GPU cannot run (more than its uniform block holds).
+            Some(ctx) => match gpu(ctx) {
+                Ok(solver) => Ok(solver),
                 Err(e) if unsupported_obstacles(&e) => {
                     crate::warn!("note: {e}; solving on the CPU");
                     cpu()

@@ -8,31 +8,8 @@ use sph_core::reference::CpuSolver;
 use sph_core::scene::{FluidSide, Obstacle, Scene};
 use std::path::Path;
 
-const G: f64 = 9.81;
-
-/// Least-squares slope of y against x.
-fn slope(x: &[f64], y: &[f64]) -> f64 {
-    let n = x.len() as f64;
-    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
-    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
-    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
-    sxy / sxx
-}
-
-/// What a settled pool is judged by.
-#[derive(Debug)]
-struct Rest {
-    /// Pressure slope against depth over ρ0 g, minus 1 (fitted between 0.2 and 0.8 of the depth).
-    slope_error: f64,
-    /// Largest |ρ/ρ0 − 1| of the particles within 1.5 Δx of a boundary surface (deeper than h).
-    boundary_density_error: f32,
-    /// Particles counted there.
-    near_boundary: usize,
-    /// v_max / √(g H).
-    v_max: f64,
-    /// Fluid particles inside the obstacles' or outside the containers' meshes.
-    leaked: usize,
-}
+mod common;
+use common::{slope, Rest, G};
 
 fn measure(s: &CpuSolver, meshes: &[(MeshQuery, FluidSide)], surface: f32) -> Rest {
     let snap = s.snapshot();
